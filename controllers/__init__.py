@@ -1,0 +1,1 @@
+"""Everything that decides a command: the inner-loop autopilot and the guidance laws."""

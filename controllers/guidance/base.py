@@ -1,0 +1,86 @@
+"""The guidance interface shared by every outer-loop controller (SPEC section 5).
+
+The harness calls :meth:`Guidance.step` at ``rate_hz``; the returned bank reference is
+held until the next call. The mission tracker (owned by the harness) hands the
+controller the active and next path segments.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from harness.mission.geometry import Segment
+from harness.plant.state import AircraftState
+
+
+@dataclass(frozen=True)
+class GuidanceInput:
+    """What a guidance law sees at one call.
+
+    Attributes
+    ----------
+    t_s : simulation time, s
+    state : aircraft state (SI, NED)
+    wind_ned_mps : air-mass velocity known to guidance (truth by default), NED, m/s
+    active : active path segment, or None (no mission)
+    next : segment after the active one, or None
+    """
+
+    t_s: float
+    state: AircraftState
+    wind_ned_mps: np.ndarray
+    active: Segment | None
+    next: Segment | None
+
+
+@dataclass
+class GuidanceOutput:
+    """What a guidance law returns at one call.
+
+    Attributes
+    ----------
+    bank_ref_rad : bank reference ``mu_r``, rad, within the bank limit
+    solve_ms : time spent deciding, ms (NaN when not meaningful)
+    status : short status text (``"ok"``, solver status, ...)
+    failed : True when the controller had to fall back (solver failure, NaN)
+    cost : objective value of an optimising controller, else NaN
+    predicted_ne : predicted horizontal trajectory, shape (K, 2), or None
+    """
+
+    bank_ref_rad: float
+    solve_ms: float = math.nan
+    status: str = "ok"
+    failed: bool = False
+    cost: float = math.nan
+    predicted_ne: np.ndarray | None = None
+    extras: dict = field(default_factory=dict)
+
+
+class Guidance(ABC):
+    """Base class of outer-loop guidance laws.
+
+    Subclasses set :attr:`name` and implement :meth:`step`. ``bank_limit_rad`` is the
+    scenario's bank limit; the returned ``bank_ref_rad`` must respect it.
+    """
+
+    name: str = "guidance"
+
+    def __init__(self, bank_limit_rad: float) -> None:
+        self.bank_limit_rad = float(bank_limit_rad)
+
+    def reset(self, inp: GuidanceInput) -> None:  # noqa: B027 - optional hook
+        """Called once before the first :meth:`step` with the initial situation."""
+
+    @abstractmethod
+    def step(self, inp: GuidanceInput) -> GuidanceOutput:
+        """Decide the bank reference for this call."""
+
+    def clamp_bank(self, bank_rad: float) -> float:
+        """Clamp to +-bank limit; NaN maps to 0 (wings level)."""
+        if not math.isfinite(bank_rad):
+            return 0.0
+        return max(-self.bank_limit_rad, min(self.bank_limit_rad, bank_rad))

@@ -1,0 +1,199 @@
+"""Command line: ``harness run | compare | sysid | reproduce | list`` (SPEC section 6).
+
+Exit status 0 on success, 2 on bad input (one message naming file and field, nothing
+written), 1 on a failed run (partial outputs written, the reason in ``metrics.json``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+from harness import SCENARIO_ROOT
+
+log = logging.getLogger("harness")
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class BadInput(Exception):
+    """Bad command-line input: reported with exit status 2."""
+
+
+def _add_scenario_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", help="scenario YAML file, or the name of a shipped one (see `harness list`)")
+    p.add_argument("--duration", type=float, metavar="S", help="override duration_s")
+    p.add_argument("--seed", type=int, metavar="N", help="override the turbulence/noise seed")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="A.B=V",
+                   help="override any scenario key with a YAML-typed value, e.g. "
+                        "--set guidance.nmpc.horizon=80 --set wind.steady.east_mps=-8 (repeatable)")
+    p.add_argument("--no-rrd", action="store_true", help="do not write the rerun recording")
+    p.add_argument("--force", action="store_true", help="write into an existing non-empty output directory")
+    p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
+    viewer = p.add_mutually_exclusive_group()
+    viewer.add_argument("--spawn", action="store_true", help="also open a rerun viewer and stream to it")
+    viewer.add_argument("--connect", metavar="URL",
+                        help="also stream live to a running rerun viewer/server, "
+                             "e.g. rerun+http://127.0.0.1:9876/proxy")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="harness",
+        description="JSBSim Techpod path-following harness: fly scenario files with the lateral NMPC "
+                    "of Stastny et al. 2017 or L1 guidance, write run directories (CSV, metrics, PNG, "
+                    "rerun), compare controllers, identify the closed-loop roll model, reproduce the paper.",
+        epilog="Exit status: 0 ok, 1 run failed (partial outputs written), 2 bad input.")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("run", help="fly one scenario, write a run directory, print a summary",
+                       description="Fly one scenario and write a run directory: scenario.yaml (resolved), "
+                                   "timeseries.csv, metrics.json, summary.png, run.rrd.")
+    _add_scenario_args(p)
+    p.add_argument("--controller", help="guidance law (nmpc, l1, scripted); overrides guidance.controller")
+    p.add_argument("--out", type=Path, metavar="DIR",
+                   help="run directory (default runs/<scenario>-<controller>-<UTC timestamp>/)")
+
+    p = sub.add_parser("compare", help="fly one scenario with several controllers and compare",
+                       description="Fly the same scenario per controller: DIR/<controller>/ run directories, "
+                                   "compare.json, compare.md, compare.png and one compare.rrd with all.")
+    _add_scenario_args(p)
+    p.add_argument("--controllers", default="nmpc,l1", help="comma-separated list (default nmpc,l1)")
+    p.add_argument("--out", type=Path, metavar="DIR",
+                   help="output directory (default runs/compare-<scenario>-<UTC timestamp>/)")
+
+    p = sub.add_parser("sysid", help="identify the closed-loop roll model mu_r -> mu from 2-1-1 manoeuvres",
+                       description="Fly 2-1-1 bank-reference manoeuvres through the autopilot in JSBSim, fit "
+                                   "ARX models of several orders, validate by simulation on held-out "
+                                   "manoeuvres, convert the 2nd-order model to b0/(s^2 + a1 s + a0).")
+    p.add_argument("--aircraft", default="techpod")
+    p.add_argument("--airspeed-mps", type=float, default=14.0)
+    p.add_argument("--out", type=Path, metavar="DIR", help="output directory (default runs/sysid-<UTC timestamp>/)")
+    p.add_argument("--write", action="store_true", help="install the model as aircraft/<aircraft>/roll_model.yaml")
+    p.add_argument("--force", action="store_true", help="write into an existing non-empty output directory")
+
+    p = sub.add_parser("reproduce", help="run the paper suite and write REPORT.md",
+                       description="Run scenarios/paper/ and write REPORT.md with tables, figures and claim verdicts.")
+    p.add_argument("--out", type=Path, metavar="DIR")
+    p.add_argument("--quick", action="store_true", help="shorter runs for a smoke check")
+    p.add_argument("--force", action="store_true")
+
+    sub.add_parser("list", help="list the shipped scenarios")
+    return parser
+
+
+def resolve_scenario_path(text: str) -> Path:
+    """A path, or the name of a shipped scenario (``loiter_strong_wind``, ``examples/line_calm``)."""
+    p = Path(text)
+    if p.is_file():
+        return p
+    for cand in (SCENARIO_ROOT / text, SCENARIO_ROOT / f"{text}.yaml"):
+        if cand.is_file():
+            return cand
+    hits = sorted(SCENARIO_ROOT.rglob(f"{Path(text).stem}.yaml"))
+    if len(hits) == 1:
+        return hits[0]
+    return p  # load_scenario reports "no such scenario file" naming it
+
+
+def _load(args, controller: str | None = None):
+    from harness.scenario import load_scenario
+
+    overrides = list(args.overrides)
+    if controller:
+        overrides.append(f"guidance.controller={controller}")
+    if args.duration is not None:
+        overrides.append(f"duration_s={args.duration}")
+    if args.seed is not None:
+        overrides.append(f"seed={args.seed}")
+    return load_scenario(resolve_scenario_path(args.scenario), overrides)
+
+
+def _cmd_run(args) -> int:
+    from harness.outputs import default_out_dir, prepare_out_dir, write_run_dir
+    from harness.compare import format_summary
+    from harness.runner import RunOptions, simulate
+
+    scn = _load(args, args.controller)
+    controller = scn.guidance.controller
+    _check_controller(controller)
+    out = prepare_out_dir(args.out or default_out_dir(scn.name, controller), force=args.force)
+    result = simulate(scn, options=RunOptions(progress=False if args.no_progress else None))
+    metrics = write_run_dir(result, scn, out, rrd=not args.no_rrd, spawn=args.spawn, connect_url=args.connect)
+    print(format_summary(metrics))
+    print(f"run directory: {out}")
+    return EXIT_OK if metrics["completed"] else EXIT_FAILED
+
+
+def _cmd_compare(args) -> int:
+    from harness.compare import run_comparison
+
+    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    if not controllers:
+        raise BadInput("--controllers is empty")
+    for c in controllers:
+        _check_controller(c)
+    scn = _load(args)
+    return run_comparison(scn, controllers, args.out, force=args.force, rrd=not args.no_rrd,
+                          spawn=args.spawn, connect_url=args.connect,
+                          progress=False if args.no_progress else None)
+
+
+def _cmd_sysid(args) -> int:
+    from harness.sysid.cli import run_sysid
+
+    return run_sysid(aircraft=args.aircraft, airspeed_mps=args.airspeed_mps, out=args.out,
+                     write=args.write, force=args.force)
+
+
+def _cmd_reproduce(args) -> int:
+    from harness.reproduce import reproduce
+
+    return reproduce(out=args.out, quick=args.quick, force=args.force)
+
+
+def _cmd_list(args) -> int:  # noqa: ARG001
+    from harness.scenario import ScenarioError, load_scenario
+
+    for path in sorted(SCENARIO_ROOT.rglob("*.yaml")):
+        rel = path.relative_to(SCENARIO_ROOT)
+        try:
+            scn = load_scenario(path)
+            desc = f"{scn.mission.type if scn.mission else 'no mission':9s} {scn.duration_s:6.0f} s  {scn.description.strip().splitlines()[0] if scn.description.strip() else ''}"
+        except ScenarioError as e:
+            desc = f"INVALID: {e}"
+        print(f"{str(rel):45s} {desc}")
+    return EXIT_OK
+
+
+def _check_controller(name: str) -> None:
+    from controllers.registry import available
+
+    if name not in available():
+        raise BadInput(f"unknown controller {name!r}; available: {', '.join(available())}")
+
+
+COMMANDS = {"run": _cmd_run, "compare": _cmd_compare, "sysid": _cmd_sysid,
+            "reproduce": _cmd_reproduce, "list": _cmd_list}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``harness`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    level = logging.WARNING - 10 * min(args.verbose, 2)
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    from harness.scenario import ScenarioError
+    from harness.outputs import OutputExistsError
+
+    try:
+        return COMMANDS[args.command](args)
+    except (ScenarioError, BadInput, OutputExistsError) as e:
+        print(f"harness {args.command}: error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,5 @@
+"""Plants: the JSBSim 6-DoF Techpod and the kinematic model the NMPC predicts with."""
+
+from harness.plant.state import AircraftState, SurfaceCommands
+
+__all__ = ["AircraftState", "SurfaceCommands"]

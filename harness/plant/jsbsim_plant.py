@@ -1,0 +1,287 @@
+"""The JSBSim 6-DoF plant: owns one ``FGFDMExec`` per run (SPEC section 5, REFERENCE F).
+
+Inputs are normalised surface commands and the wind field's air-mass velocity each
+step; outputs are typed states in SI units and the local NED frame whose origin is the
+scenario's home point (flat-earth projection of JSBSim's geodetic position).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from pathlib import Path
+from typing import NamedTuple
+
+import jsbsim
+
+from harness import AIRCRAFT_ROOT
+from harness.frames import G_MPS2, M_PER_FT, wrap_pi
+from harness.plant.state import AircraftState, SurfaceCommands
+
+log = logging.getLogger(__name__)
+
+FPS_PER_MPS = 1.0 / M_PER_FT
+KTS_PER_MPS = 1.0 / 0.514444
+
+#: Geodetic origin of the local frame (Zurich; any point works, the projection is local).
+HOME_LAT_DEG = 47.4
+HOME_LON_DEG = 8.5
+_WGS84_A = 6378137.0
+_WGS84_E2 = 6.69437999014e-3
+
+#: JSBSim ``atmosphere/turb-type`` values (read back in tests: the header comment is stale).
+TURB_TYPES = {"dryden": 3, "tustin": 4}
+#: MIL-F-8785C probability-of-exceedance index used by JSBSim's ``milspec/severity``.
+TURB_SEVERITY = {"light": 3, "moderate": 4, "severe": 6}
+#: MIL-F-8785C low-altitude wind speed at 20 ft for each severity, m/s (15/30/45 kt).
+TURB_WIND20_MPS = {"light": 7.7, "moderate": 15.4, "severe": 23.1}
+
+
+class PlantError(RuntimeError):
+    """The JSBSim model could not be loaded, initialised or trimmed."""
+
+
+class InnerMeasurements(NamedTuple):
+    """What the autopilot reads every plant step (SI, body rates in rad/s)."""
+
+    bank_rad: float
+    pitch_rad: float
+    p_rps: float
+    q_rps: float
+    r_rps: float
+    airspeed_mps: float
+    alt_m: float
+    climb_rate_mps: float
+    lateral_accel_mps2: float
+
+
+class _JSBSimLog(jsbsim.FGLogger):
+    """Collect JSBSim's console records; warnings and errors go to Python logging."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._level = None
+        self._parts: list[str] = []
+
+    def set_level(self, level) -> None:
+        self._level = level
+        self._parts = []
+
+    def file_location(self, filename, line) -> None:
+        pass
+
+    def message(self, message) -> None:
+        self._parts.append(message)
+
+    def format(self, fmt) -> None:
+        pass
+
+    def flush(self) -> None:
+        text = "".join(self._parts).strip()
+        self._parts = []
+        if not text:
+            return
+        if self._level in (jsbsim.LogLevel.ERROR, jsbsim.LogLevel.FATAL):
+            log.error("JSBSim: %s", text)
+        elif self._level == jsbsim.LogLevel.WARN:
+            log.debug("JSBSim warning: %s", text)
+
+
+class JSBSimPlant:
+    """One JSBSim aircraft, stepped at ``dt_s`` (default 1/120 s).
+
+    Parameters
+    ----------
+    aircraft : folder name under ``aircraft/`` holding ``<aircraft>.xml`` and ``Engines/``
+    dt_s : integration step, s
+    aircraft_root : folder containing the aircraft folders (default: the project's)
+    """
+
+    def __init__(self, aircraft: str = "techpod", dt_s: float = 1.0 / 120.0,
+                 aircraft_root: Path | None = None) -> None:
+        root = Path(aircraft_root or AIRCRAFT_ROOT)
+        folder = root / aircraft
+        xml = folder / f"{aircraft}.xml"
+        if not xml.is_file():
+            raise PlantError(f"no JSBSim model at {xml}")
+        _quiet_jsbsim()
+        self.fdm = jsbsim.FGFDMExec(str(root.parent), None)
+        self.fdm.set_debug_level(0)
+        self.fdm.set_aircraft_path(str(root))
+        self.fdm.set_engine_path(str(folder / "Engines"))
+        self.fdm.set_systems_path(str(folder / "Systems"))
+        if not self.fdm.load_model(aircraft):
+            raise PlantError(f"JSBSim failed to load {xml} (engine files in {folder / 'Engines'})")
+        self.aircraft = aircraft
+        self.dt_s = float(dt_s)
+        self.fdm.set_dt(self.dt_s)
+        lat0 = math.radians(HOME_LAT_DEG)
+        s2 = math.sin(lat0) ** 2
+        self._r_north = _WGS84_A * (1 - _WGS84_E2) / (1 - _WGS84_E2 * s2) ** 1.5
+        self._r_east = _WGS84_A / math.sqrt(1 - _WGS84_E2 * s2) * math.cos(lat0)
+        self._lat0 = lat0
+        self._lon0 = math.radians(HOME_LON_DEG)
+        self.trim: dict[str, float] = {}
+        self._wind_fps = (math.nan, math.nan, math.nan)
+
+    # ------------------------------------------------------------------ set-up
+    def set_turbulence(self, model: str, severity: str, seed: int,
+                       wind_at_20ft_mps: float | None = None) -> None:
+        """Enable JSBSim MIL-spec turbulence (``dryden`` or ``tustin``), seeded."""
+        fdm = self.fdm
+        fdm["atmosphere/randomseed"] = int(seed)
+        fdm["atmosphere/turb-type"] = TURB_TYPES[model]
+        w20 = TURB_WIND20_MPS[severity] if wind_at_20ft_mps is None else wind_at_20ft_mps
+        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = w20 * FPS_PER_MPS
+        fdm["atmosphere/turbulence/milspec/severity"] = TURB_SEVERITY[severity]
+
+    def reset(self, north_m: float, east_m: float, alt_m: float, airspeed_mps: float,
+              heading_rad: float, bank_rad: float = 0.0,
+              wind_ned_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> AircraftState:
+        """Place the aircraft and trim it for level flight at ``airspeed_mps``.
+
+        The electric motor cannot start from 0 rpm (torque = P / omega), so the
+        propeller is spun up with a throttle ramp before JSBSim's trimmer runs. The
+        trimmed aileron/rudder commands are moved into the FCS trim inputs so the
+        autopilot's commands start from zero; the trimmed throttle is kept in
+        :attr:`trim` for the autopilot's feed-forward.
+        """
+        fdm = self.fdm
+        lat = self._lat0 + north_m / self._r_north
+        lon = self._lon0 + east_m / self._r_east
+        fdm["ic/lat-geod-rad"] = lat
+        fdm["ic/long-gc-rad"] = lon
+        fdm["ic/h-sl-ft"] = alt_m * FPS_PER_MPS
+        fdm["ic/terrain-elevation-ft"] = 0.0
+        fdm["ic/vt-kts"] = airspeed_mps * KTS_PER_MPS
+        fdm["ic/psi-true-rad"] = heading_rad % (2 * math.pi)
+        fdm["ic/phi-rad"] = 0.0
+        fdm["ic/gamma-deg"] = 0.0
+        self.set_wind(wind_ned_mps)
+        fdm["ic/vw-north-fps"] = wind_ned_mps[0] * FPS_PER_MPS
+        fdm["ic/vw-east-fps"] = wind_ned_mps[1] * FPS_PER_MPS
+        fdm["ic/vw-down-fps"] = wind_ned_mps[2] * FPS_PER_MPS
+        fdm["propulsion/set-running"] = -1
+        fdm["fcs/throttle-cmd-norm"] = 0.002
+        if not fdm.run_ic():
+            raise PlantError("JSBSim run_ic failed")
+        spin_steps = int(round(2.0 / self.dt_s))
+        for i in range(spin_steps):  # spin the propeller up (REFERENCE F2)
+            fdm["fcs/throttle-cmd-norm"] = min(0.3, 0.002 + 0.3 * i / (0.5 * spin_steps))
+            fdm.run()
+        rpm = fdm["propulsion/engine/propeller-rpm"]
+        if not math.isfinite(rpm) or rpm <= 0:
+            raise PlantError(f"propeller spin-up failed (rpm {rpm})")
+        fdm.set_sim_time(0.0)
+        if not fdm.run_ic():
+            raise PlantError("JSBSim run_ic failed after spin-up")
+        try:
+            fdm["simulation/do_simple_trim"] = 1
+        except jsbsim.TrimFailureError as e:  # type: ignore[attr-defined]
+            raise PlantError(f"trim failed at {airspeed_mps} m/s: {e}") from e
+        self.trim = {
+            "throttle": fdm["fcs/throttle-cmd-norm"],
+            "elevator": fdm["fcs/pitch-trim-cmd-norm"],
+            "aileron": fdm["fcs/aileron-cmd-norm"],
+            "rudder": fdm["fcs/rudder-cmd-norm"],
+            "alpha_rad": fdm["aero/alpha-rad"],
+            "pitch_rad": fdm["attitude/theta-rad"],
+        }
+        fdm["fcs/roll-trim-cmd-norm"] = self.trim["aileron"]
+        fdm["fcs/yaw-trim-cmd-norm"] = self.trim["rudder"]
+        fdm["fcs/aileron-cmd-norm"] = 0.0
+        fdm["fcs/rudder-cmd-norm"] = 0.0
+        fdm["fcs/elevator-cmd-norm"] = 0.0
+        if abs(bank_rad) > 0.0:
+            fdm["ic/phi-rad"] = bank_rad
+            fdm.run_ic()
+        fdm.set_sim_time(0.0)
+        log.debug("trimmed: %s", self.trim)
+        return self.state()
+
+    # ------------------------------------------------------------------ stepping
+    def set_wind(self, wind_ned_mps: tuple[float, float, float]) -> None:
+        """Set the mean air-mass velocity (NED, blowing toward, m/s); turbulence adds to it."""
+        w = (wind_ned_mps[0] * FPS_PER_MPS, wind_ned_mps[1] * FPS_PER_MPS, wind_ned_mps[2] * FPS_PER_MPS)
+        if w != self._wind_fps:
+            fdm = self.fdm
+            fdm["atmosphere/wind-north-fps"] = w[0]
+            fdm["atmosphere/wind-east-fps"] = w[1]
+            fdm["atmosphere/wind-down-fps"] = w[2]
+            self._wind_fps = w
+
+    def step(self, cmd: SurfaceCommands) -> None:
+        """Apply normalised commands and advance one ``dt_s``."""
+        self.apply(cmd.aileron, cmd.elevator, cmd.rudder, cmd.throttle)
+
+    def apply(self, aileron: float, elevator: float, rudder: float, throttle: float) -> None:
+        """Fast path of :meth:`step`: plain floats, no objects."""
+        fdm = self.fdm
+        fdm["fcs/aileron-cmd-norm"] = aileron
+        fdm["fcs/elevator-cmd-norm"] = elevator
+        fdm["fcs/rudder-cmd-norm"] = rudder
+        fdm["fcs/throttle-cmd-norm"] = throttle
+        fdm.run()
+
+    @property
+    def t_s(self) -> float:
+        """Simulation time, s."""
+        return self.fdm.get_sim_time()
+
+    def measurements(self) -> InnerMeasurements:
+        """The autopilot's inputs (cheap: read every plant step)."""
+        fdm = self.fdm
+        return InnerMeasurements(
+            fdm["attitude/phi-rad"], fdm["attitude/theta-rad"],
+            fdm["velocities/p-rad_sec"], fdm["velocities/q-rad_sec"], fdm["velocities/r-rad_sec"],
+            fdm["velocities/vtrue-fps"] * M_PER_FT, fdm["position/h-sl-ft"] * M_PER_FT,
+            -fdm["velocities/v-down-fps"] * M_PER_FT, fdm["accelerations/Ny"] * G_MPS2,
+        )
+
+    def state(self) -> AircraftState:
+        """Full typed state (SI, NED); wind is the true air-mass velocity incl. turbulence."""
+        fdm = self.fdm
+        vn = fdm["velocities/v-north-fps"] * M_PER_FT
+        ve = fdm["velocities/v-east-fps"] * M_PER_FT
+        vd = fdm["velocities/v-down-fps"] * M_PER_FT
+        wn = fdm["atmosphere/total-wind-north-fps"] * M_PER_FT
+        we = fdm["atmosphere/total-wind-east-fps"] * M_PER_FT
+        wd = fdm["atmosphere/total-wind-down-fps"] * M_PER_FT
+        north = (fdm["position/lat-geod-rad"] - self._lat0) * self._r_north
+        east = (fdm["position/long-gc-rad"] - self._lon0) * self._r_east
+        return AircraftState(
+            t_s=fdm.get_sim_time(),
+            north_m=north, east_m=east, alt_m=fdm["position/h-sl-ft"] * M_PER_FT,
+            airspeed_mps=fdm["velocities/vtrue-fps"] * M_PER_FT,
+            groundspeed_mps=math.hypot(vn, ve),
+            vn_mps=vn, ve_mps=ve, vd_mps=vd,
+            heading_air_rad=math.atan2(ve - we, vn - wn),
+            course_rad=math.atan2(ve, vn),
+            bank_rad=fdm["attitude/phi-rad"],
+            bank_rate_rps=fdm["velocities/phidot-rad_sec"],
+            p_rps=fdm["velocities/p-rad_sec"], q_rps=fdm["velocities/q-rad_sec"],
+            r_rps=fdm["velocities/r-rad_sec"],
+            pitch_rad=fdm["attitude/theta-rad"],
+            yaw_rad=wrap_pi(fdm["attitude/psi-rad"]),
+            alpha_rad=fdm["aero/alpha-rad"], beta_rad=fdm["aero/beta-rad"],
+            throttle=fdm["fcs/throttle-pos-norm"],
+            wind_n_mps=wn, wind_e_mps=we, wind_d_mps=wd,
+            climb_rate_mps=-vd,
+            lateral_accel_mps2=fdm["accelerations/Ny"] * G_MPS2,
+        )
+
+    def get(self, prop: str) -> float:
+        """Read any JSBSim property (for tests and diagnostics)."""
+        return self.fdm[prop]
+
+
+_QUIET_DONE = False
+
+
+def _quiet_jsbsim() -> None:
+    """Route JSBSim's own logging away from stdout once per process."""
+    global _QUIET_DONE
+    if _QUIET_DONE:
+        return
+    _QUIET_DONE = True
+    jsbsim.set_logger(_JSBSimLog())

@@ -1,0 +1,81 @@
+"""Typed plant state and actuator commands, SI units, local NED frame."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class AircraftState:
+    """Aircraft state in SI units and the local NED frame of SPEC section 3.
+
+    Angles in radians; headings clockwise from north in [-pi, pi); bank positive right
+    wing down. ``heading_air_rad`` (xi) is the direction of the air-relative velocity,
+    ``course_rad`` (chi) the direction of the ground velocity. ``bank_rate_rps`` is the
+    Euler bank rate (the roll model's ``q_mu``), ``p/q/r`` are body rates.
+    ``wind_*_mps`` is the true air-mass velocity at the aircraft (blowing toward),
+    turbulence included.
+    """
+
+    t_s: float
+    north_m: float
+    east_m: float
+    alt_m: float
+    airspeed_mps: float
+    groundspeed_mps: float
+    vn_mps: float
+    ve_mps: float
+    vd_mps: float
+    heading_air_rad: float
+    course_rad: float
+    bank_rad: float
+    bank_rate_rps: float
+    p_rps: float
+    q_rps: float
+    r_rps: float
+    pitch_rad: float
+    yaw_rad: float
+    alpha_rad: float
+    beta_rad: float
+    throttle: float
+    wind_n_mps: float = 0.0
+    wind_e_mps: float = 0.0
+    wind_d_mps: float = 0.0
+    climb_rate_mps: float = 0.0
+    lateral_accel_mps2: float = 0.0
+
+    @property
+    def position_ne(self) -> np.ndarray:
+        """Horizontal position ``[north_m, east_m]``."""
+        return np.array([self.north_m, self.east_m])
+
+    @property
+    def ground_velocity_ne(self) -> np.ndarray:
+        """Horizontal ground velocity ``[vn, ve]`` in m/s."""
+        return np.array([self.vn_mps, self.ve_mps])
+
+    @property
+    def wind_ne(self) -> np.ndarray:
+        """Horizontal wind ``[w_n, w_e]`` in m/s (blowing toward)."""
+        return np.array([self.wind_n_mps, self.wind_e_mps])
+
+    def is_finite(self) -> bool:
+        """True when every numeric field is finite (used to detect divergence)."""
+        return bool(np.all(np.isfinite([getattr(self, f) for f in self.__dataclass_fields__])))
+
+
+@dataclass
+class SurfaceCommands:
+    """Normalised actuator commands: surfaces in [-1, 1], throttle in [0, 1].
+
+    Sign conventions are JSBSim's: positive aileron rolls right, positive elevator
+    (trailing edge down) pitches nose down, positive rudder yaws left.
+    """
+
+    aileron: float = 0.0
+    elevator: float = 0.0
+    rudder: float = 0.0
+    throttle: float = 0.0
+    extras: dict = field(default_factory=dict)

@@ -1,0 +1,200 @@
+"""The run loop: one scenario, one controller, one plant (SPEC section 5).
+
+Plant step 1/120 s; the autopilot runs every plant step (JSBSim plant); guidance runs
+at ``rate_hz`` and its bank reference is held between calls. The mission tracker,
+owned here, decides the active segment for every controller and for the metrics.
+One row of the SPEC section 7 time series is logged per guidance step.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from controllers.autopilot import Autopilot, load_gains
+from controllers.guidance.base import Guidance, GuidanceInput
+from controllers.registry import make_guidance
+from harness.mission.builder import MissionPath, path_for_scenario
+from harness.mission.tracker import MissionTracker
+from harness.runlog import RunLog, RunResult
+from harness.scenario import Scenario
+from harness.wind import WindField
+
+log = logging.getLogger(__name__)
+
+PLANT_DT_S: float = 1.0 / 120.0
+#: Altitude below which the run counts as a crash (m above home).
+GROUND_ALT_M: float = 0.0
+#: Bank beyond which the aircraft counts as out of control.
+UPSET_BANK_RAD: float = math.radians(85.0)
+
+
+@dataclass
+class RunOptions:
+    """How to run (not what to fly): progress bar, duration override."""
+
+    progress: bool | None = None  # None: only on an interactive terminal
+    duration_s: float | None = None
+
+
+def _make_plant(scn: Scenario):
+    """Build and trim the plant; returns ``(plant, autopilot or None, initial state)``."""
+    ic = scn.initial
+    wind = WindField(scn.wind)
+    w0 = wind(0.0)
+    if scn.plant == "jsbsim":
+        from harness.plant.jsbsim_plant import JSBSimPlant
+
+        plant = JSBSimPlant(scn.aircraft, PLANT_DT_S)
+        if scn.wind.turbulence is not None:
+            tb = scn.wind.turbulence
+            plant.set_turbulence(tb.model, tb.severity, scn.seed, tb.wind_at_20ft_mps)
+        state = plant.reset(ic.north_m, ic.east_m, ic.alt_m, ic.airspeed_mps, ic.heading_rad,
+                            ic.bank_rad, w0)
+        ap = Autopilot(load_gains(scn.aircraft), PLANT_DT_S, scn.guidance.bank_limit_rad)
+        ap.reset(plant.trim["throttle"], plant.trim["pitch_rad"], state.airspeed_mps, state.bank_rad)
+        return plant, ap, state
+    from harness.plant.kinematic import KinematicPlant
+
+    if scn.wind.turbulence is not None:
+        log.warning("turbulence is applied by JSBSim only; the kinematic plant ignores it")
+    rm = scn.resolved_roll_model()
+    plant = KinematicPlant(b0=rm.b0, a1=rm.a1, a0=rm.a0, dt_s=PLANT_DT_S)
+    state = plant.reset(ic.north_m, ic.east_m, ic.alt_m, ic.airspeed_mps, ic.heading_rad, ic.bank_rad)
+    return plant, None, state
+
+
+def _progress(enabled: bool | None, total_s: float, desc: str):
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=round(total_s, 1), desc=desc, unit="sim s", leave=False,
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} sim s [{elapsed}<{remaining}]")
+
+
+def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance | None = None,
+             options: RunOptions | None = None) -> RunResult:
+    """Fly one scenario and return the in-memory result (nothing is written here).
+
+    Parameters
+    ----------
+    scn : validated scenario
+    controller : guidance name overriding ``scn.guidance.controller``
+    guidance : a ready guidance object (overrides ``controller``; used by sysid)
+    options : progress display and duration override
+
+    A diverged plant, a crash or a guidance exception ends the run early with
+    ``completed=False`` and the reason in ``failure``; the rows so far are kept.
+    """
+    options = options or RunOptions()
+    name = guidance.name if guidance is not None else (controller or scn.guidance.controller)
+    duration_s = options.duration_s or scn.duration_s
+    path: MissionPath | None = path_for_scenario(scn) if scn.mission is not None else None
+    tracker = MissionTracker(path) if path is not None else None
+    wind = WindField(scn.wind)
+    plant, ap, state = _make_plant(scn)
+    guid = guidance if guidance is not None else make_guidance(name, scn)
+
+    decim = max(1, int(round(1.0 / (scn.guidance.rate_hz * PLANT_DT_S))))
+    n_steps = int(round(duration_s / PLANT_DT_S))
+    runlog = RunLog(capacity=n_steps // decim + 2)
+    v_sp, h_sp = scn.setpoints.airspeed_mps, scn.setpoints.alt_m
+    failure: str | None = None
+    solver_failures = 0
+    bank_ref = 0.0
+    bar = _progress(options.progress, duration_s, f"{scn.name}/{name}")
+    first = True
+    wall0 = time.perf_counter()
+    k = 0
+    try:
+        while k <= n_steps:
+            t_s = k * PLANT_DT_S
+            if k % decim == 0:
+                state = plant.state()
+                bad = _diverged(state)
+                if bad:
+                    failure = f"plant diverged at t={t_s:.2f} s: {bad}"
+                    break
+                active = nxt = None
+                seg_idx, e_t, e_chi = math.nan, math.nan, math.nan
+                if tracker is not None:
+                    tracker.update(state.position_ne, state.ground_velocity_ne)
+                    active, nxt = tracker.active, tracker.next
+                    err = tracker.errors(state.position_ne, state.course_rad)
+                    seg_idx, e_t, e_chi = tracker.index, err.xtrack_m, err.course_err_rad
+                inp = GuidanceInput(t_s, state, np.array([state.wind_n_mps, state.wind_e_mps, state.wind_d_mps]),
+                                    active, nxt)
+                if first:
+                    guid.reset(inp)
+                    first = False
+                try:
+                    out = guid.step(inp)
+                except Exception as exc:  # a guidance bug must not lose the run
+                    log.exception("guidance %s raised at t=%.2f s", name, t_s)
+                    failure = f"guidance {name} raised at t={t_s:.2f} s: {exc!r}"
+                    break
+                bank_ref = out.bank_ref_rad
+                if not math.isfinite(bank_ref):
+                    failure = f"guidance {name} returned a non-finite bank reference at t={t_s:.2f} s"
+                    break
+                if out.failed:
+                    solver_failures += 1
+                if out.predicted_ne is not None:
+                    runlog.add_horizon(t_s, out.predicted_ne)
+                runlog.append((t_s, state.north_m, state.east_m, state.alt_m, state.airspeed_mps,
+                               state.groundspeed_mps, state.heading_air_rad, state.course_rad,
+                               state.bank_rad, state.bank_rate_rps, bank_ref, state.pitch_rad,
+                               state.throttle, state.wind_n_mps, state.wind_e_mps, state.wind_d_mps,
+                               seg_idx, e_t, e_chi, out.solve_ms))
+                if bar is not None and k % (decim * 20) == 0:
+                    bar.n = round(t_s, 1)
+                    bar.refresh()
+                if tracker is not None and tracker.finished:
+                    log.info("mission complete at t=%.2f s", t_s)
+                    break
+            if k == n_steps:
+                break
+            w = wind(t_s + PLANT_DT_S)
+            if ap is not None:
+                plant.set_wind(w)
+                c = ap.step(bank_ref, v_sp, h_sp, *plant.measurements())
+                plant.apply(c.aileron, c.elevator, c.rudder, c.throttle)
+            else:
+                plant.step(bank_ref, w)
+            k += 1
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - wall0
+    return RunResult(
+        scenario_name=scn.name, controller=name, plant=scn.plant, columns=runlog.columns(),
+        path=list(path.segments) if path is not None else [],
+        horizons_t_s=runlog.horizons_t_s, horizons_ne=runlog.horizons_ne,
+        completed=failure is None, failure=failure, wall_time_s=wall,
+        solver_failures=solver_failures,
+        segments_completed=tracker.segments_completed if tracker is not None else 0,
+        settle_s=scn.metrics.settle_s,
+        setpoints={"airspeed_mps": v_sp, "alt_m": h_sp},
+        bank_limit_rad=scn.guidance.bank_limit_rad,
+        extras={"loop": bool(path.loop) if path is not None else False,
+                "mission_finished": bool(tracker.finished) if tracker is not None else False},
+    )
+
+
+def _diverged(state) -> str | None:
+    """Why the plant state is unusable, or None."""
+    if not state.is_finite():
+        return "non-finite state"
+    if state.alt_m < GROUND_ALT_M:
+        return f"altitude {state.alt_m:.1f} m below ground"
+    if abs(state.bank_rad) > UPSET_BANK_RAD:
+        return f"bank {math.degrees(state.bank_rad):.0f} deg (upset)"
+    return None
