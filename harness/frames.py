@@ -40,7 +40,8 @@ def wind_from_speed_dir(speed_mps: float, from_deg: float) -> tuple[float, float
     A wind "from 90 deg" (from the east) blows toward the west: ``(0, -speed)``.
     """
     to_rad = math.radians(from_deg) + math.pi
-    return speed_mps * math.cos(to_rad), speed_mps * math.sin(to_rad)
+    # rounded so that e.g. "10 m/s from 90 deg" is exactly (0, -10), like the vector form
+    return round(speed_mps * math.cos(to_rad), 12) + 0.0, round(speed_mps * math.sin(to_rad), 12) + 0.0
 
 
 def min_turn_radius_m(airspeed_mps: float, bank_limit_rad: float) -> float:

@@ -123,17 +123,28 @@ class JSBSimPlant:
         self._lon0 = math.radians(HOME_LON_DEG)
         self.trim: dict[str, float] = {}
         self._wind_fps = (math.nan, math.nan, math.nan)
+        self._turbulence: tuple[int, int, float, int] | None = None
 
     # ------------------------------------------------------------------ set-up
     def set_turbulence(self, model: str, severity: str, seed: int,
                        wind_at_20ft_mps: float | None = None) -> None:
-        """Enable JSBSim MIL-spec turbulence (``dryden`` or ``tustin``), seeded."""
-        fdm = self.fdm
-        fdm["atmosphere/randomseed"] = int(seed)
-        fdm["atmosphere/turb-type"] = TURB_TYPES[model]
+        """Enable JSBSim MIL-spec turbulence (``dryden`` or ``tustin``), seeded.
+
+        Takes effect after the trim in :meth:`reset` (the trimmer cannot converge in
+        turbulence); call it before :meth:`reset`.
+        """
         w20 = TURB_WIND20_MPS[severity] if wind_at_20ft_mps is None else wind_at_20ft_mps
-        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = w20 * FPS_PER_MPS
-        fdm["atmosphere/turbulence/milspec/severity"] = TURB_SEVERITY[severity]
+        self._turbulence = (TURB_TYPES[model], TURB_SEVERITY[severity], w20 * FPS_PER_MPS, int(seed))
+
+    def _apply_turbulence(self) -> None:
+        if self._turbulence is None:
+            return
+        turb_type, severity, w20_fps, seed = self._turbulence
+        fdm = self.fdm
+        fdm["atmosphere/randomseed"] = seed
+        fdm["atmosphere/turb-type"] = turb_type
+        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = w20_fps
+        fdm["atmosphere/turbulence/milspec/severity"] = severity
 
     def reset(self, north_m: float, east_m: float, alt_m: float, airspeed_mps: float,
               heading_rad: float, bank_rad: float = 0.0,
@@ -142,6 +153,9 @@ class JSBSimPlant:
 
         The electric motor cannot start from 0 rpm (torque = P / omega), so the
         propeller is spun up with a throttle ramp before JSBSim's trimmer runs. The
+        trim is done in still air (JSBSim's initial-condition wind handling is not
+        usable here); in a uniform wind the air-relative trim is the same, so the wind
+        is then added by shifting the ground velocity by it (Galilean shift). The
         trimmed aileron/rudder commands are moved into the FCS trim inputs so the
         autopilot's commands start from zero; the trimmed throttle is kept in
         :attr:`trim` for the autopilot's feed-forward.
@@ -157,10 +171,6 @@ class JSBSimPlant:
         fdm["ic/psi-true-rad"] = heading_rad % (2 * math.pi)
         fdm["ic/phi-rad"] = 0.0
         fdm["ic/gamma-deg"] = 0.0
-        self.set_wind(wind_ned_mps)
-        fdm["ic/vw-north-fps"] = wind_ned_mps[0] * FPS_PER_MPS
-        fdm["ic/vw-east-fps"] = wind_ned_mps[1] * FPS_PER_MPS
-        fdm["ic/vw-down-fps"] = wind_ned_mps[2] * FPS_PER_MPS
         fdm["propulsion/set-running"] = -1
         fdm["fcs/throttle-cmd-norm"] = 0.002
         if not fdm.run_ic():
@@ -192,12 +202,37 @@ class JSBSimPlant:
         fdm["fcs/aileron-cmd-norm"] = 0.0
         fdm["fcs/rudder-cmd-norm"] = 0.0
         fdm["fcs/elevator-cmd-norm"] = 0.0
-        if abs(bank_rad) > 0.0:
-            fdm["ic/phi-rad"] = bank_rad
-            fdm.run_ic()
+        self._reinit_in_wind(bank_rad, wind_ned_mps)
+        self._apply_turbulence()
+        fdm.run()  # one step so that derived outputs (airspeed, total wind) are current
         fdm.set_sim_time(0.0)
         log.debug("trimmed: %s", self.trim)
         return self.state()
+
+    def _reinit_in_wind(self, bank_rad: float, wind_ned_mps: tuple[float, float, float]) -> None:
+        """Re-initialise the trimmed state with bank and wind, keeping the air-relative velocity."""
+        fdm = self.fdm
+        phi, th, psi = bank_rad, fdm["attitude/theta-rad"], fdm["attitude/psi-rad"]
+        u, v, w = fdm["velocities/u-fps"], fdm["velocities/v-fps"], fdm["velocities/w-fps"]
+        wn, we, wd = (c * FPS_PER_MPS for c in wind_ned_mps)
+        cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th), math.cos(psi), math.sin(psi)
+        # NED -> body rotation applied to the wind
+        wbx = ct * cp * wn + ct * sp * we - st * wd
+        wby = (sf * st * cp - cf * sp) * wn + (sf * st * sp + cf * cp) * we + sf * ct * wd
+        wbz = (cf * st * cp + sf * sp) * wn + (cf * st * sp - sf * cp) * we + cf * ct * wd
+        fdm["ic/phi-rad"] = phi
+        fdm["ic/theta-rad"] = th
+        fdm["ic/psi-true-rad"] = psi
+        fdm["ic/u-fps"] = u + wbx
+        fdm["ic/v-fps"] = v + wby
+        fdm["ic/w-fps"] = w + wbz
+        fdm["ic/p-rad_sec"] = 0.0
+        fdm["ic/q-rad_sec"] = 0.0
+        fdm["ic/r-rad_sec"] = 0.0
+        if not fdm.run_ic():
+            raise PlantError("JSBSim run_ic failed when adding the wind")
+        self._wind_fps = (math.nan, math.nan, math.nan)  # run_ic reset the atmosphere's wind
+        self.set_wind(wind_ned_mps)
 
     # ------------------------------------------------------------------ stepping
     def set_wind(self, wind_ned_mps: tuple[float, float, float]) -> None:
