@@ -28,8 +28,8 @@ from harness.wind import WindField
 log = logging.getLogger(__name__)
 
 PLANT_DT_S: float = 1.0 / 120.0
-#: Altitude below which the run counts as a crash (m above home).
-GROUND_ALT_M: float = 0.0
+#: Altitude below which the run counts as a crash (m above home; the skids touch at ~0.1 m).
+GROUND_ALT_M: float = 0.5
 #: Bank beyond which the aircraft counts as out of control.
 UPSET_BANK_RAD: float = math.radians(85.0)
 
@@ -194,7 +194,7 @@ def _diverged(state) -> str | None:
     if not state.is_finite():
         return "non-finite state"
     if state.alt_m < GROUND_ALT_M:
-        return f"altitude {state.alt_m:.1f} m below ground"
+        return f"altitude {state.alt_m:.2f} m: hit the ground (below ground clearance {GROUND_ALT_M} m)"
     if abs(state.bank_rad) > UPSET_BANK_RAD:
         return f"bank {math.degrees(state.bank_rad):.0f} deg (upset)"
     return None

@@ -1,0 +1,107 @@
+"""The command line contract (SPEC section 6): exit codes, messages, nothing written on bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from harness.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    p = tmp_path / "scn.yaml"
+    p.write_text(text)
+    return p
+
+
+BASE = """name: t
+duration_s: 5
+mission: {type: circle, radius_m: 60}
+"""
+
+
+@pytest.mark.parametrize("text, field", [
+    (BASE + "bogus: 1\n", "bogus"),
+    (BASE.replace("duration_s: 5", "duration_s: -5"), "duration_s"),
+    (BASE.replace("duration_s: 5", "duration_s: five"), "duration_s"),
+    (BASE + "wind: {steady: {east_mps: x}}\n", "wind.steady.east_mps"),
+    (BASE.replace("radius_m: 60", "radius_m: 0"), "mission.radius_m"),
+    (BASE.replace("radius_m: 60", "radius_m: 10"), "mission.radius_m"),
+    ("name: t\nduration_s: 5\nmission: {type: line, start_m: [0, 0], end_m: [0, 0]}\n", "mission"),
+    ("name: t\nduration_s: 5\nmission: {type: dubins, waypoints: [[0, 0, 0], [0, 0, 90]]}\n", "mission"),
+    ("name: t\nduration_s: 5\nmission: {type: box, size_m: [300, 200], turn_radius_m: 10}\n", "mission.turn_radius_m"),
+])
+def test_bad_scenario_exits_2_naming_file_and_field(tmp_path, capsys, text, field):
+    scn = _write(tmp_path, text)
+    out = tmp_path / "out"
+    rc = main(["run", str(scn), "--out", str(out), "--no-rrd"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert str(scn) in err and field in err
+    assert not out.exists()
+
+
+def test_bad_override_names_the_field(tmp_path, capsys):
+    scn = _write(tmp_path, BASE)
+    rc = main(["run", str(scn), "--out", str(tmp_path / "o"), "--set", "guidance.l1.period_s=-3"])
+    assert rc == 2
+    assert "guidance.l1.period_s" in capsys.readouterr().err
+
+
+def test_existing_run_dir_is_not_overwritten(tmp_path, capsys):
+    scn = _write(tmp_path, BASE)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("precious")
+    rc = main(["run", str(scn), "--controller", "l1", "--out", str(out), "--no-rrd"])
+    assert rc == 2
+    assert (out / "keep.txt").read_text() == "precious"
+    assert not (out / "metrics.json").exists()
+
+
+def test_run_overrides_and_list(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = main(["run", "circle_calm", "--controller", "l1", "--out", str(out), "--no-rrd",
+               "--duration", "6", "--set", "guidance.l1.period_s=18"])
+    assert rc == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["controller"] == "l1" and metrics["completed"] is True
+    assert abs(metrics["sim_duration_s"] - 6.0) < 0.06
+    import yaml
+
+    resolved = yaml.safe_load((out / "scenario.yaml").read_text())
+    assert resolved["guidance"]["l1"]["period_s"] == 18
+    assert resolved["duration_s"] == 6
+    assert main(["list"]) == 0
+    assert "loiter_strong_wind" in capsys.readouterr().out
+
+
+def test_python_dash_m_and_help():
+    r = subprocess.run([sys.executable, "-m", "harness", "--help"], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0 and "compare" in r.stdout and "sysid" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "harness", "run", "--help"], capture_output=True, text=True, cwd=ROOT)
+    assert "--set" in r.stdout and "--connect" in r.stdout
+
+
+def test_crash_ends_run_with_partial_outputs_and_reason(tmp_path):
+    scn = _write(tmp_path, """name: dive
+duration_s: 60
+initial: {alt_m: 15}
+setpoints: {alt_m: -100}
+mission: {type: circle, radius_m: 60}
+guidance: {controller: l1}
+""")
+    out = tmp_path / "out"
+    rc = main(["run", str(scn), "--out", str(out), "--no-rrd"])
+    assert rc == 1
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["completed"] is False
+    assert "hit the ground" in metrics["failure"]
+    assert 0 < metrics["sim_duration_s"] < 60
+    assert (out / "timeseries.csv").stat().st_size > 0 and (out / "summary.png").exists()
