@@ -100,7 +100,14 @@ def resolve_scenario_path(text: str) -> Path:
 
 
 def _load(args, controller: str | None = None):
+    from harness.recording import check_connect_url
     from harness.scenario import load_scenario
+
+    if getattr(args, "connect", None):
+        try:
+            check_connect_url(args.connect)
+        except ValueError as e:
+            raise BadInput(str(e)) from None
 
     overrides = list(args.overrides)
     if controller:

@@ -105,3 +105,10 @@ guidance: {controller: l1}
     assert "hit the ground" in metrics["failure"]
     assert 0 < metrics["sim_duration_s"] < 60
     assert (out / "timeseries.csv").stat().st_size > 0 and (out / "summary.png").exists()
+
+
+def test_malformed_connect_url_is_bad_input(tmp_path, capsys):
+    scn = _write(tmp_path, BASE)
+    rc = main(["run", str(scn), "--controller", "l1", "--out", str(tmp_path / "o"), "--connect", "http://nope"])
+    assert rc == 2 and "--connect" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

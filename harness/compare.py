@@ -1,0 +1,228 @@
+"""Comparison of several controllers on one scenario: ``compare.json``, ``compare.md``,
+``compare.png``, ``compare.rrd``, plus the text summaries the CLI prints.
+
+The best value of each ranked metric is marked (``**bold**`` in markdown, ``*`` in text);
+ties are all marked. Metrics without data (listed in ``metrics["no_data"]`` or ``None``)
+read ``n/a`` and are not ranked.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+from typing import Any, Literal
+
+from harness.outputs import DEFAULT_RUNS_ROOT, prepare_out_dir, utc_stamp, write_json, write_run_dir
+from harness.plots import plot_comparison
+from harness.recording import record_comparison
+from harness.runlog import RunResult
+from harness.scenario import Scenario
+
+log = logging.getLogger(__name__)
+
+COMPARE_JSON = "compare.json"
+COMPARE_MD = "compare.md"
+COMPARE_PNG = "compare.png"
+COMPARE_RRD = "compare.rrd"
+COMPARE_ARTIFACTS: tuple[str, ...] = (COMPARE_JSON, COMPARE_MD, COMPARE_PNG, COMPARE_RRD)
+#: Relative tolerance under which two values count as a tie for "best".
+TIE_RTOL: float = 1e-9
+
+
+@dataclass(frozen=True)
+class KeyMetric:
+    """A row of the comparison table: ``key`` (``a.b`` reaches into a sub-dict)."""
+
+    key: str
+    label: str
+    better: Literal["min", "max"] | None
+    fmt: str = ".2f"
+
+
+KEY_METRICS: tuple[KeyMetric, ...] = (
+    KeyMetric("xtrack_rms_m", "cross-track rms [m]", "min"),
+    KeyMetric("xtrack_max_m", "cross-track max [m]", "min"),
+    KeyMetric("xtrack_rms_settled_m", "cross-track rms, settled [m]", "min"),
+    KeyMetric("xtrack_max_settled_m", "cross-track max, settled [m]", "min"),
+    KeyMetric("course_err_rms_deg", "course error rms [deg]", "min"),
+    KeyMetric("bank_ref_max_abs_deg", "bank ref max abs [deg]", None, ".1f"),
+    KeyMetric("bank_ref_limit_violations", "bank ref limit violations", "min", "d"),
+    KeyMetric("bank_ref_step_mean_deg", "bank ref mean step [deg]", "min", ".3f"),
+    KeyMetric("alt_err_rms_m", "altitude error rms [m]", "min"),
+    KeyMetric("airspeed_err_rms_mps", "airspeed error rms [m/s]", "min"),
+    KeyMetric("solve_ms.mean", "solve time mean [ms]", "min", ".3f"),
+    KeyMetric("solve_ms.max", "solve time max [ms]", "min", ".3f"),
+    KeyMetric("solver_failures", "solver failures", "min", "d"),
+    KeyMetric("segments_completed", "segments completed", None, "d"),
+    KeyMetric("realtime_factor", "real-time factor", "max", ".1f"),
+)
+
+
+def metric_value(metrics: Mapping[str, Any], key: str) -> float | None:
+    """The numeric value of ``key`` (``a.b`` for sub-dicts); None when absent or without data."""
+    if key in metrics.get("no_data", ()):
+        return None
+    node: Any = metrics
+    for part in key.split("."):
+        if not isinstance(node, Mapping) or part not in node:
+            return None
+        node = node[part]
+    if isinstance(node, bool) or not isinstance(node, (int, float)):
+        return None
+    return float(node)
+
+
+def best_controllers(by_controller: Mapping[str, Mapping[str, Any]]) -> dict[str, list[str]]:
+    """Ranked key -> controllers holding the best value (ties included)."""
+    best: dict[str, list[str]] = {}
+    for km in KEY_METRICS:
+        if km.better is None:
+            continue
+        vals = {c: v for c, m in by_controller.items() if (v := metric_value(m, km.key)) is not None}
+        if not vals:
+            continue
+        target = min(vals.values()) if km.better == "min" else max(vals.values())
+        tol = TIE_RTOL * max(1.0, abs(target))
+        best[km.key] = [c for c, v in vals.items() if abs(v - target) <= tol]
+    return best
+
+
+def _cell(metrics: Mapping[str, Any], km: KeyMetric) -> str:
+    v = metric_value(metrics, km.key)
+    if v is None:
+        return "n/a"
+    return format(int(round(v)), "d") if km.fmt == "d" else format(v, km.fmt)
+
+
+def _status(metrics: Mapping[str, Any]) -> str:
+    return "completed" if metrics.get("completed") else f"FAILED ({metrics.get('failure')})"
+
+
+def comparison_markdown(by_controller: Mapping[str, Mapping[str, Any]]) -> str:
+    """Markdown table: one row per key metric, one column per controller, best in bold."""
+    ctrls = list(by_controller)
+    best = best_controllers(by_controller)
+    first = next(iter(by_controller.values()))
+    lines = [f"# {first.get('scenario', '?')}: " + " vs ".join(ctrls), "",
+             f"plant `{first.get('plant', '?')}`, {first.get('sim_duration_s', 0.0):.1f} s simulated, "
+             f"settled window t >= {first.get('settle_s', 0.0):g} s. Best value in **bold**.", "",
+             "| metric | " + " | ".join(ctrls) + " |",
+             "| --- | " + " | ".join("---:" for _ in ctrls) + " |",
+             "| status | " + " | ".join(_status(by_controller[c]).replace("|", "\\|") for c in ctrls) + " |"]
+    for km in KEY_METRICS:
+        cells = []
+        for c in ctrls:
+            s = _cell(by_controller[c], km)
+            cells.append(f"**{s}**" if c in best.get(km.key, ()) else s)
+        lines.append(f"| {km.label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def comparison_text(by_controller: Mapping[str, Mapping[str, Any]]) -> str:
+    """Fixed-width text table for the terminal (best value followed by ``*``)."""
+    ctrls = list(by_controller)
+    best = best_controllers(by_controller)
+    rows = [["metric", *ctrls], ["status", *(_status(by_controller[c]) for c in ctrls)]]
+    for km in KEY_METRICS:
+        rows.append([km.label, *(_cell(by_controller[c], km) + ("*" if c in best.get(km.key, ()) else " ")
+                                 for c in ctrls)])
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    out = []
+    for j, r in enumerate(rows):
+        out.append("  ".join([r[0].ljust(widths[0])] + [v.rjust(w) for v, w in zip(r[1:], widths[1:])]))
+        if j == 0:
+            out.append("  ".join("-" * w for w in widths))
+    return "\n".join(out) + "\n(* best)\n"
+
+
+def format_summary(metrics: Mapping[str, Any]) -> str:
+    """A few lines summarising one run for the terminal."""
+    def num(key: str, fmt: str = ".2f") -> str:
+        v = metric_value(metrics, key)
+        return "n/a" if v is None else format(v, fmt)
+
+    solve = metrics.get("solve_ms") or {}
+    solve_txt = (f"solve mean {num('solve_ms.mean', '.3f')} / p99 {num('solve_ms.p99', '.3f')} / "
+                 f"max {num('solve_ms.max', '.3f')} ms over {solve.get('count', 0)} calls, "
+                 f"{metrics.get('solver_failures', 0)} failures")
+    return "\n".join([
+        f"{metrics.get('scenario')} / {metrics.get('controller')} / {metrics.get('plant')}: {_status(metrics)}",
+        f"  simulated {num('sim_duration_s', '.1f')} s in {num('wall_time_s', '.2f')} s wall "
+        f"({num('realtime_factor', '.0f')}x real time), {metrics.get('segments_completed', 0)} segments completed",
+        f"  cross-track rms {num('xtrack_rms_m')} m, max {num('xtrack_max_m')} m; settled "
+        f"(t >= {metrics.get('settle_s', 0.0):g} s) rms {num('xtrack_rms_settled_m')} m, "
+        f"max {num('xtrack_max_settled_m')} m",
+        f"  course error rms {num('course_err_rms_deg')} deg; bank ref max {num('bank_ref_max_abs_deg', '.1f')} deg, "
+        f"{metrics.get('bank_ref_limit_violations', 0)} limit violations, mean step "
+        f"{num('bank_ref_step_mean_deg', '.3f')} deg",
+        f"  altitude error rms {num('alt_err_rms_m')} m, airspeed error rms {num('airspeed_err_rms_mps')} m/s",
+        f"  {solve_txt}",
+    ])
+
+
+def write_comparison(results: Mapping[str, tuple[RunResult, Mapping[str, Any]]], out_dir: str | Path, *,
+                     rrd: bool = True, spawn: bool = False, connect_url: str | None = None) -> dict[str, Any]:
+    """Write ``compare.json``, ``compare.md``, ``compare.png`` and ``compare.rrd`` into ``out_dir``.
+
+    Parameters
+    ----------
+    results : controller name -> (run result, its metrics), in table column order
+    out_dir : the comparison directory (created if missing; the per-controller run
+        directories ``out_dir/<controller>/`` are written by the caller)
+
+    Returns
+    -------
+    dict
+        The ``compare.json`` document: ``scenario``, ``controllers``, ``metrics``
+        (controller -> metrics) and ``best`` (ranked metric -> best controllers).
+    """
+    if not results:
+        raise ValueError("write_comparison needs at least one controller")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    by_ctrl = {c: dict(m) for c, (_, m) in results.items()}
+    first = next(iter(results.values()))[0]
+    doc = {"scenario": first.scenario_name, "controllers": list(results), "metrics": by_ctrl,
+           "best": best_controllers(by_ctrl)}
+    write_json(doc, out / COMPARE_JSON)
+    (out / COMPARE_MD).write_text(comparison_markdown(by_ctrl))
+    runs = {c: r for c, (r, _) in results.items()}
+    plot_comparison(runs, out / COMPARE_PNG)
+    if rrd or spawn or connect_url:
+        record_comparison(runs, out / COMPARE_RRD if rrd else None, spawn=spawn, connect_url=connect_url)
+    return doc
+
+
+def default_compare_dir(scenario_name: str, *, root: str | Path = DEFAULT_RUNS_ROOT,
+                        now: datetime | None = None) -> Path:
+    """``runs/compare-<scenario>-<UTC timestamp>/``."""
+    return Path(root) / f"compare-{scenario_name}-{utc_stamp(now)}"
+
+
+def run_comparison(scn: Scenario, controllers: Sequence[str], out: str | Path | None = None, *,
+                   force: bool = False, rrd: bool = True, spawn: bool = False, connect_url: str | None = None,
+                   progress: bool | None = None) -> int:
+    """``harness compare``: fly ``scn`` once per controller, write ``out/<controller>/`` run
+    directories and the comparison files, print the table. Exit status: 0 when every run
+    completed, 1 otherwise (all outputs are still written).
+
+    Only ``compare.rrd`` is streamed live (``spawn``/``connect_url``); each run directory
+    still gets its own ``run.rrd`` unless ``rrd`` is False.
+    """
+    from harness.runner import RunOptions, simulate  # the run loop imports JSBSim: load it only here
+
+    out_dir = prepare_out_dir(out or default_compare_dir(scn.name), force, artifacts=COMPARE_ARTIFACTS)
+    results: dict[str, tuple[RunResult, dict[str, Any]]] = {}
+    for c in controllers:
+        scn_c = scn.model_copy(update={"guidance": scn.guidance.model_copy(update={"controller": c})})
+        run_dir = prepare_out_dir(out_dir / c, force)
+        result = simulate(scn_c, c, options=RunOptions(progress=progress))
+        results[c] = (result, write_run_dir(result, scn_c, run_dir, rrd=rrd))
+        log.info("%s: %s", c, "completed" if result.completed else f"failed: {result.failure}")
+    write_comparison(results, out_dir, rrd=rrd, spawn=spawn, connect_url=connect_url)
+    print(comparison_text({c: m for c, (_, m) in results.items()}))
+    print(f"comparison directory: {out_dir}")
+    return 0 if all(r.completed for r, _ in results.values()) else 1

@@ -1,0 +1,151 @@
+"""Run metrics of SPEC section 7, computed from a finished :class:`~harness.runlog.RunResult`.
+
+Everything is derived from ``result.columns`` (the rows of ``timeseries.csv``) and a few
+scalars of the result, with plain numpy, so recomputing from the CSV gives the same numbers.
+
+Conventions
+-----------
+- Statistics use the finite samples of a column only (NaN rows, e.g. ``xtrack_m`` with no
+  mission or ``solve_ms`` on a step without a solve, are skipped).
+- A statistic with no samples (an empty settled window on a run shorter than ``settle_s``,
+  a run without a mission) is ``0.0`` and its key is listed in ``metrics["no_data"]``, so
+  ``metrics.json`` stays valid JSON with numbers where the contract asks for numbers.
+- ``solve_ms`` values are ``null`` when no guidance call reported a solve time
+  (``solve_ms["count"] == 0``).
+- ``realtime_factor`` is ``sim_duration_s / wall_time_s``, ``0.0`` when the wall time is unknown.
+- Angles are reported in degrees (``*_deg``), distances in metres, speeds in m/s.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from harness.runlog import RunResult
+
+#: Tolerance added to the bank limit before a bank reference counts as a violation, rad.
+BANK_LIMIT_TOL_RAD: float = 1e-9
+
+
+def _finite(x: np.ndarray) -> np.ndarray:
+    x = np.asarray(x, dtype=float)
+    return x[np.isfinite(x)]
+
+
+def _rms(x: np.ndarray) -> float | None:
+    v = _finite(x)
+    return float(np.sqrt(np.mean(v * v))) if v.size else None
+
+
+def _max_abs(x: np.ndarray) -> float | None:
+    v = _finite(x)
+    return float(np.max(np.abs(v))) if v.size else None
+
+
+def _mean_abs_step(x: np.ndarray) -> float | None:
+    """Mean ``|x[k+1] - x[k]|`` over consecutive rows where both are finite."""
+    d = np.diff(np.asarray(x, dtype=float))
+    return _mean(np.abs(d))
+
+
+def _mean(x: np.ndarray) -> float | None:
+    v = _finite(x)
+    return float(np.mean(v)) if v.size else None
+
+
+def solve_time_stats(solve_ms: np.ndarray) -> dict[str, Any]:
+    """``{mean, p50, p99, max, count}`` of the finite solve times (ms); ``None`` values when empty."""
+    v = _finite(solve_ms)
+    if not v.size:
+        return {"mean": None, "p50": None, "p99": None, "max": None, "count": 0}
+    return {
+        "mean": float(np.mean(v)),
+        "p50": float(np.percentile(v, 50)),
+        "p99": float(np.percentile(v, 99)),
+        "max": float(np.max(v)),
+        "count": int(v.size),
+    }
+
+
+def _setpoint(result: RunResult, key: str) -> float:
+    try:
+        return float(result.setpoints[key])
+    except KeyError:
+        raise ValueError(f"RunResult.setpoints lacks {key!r} (needed for the *_err_rms metrics)") from None
+
+
+def compute_metrics(result: RunResult) -> dict[str, Any]:
+    """SPEC section 7 metrics of one run (JSON-ready: Python ``int``/``float``/``bool``/``str``/``None``).
+
+    Parameters
+    ----------
+    result : the finished (or failed) run; ``result.setpoints`` must hold ``airspeed_mps``
+        and ``alt_m``.
+
+    Returns
+    -------
+    dict
+        Every key of SPEC section 7 plus extras: ``rows``, ``settle_s``, ``settled_rows``,
+        ``bank_limit_deg``, ``bank_ref_rms_deg``, ``bank_rms_deg``, ``course_err_rms_settled_deg``,
+        ``horizons``, ``no_data`` (keys whose statistic had no samples and reads 0.0).
+        Cross-track errors are unsigned magnitudes (rms, max of ``|e_t|``) in metres.
+    """
+    c = result.columns
+    t = np.asarray(c["t_s"], dtype=float)
+    settled = t >= result.settle_s
+    deg = math.degrees
+    bank_ref = np.asarray(c["bank_ref_rad"], dtype=float)
+    alt_err = np.asarray(c["alt_m"], dtype=float) - _setpoint(result, "alt_m")
+    tas_err = np.asarray(c["airspeed_mps"], dtype=float) - _setpoint(result, "airspeed_mps")
+
+    stats: dict[str, float | None] = {
+        "xtrack_rms_m": _rms(c["xtrack_m"]),
+        "xtrack_max_m": _max_abs(c["xtrack_m"]),
+        "xtrack_rms_settled_m": _rms(c["xtrack_m"][settled]),
+        "xtrack_max_settled_m": _max_abs(c["xtrack_m"][settled]),
+        "course_err_rms_deg": _scale(_rms(c["course_err_rad"]), deg),
+        "course_err_rms_settled_deg": _scale(_rms(c["course_err_rad"][settled]), deg),
+        "bank_ref_max_abs_deg": _scale(_max_abs(bank_ref), deg),
+        "bank_ref_rms_deg": _scale(_rms(bank_ref), deg),
+        "bank_ref_step_mean_deg": _scale(_mean_abs_step(bank_ref), deg),
+        "bank_rms_deg": _scale(_rms(c["bank_rad"]), deg),
+        "alt_err_rms_m": _rms(alt_err),
+        "airspeed_err_rms_mps": _rms(tas_err),
+    }
+    no_data = [k for k, v in stats.items() if v is None]
+
+    sim_duration_s = float(result.sim_duration_s)
+    wall_time_s = float(result.wall_time_s)
+    finite_ref = bank_ref[np.isfinite(bank_ref)]
+    violations = int(np.count_nonzero(np.abs(finite_ref) > result.bank_limit_rad + BANK_LIMIT_TOL_RAD))
+
+    metrics: dict[str, Any] = {
+        "scenario": str(result.scenario_name),
+        "controller": str(result.controller),
+        "plant": str(result.plant),
+        "completed": bool(result.completed),
+        "failure": None if result.failure is None else str(result.failure),
+        "sim_duration_s": sim_duration_s,
+        "wall_time_s": wall_time_s,
+        "realtime_factor": sim_duration_s / wall_time_s if wall_time_s > 0.0 else 0.0,
+    }
+    metrics.update({k: (0.0 if v is None else v) for k, v in stats.items()})
+    metrics.update({
+        "bank_ref_limit_violations": violations,
+        "solve_ms": solve_time_stats(c["solve_ms"]),
+        "solver_failures": int(result.solver_failures),
+        "segments_completed": int(result.segments_completed),
+        "rows": int(t.size),
+        "settle_s": float(result.settle_s),
+        "settled_rows": int(np.count_nonzero(settled)),
+        "bank_limit_deg": deg(result.bank_limit_rad),
+        "horizons": len(result.horizons_t_s),
+        "no_data": no_data,
+    })
+    return metrics
+
+
+def _scale(v: float | None, f: Any) -> float | None:
+    return None if v is None else float(f(v))

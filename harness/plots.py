@@ -1,0 +1,179 @@
+"""Static figures of a run (``summary.png``) and of a comparison (``compare.png``).
+
+Matplotlib is used through :class:`matplotlib.figure.Figure` with the Agg canvas only (no
+pyplot, no global backend change, no display needed). Maps are top-down with east on the
+x axis and north on the y axis, equal aspect, so the picture is the path as seen from above
+with north up.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from harness.mission.geometry import Arc, Line, Segment
+from harness.runlog import RunResult
+
+#: Colours per controller (others cycle through the tab10 palette).
+CONTROLLER_COLORS: dict[str, str] = {
+    "nmpc": "#1f77b4", "l1": "#ff7f0e", "npfg": "#2ca02c", "scripted": "#7f7f7f",
+}
+_CYCLE = ("#d62728", "#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#17becf")
+PATH_COLOR = "#444444"
+DPI = 110
+_GRID = {"left": 0.06, "right": 0.94, "bottom": 0.07, "top": 0.92, "wspace": 0.22, "hspace": 0.28}
+
+
+def controller_color(name: str, index: int = 0) -> str:
+    """Hex colour of a controller: fixed for known names, cycling otherwise."""
+    return CONTROLLER_COLORS.get(name, _CYCLE[index % len(_CYCLE)])
+
+
+def sample_segment(seg: Segment, max_step_rad: float = math.radians(3.0)) -> np.ndarray:
+    """Points along one segment, shape (K, 2) as ``[north_m, east_m]``.
+
+    Lines give their two end points; arcs are sampled every ``max_step_rad`` or finer
+    (a loiter, ``sweep_rad = inf``, is sampled as one full circle, closed).
+    """
+    if isinstance(seg, Line):
+        return np.array([seg.start_ne, seg.end_ne], dtype=float)
+    if isinstance(seg, Arc):
+        sweep = 2.0 * math.pi if math.isinf(seg.sweep_rad) else seg.sweep_rad
+        k = max(2, int(math.ceil(sweep / max_step_rad)) + 1)
+        b = seg.start_rad + seg.direction * np.linspace(0.0, sweep, k)
+        return np.column_stack([seg.center_ne[0] + seg.radius_m * np.cos(b),
+                                seg.center_ne[1] + seg.radius_m * np.sin(b)])
+    raise TypeError(f"unknown segment type {type(seg).__name__}")
+
+
+def sample_path(path: Sequence[Segment]) -> list[np.ndarray]:
+    """:func:`sample_segment` of every segment of a mission path."""
+    return [sample_segment(s) for s in path]
+
+
+def mean_wind_ne(result: RunResult) -> tuple[float, float]:
+    """Mean horizontal wind at the aircraft over the run, ``(n, e)`` m/s (blowing toward)."""
+    n = np.asarray(result.columns["wind_n_mps"], dtype=float)
+    e = np.asarray(result.columns["wind_e_mps"], dtype=float)
+    ok = np.isfinite(n) & np.isfinite(e)
+    return (float(np.mean(n[ok])), float(np.mean(e[ok]))) if ok.any() else (0.0, 0.0)
+
+
+# --------------------------------------------------------------------------- panels
+def _draw_map(ax: Axes, runs: Mapping[str, RunResult], *, show_horizons: bool) -> None:
+    """Top-down map: path (from the first run), tracks, start markers, mean wind arrow."""
+    first = next(iter(runs.values()))
+    for i, pts in enumerate(sample_path(first.path)):
+        ax.plot(pts[:, 1], pts[:, 0], color=PATH_COLOR, lw=1.2, ls="--",
+                label="path" if i == 0 else None)
+    for i, (name, r) in enumerate(runs.items()):
+        col = controller_color(name, i)
+        n, e = r.columns["north_m"], r.columns["east_m"]
+        if show_horizons and r.horizons_ne:
+            step = max(1, len(r.horizons_ne) // 40)
+            for h in r.horizons_ne[::step]:
+                ax.plot(h[:, 1], h[:, 0], color=col, lw=0.6, alpha=0.35)
+        ax.plot(e, n, color=col, lw=1.3, label=f"{name} track")
+        if len(n):
+            ax.plot(e[0], n[0], marker="o", color=col, ms=6, mec="k", ls="none")
+    ax.set_aspect("equal", adjustable="datalim")
+    wn, we = mean_wind_ne(first)
+    speed = math.hypot(wn, we)
+    if speed > 0.05:
+        ax.annotate("", xy=(0.12 + 0.08 * we / speed, 0.88 + 0.08 * wn / speed), xytext=(0.12, 0.88),
+                    xycoords="axes fraction", arrowprops={"arrowstyle": "-|>", "color": "tab:red", "lw": 2})
+        ax.text(0.12, 0.81, f"wind {speed:.1f} m/s", transform=ax.transAxes, ha="center",
+                color="tab:red", fontsize=8)
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_title("top-down map (north up), o = start")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="lower right", fontsize=7)
+
+
+def _draw_series(ax: Axes, runs: Mapping[str, RunResult], column: str, *, scale: float = 1.0,
+                 ylabel: str, label_suffix: str = "", ls: str = "-") -> None:
+    for i, (name, r) in enumerate(runs.items()):
+        ax.plot(r.columns["t_s"], np.asarray(r.columns[column]) * scale, color=controller_color(name, i),
+                lw=1.0, ls=ls, label=f"{name}{label_suffix}")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+
+
+def _draw_bank_limits(ax: Axes, bank_limit_rad: float) -> None:
+    lim = math.degrees(bank_limit_rad)
+    for s in (1.0, -1.0):
+        ax.axhline(s * lim, color="tab:red", lw=0.8, ls=":", label="bank limit" if s > 0 else None)
+
+
+def _save(fig: Figure, path: str | Path) -> Path:
+    FigureCanvasAgg(fig)
+    path = Path(path)
+    fig.savefig(path, dpi=DPI)
+    return path
+
+
+# --------------------------------------------------------------------------- figures
+def plot_summary(result: RunResult, metrics: Mapping[str, Any], path: str | Path) -> Path:
+    """Write ``summary.png``: map, cross-track, bank and bank reference (with limits),
+    airspeed and altitude against time. Returns the path written."""
+    runs = {result.controller: result}
+    fig = Figure(figsize=(13, 8))
+    gs = fig.add_gridspec(3, 2, width_ratios=(1.1, 1.0), **_GRID)
+    ax_map = fig.add_subplot(gs[:, 0])
+    _draw_map(ax_map, runs, show_horizons=True)
+
+    ax_x = fig.add_subplot(gs[0, 1])
+    _draw_series(ax_x, runs, "xtrack_m", ylabel="cross-track [m]")
+    ax_x.axvline(result.settle_s, color="k", lw=0.6, ls=":", label="settle_s")
+    ax_x.set_title(f"xtrack rms {metrics['xtrack_rms_m']:.2f} m, settled rms "
+                   f"{metrics['xtrack_rms_settled_m']:.2f} m", fontsize=9)
+
+    ax_b = fig.add_subplot(gs[1, 1], sharex=ax_x)
+    _draw_series(ax_b, runs, "bank_rad", scale=math.degrees(1.0), ylabel="bank [deg]", label_suffix=" bank")
+    _draw_series(ax_b, runs, "bank_ref_rad", scale=math.degrees(1.0), ylabel="bank [deg]",
+                 label_suffix=" bank_ref", ls="--")
+    _draw_bank_limits(ax_b, result.bank_limit_rad)
+    ax_b.legend(loc="upper right", fontsize=7)
+
+    ax_v = fig.add_subplot(gs[2, 1], sharex=ax_x)
+    _draw_series(ax_v, runs, "airspeed_mps", ylabel="airspeed [m/s]")
+    if "airspeed_mps" in result.setpoints:
+        ax_v.axhline(result.setpoints["airspeed_mps"], color="k", lw=0.6, ls=":")
+    ax_h = ax_v.twinx()
+    ax_h.plot(result.columns["t_s"], result.columns["alt_m"], color="tab:green", lw=1.0)
+    ax_h.set_ylabel("altitude [m]", color="tab:green")
+    ax_v.set_xlabel("t [s]")
+
+    status = "completed" if result.completed else f"FAILED: {result.failure}"
+    fig.suptitle(f"{result.scenario_name} / {result.controller} / {result.plant} ({status})", fontsize=11)
+    return _save(fig, path)
+
+
+def plot_comparison(runs: Mapping[str, RunResult], path: str | Path) -> Path:
+    """Write ``compare.png``: every controller's track over the path, cross-track, bank
+    reference and airspeed against time. ``runs`` maps controller name -> result."""
+    if not runs:
+        raise ValueError("plot_comparison needs at least one run")
+    first = next(iter(runs.values()))
+    fig = Figure(figsize=(13, 8))
+    gs = fig.add_gridspec(3, 2, width_ratios=(1.1, 1.0), **_GRID)
+    _draw_map(fig.add_subplot(gs[:, 0]), runs, show_horizons=False)
+    ax_x = fig.add_subplot(gs[0, 1])
+    _draw_series(ax_x, runs, "xtrack_m", ylabel="cross-track [m]")
+    ax_x.legend(loc="upper right", fontsize=7)
+    ax_b = fig.add_subplot(gs[1, 1], sharex=ax_x)
+    _draw_series(ax_b, runs, "bank_ref_rad", scale=math.degrees(1.0), ylabel="bank_ref [deg]")
+    _draw_bank_limits(ax_b, first.bank_limit_rad)
+    ax_v = fig.add_subplot(gs[2, 1], sharex=ax_x)
+    _draw_series(ax_v, runs, "airspeed_mps", ylabel="airspeed [m/s]")
+    ax_v.set_xlabel("t [s]")
+    fig.suptitle(f"{first.scenario_name}: " + " vs ".join(runs), fontsize=11)
+    return _save(fig, path)

@@ -1,0 +1,339 @@
+"""rerun recording of a run (SPEC section 8), batched with ``send_columns``.
+
+One :class:`rerun.RecordingStream` per run (or per comparison), application id
+:data:`APP_ID`, timeline :data:`TIMELINE` (a duration, seconds of simulated time). The
+stream writes an ``.rrd`` file and, when asked, also streams live to a viewer spawned on
+loopback (``spawn``) or to a running viewer/server (``connect_url``), both sinks at once.
+
+World frame of the map entities: ``x = east_m``, ``y = north_m``, ``z = alt_m`` (ENU,
+``ViewCoordinates.RFU`` at ``/``), so the default top-down camera shows north up and east
+right. Entities (under an optional ``prefix``, e.g. ``nmpc/world/path``):
+
+- ``world/path``: static line strips of the sampled mission segments, at the altitude setpoint
+- ``world/trajectory``: one point per guidance step (the map shows all points up to the cursor)
+- ``world/aircraft``: the aircraft position (latest at the cursor)
+- ``world/wind``: arrow at the aircraft, wind velocity times :data:`WIND_ARROW_S` (metres)
+- ``world/nmpc/horizon``: the predicted path of each NMPC solve (when horizons exist)
+- ``errors/xtrack_m``, ``errors/course_err_rad``, ``bank/bank_rad``, ``bank/bank_ref_rad``,
+  ``bank/limit_pos_rad``, ``bank/limit_neg_rad``, ``energy/airspeed_mps``, ``energy/alt_m``,
+  ``energy/airspeed_setpoint_mps``, ``energy/alt_setpoint_m``, ``solver/solve_ms``: scalars
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import logging
+import math
+import shutil
+import socket
+import uuid
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from urllib.parse import urlsplit
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from harness.plots import controller_color, sample_path
+from harness.runlog import RunResult
+
+log = logging.getLogger(__name__)
+
+APP_ID: str = "fw-nmpc-harness"
+TIMELINE: str = "sim_time"
+LOOPBACK: str = "127.0.0.1"
+DEFAULT_VIEWER_PORT: int = 9876
+DEFAULT_CONNECT_URL: str = f"rerun+http://{LOOPBACK}:{DEFAULT_VIEWER_PORT}/proxy"
+#: Length of the wind arrow per m/s of wind, m (the arrow shows where the air moves in this time).
+WIND_ARROW_S: float = 3.0
+#: Seconds allowed for the live sinks to take the data when the recording is closed.
+FLUSH_TIMEOUT_S: float = 10.0
+_URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
+
+#: (entity below the prefix, RunResult column, label, lightening of the run's colour in [0, 1])
+#: of the scalar time series; bank_ref is drawn lighter than bank in the same view.
+SCALAR_SERIES: tuple[tuple[str, str, str, float], ...] = (
+    ("errors/xtrack_m", "xtrack_m", "cross-track [m]", 0.0),
+    ("errors/course_err_rad", "course_err_rad", "course error [rad]", 0.0),
+    ("bank/bank_rad", "bank_rad", "bank [rad]", 0.0),
+    ("bank/bank_ref_rad", "bank_ref_rad", "bank ref [rad]", 0.55),
+    ("energy/airspeed_mps", "airspeed_mps", "airspeed [m/s]", 0.0),
+    ("energy/alt_m", "alt_m", "altitude [m]", 0.0),
+    ("solver/solve_ms", "solve_ms", "solve time [ms]", 0.0),
+)
+
+
+def entity(prefix: str, path: str) -> str:
+    """Entity path ``prefix/path`` (``path`` alone for an empty prefix)."""
+    return f"{prefix.strip('/')}/{path}" if prefix.strip("/") else path
+
+
+def sim_time(t_s: np.ndarray) -> rr.TimeColumn:
+    """:data:`TIMELINE` column of times in seconds, rounded to the nearest nanosecond
+    (rerun's own float conversion truncates, so 2.05 s would become 2.049999999 s)."""
+    ns = np.round(np.asarray(t_s, dtype=float) * 1e9).astype(np.int64)
+    return rr.TimeColumn(TIMELINE, duration=ns.astype("timedelta64[ns]"))
+
+
+def _rgb(hex_color: str) -> list[int]:
+    h = hex_color.lstrip("#")
+    return [int(h[i:i + 2], 16) for i in (0, 2, 4)]
+
+
+def _enu(north: np.ndarray, east: np.ndarray, alt: np.ndarray | float) -> np.ndarray:
+    """``[n], [e], [alt]`` -> (K, 3) ``[east, north, alt]`` map coordinates."""
+    north = np.asarray(north, dtype=float)
+    return np.column_stack([np.asarray(east, dtype=float), north, np.broadcast_to(alt, north.shape)])
+
+
+# --------------------------------------------------------------------------- logging
+def log_run(rec: rr.RecordingStream, result: RunResult, *, prefix: str = "", color: str | None = None) -> None:
+    """Send one run's entities to ``rec`` (a handful of ``send_columns`` calls, no per-step ``log``).
+
+    Parameters
+    ----------
+    rec : an open recording stream
+    result : the run
+    prefix : entity prefix (``"nmpc"`` puts everything under ``nmpc/...``), ``""`` for none
+    color : hex colour of the track and series, default :func:`controller_color`
+    """
+    c = result.columns
+    rgb = _rgb(color or controller_color(result.controller))
+    t = np.asarray(c["t_s"], dtype=float)
+    n = len(t)
+    alt_sp = float(result.setpoints.get("alt_m", np.nanmedian(c["alt_m"]) if n else 0.0))
+
+    strips = [_enu(p[:, 0], p[:, 1], alt_sp) for p in sample_path(result.path)]
+    if strips:
+        rec.log(entity(prefix, "world/path"),
+                rr.LineStrips3D(strips, colors=[120, 120, 120], radii=rr.Radius.ui_points(1.5)), static=True)
+    if n == 0:
+        return
+
+    pos = _enu(c["north_m"], c["east_m"], c["alt_m"])
+    ok = np.all(np.isfinite(pos), axis=1)
+    pos_times = [sim_time(t[ok])]
+    rec.log(entity(prefix, "world/trajectory"),
+            rr.Points3D.from_fields(colors=rgb, radii=rr.Radius.ui_points(1.5)), static=True)
+    rec.send_columns(entity(prefix, "world/trajectory"), indexes=pos_times,
+                     columns=rr.Points3D.columns(positions=pos[ok]))
+    rec.log(entity(prefix, "world/aircraft"),
+            rr.Points3D.from_fields(colors=rgb, radii=rr.Radius.ui_points(7.0),
+                                    labels=result.controller, show_labels=bool(prefix)), static=True)
+    rec.send_columns(entity(prefix, "world/aircraft"), indexes=pos_times,
+                     columns=rr.Points3D.columns(positions=pos[ok]))
+
+    wind = np.column_stack([c["wind_e_mps"], c["wind_n_mps"], -np.asarray(c["wind_d_mps"])]) * WIND_ARROW_S
+    okw = ok & np.all(np.isfinite(wind), axis=1)
+    rec.log(entity(prefix, "world/wind"), rr.Arrows3D.from_fields(colors=[220, 40, 40]), static=True)
+    rec.send_columns(entity(prefix, "world/wind"), indexes=[sim_time(t[okw])],
+                     columns=rr.Arrows3D.columns(origins=pos[okw], vectors=wind[okw]))
+
+    if result.horizons_ne:
+        h_t = np.asarray(result.horizons_t_s, dtype=float)
+        h_alt = np.interp(h_t, t[ok], pos[ok, 2]) if ok.any() else np.full(h_t.shape, alt_sp)
+        h_strips = [_enu(h[:, 0], h[:, 1], a) for h, a in zip(result.horizons_ne, h_alt)]
+        rec.log(entity(prefix, "world/nmpc/horizon"),
+                rr.LineStrips3D.from_fields(colors=rgb, radii=rr.Radius.ui_points(1.0)), static=True)
+        rec.send_columns(entity(prefix, "world/nmpc/horizon"), indexes=[sim_time(h_t)],
+                         columns=rr.LineStrips3D.columns(strips=h_strips))
+
+    label = f"{prefix} " if prefix else ""
+    for path, column, name, lighten in SCALAR_SERIES:
+        shade = [round(v + lighten * (255 - v)) for v in rgb]
+        _send_scalar(rec, entity(prefix, path), t, c[column], f"{label}{name}", shade)
+    lim = float(result.bank_limit_rad)
+    span = np.array([t[0], t[-1]])
+    for path, value in (("bank/limit_pos_rad", lim), ("bank/limit_neg_rad", -lim)):
+        _send_scalar(rec, entity(prefix, path), span, np.full(2, value), f"{label}bank limit", [200, 40, 40])
+    for path, key in (("energy/airspeed_setpoint_mps", "airspeed_mps"), ("energy/alt_setpoint_m", "alt_m")):
+        if key in result.setpoints:
+            _send_scalar(rec, entity(prefix, path), span, np.full(2, float(result.setpoints[key])),
+                         f"{label}setpoint", [90, 90, 90])
+
+
+def _send_scalar(rec: rr.RecordingStream, path: str, t: np.ndarray, values: np.ndarray,
+                 name: str, rgb: list[int]) -> None:
+    v = np.asarray(values, dtype=float)
+    ok = np.isfinite(v)
+    if not ok.any():
+        return
+    rec.log(path, rr.SeriesLines(colors=rgb, names=name, widths=1.5), static=True)
+    rec.send_columns(path, indexes=[sim_time(t[ok])],
+                     columns=rr.Scalars.columns(scalars=v[ok]))
+
+
+# --------------------------------------------------------------------------- blueprint
+def _map_view(runs: Mapping[str, RunResult]) -> rrb.Spatial3DView:
+    """Top-down map over every run's path and track, north up (camera above, z up)."""
+    pts = [np.column_stack([r.columns["east_m"], r.columns["north_m"]]) for r in runs.values()]
+    pts += [p[:, ::-1] for r in runs.values() for p in sample_path(r.path)]
+    xy = np.vstack([np.zeros((0, 2))] + pts)
+    xy = xy[np.all(np.isfinite(xy), axis=1)]
+    if not len(xy):
+        xy = np.zeros((1, 2))
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    cx, cy = (lo + hi) / 2.0
+    height = max(60.0, 1.3 * float(np.max(hi - lo)))
+    alts = [np.asarray(r.columns["alt_m"], dtype=float) for r in runs.values()]
+    alt = float(np.nanmedian(np.concatenate(alts))) if sum(a.size for a in alts) else 0.0
+    alt = alt if math.isfinite(alt) else 0.0
+    prefixes = list(runs)
+    # A tiny southern offset keeps the orbit camera off its singular straight-down pose.
+    eye = rrb.EyeControls3D(position=(cx, cy - 0.01 * height, alt + height), look_target=(cx, cy, alt),
+                            eye_up=(0.0, 0.0, 1.0))
+    upto_cursor = rrb.VisibleTimeRanges(timeline=TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
+                                        end=rrb.TimeRangeBoundary.cursor_relative())
+    return rrb.Spatial3DView(
+        name="map (top-down, north up)", origin="/",
+        contents=[f"+ /{entity(p, 'world')}/**" for p in prefixes],
+        eye_controls=eye,
+        overrides={"/" + entity(p, "world/trajectory"): upto_cursor for p in prefixes},
+    )
+
+
+def _series_view(name: str, paths: Sequence[str], prefixes: Sequence[str]) -> rrb.TimeSeriesView:
+    return rrb.TimeSeriesView(name=name, origin="/",
+                              contents=[f"+ /{entity(p, path)}" for p in prefixes for path in paths])
+
+
+def build_blueprint(runs: Mapping[str, RunResult]) -> rrb.Blueprint:
+    """Default layout: the top-down map beside stacked time series (cross-track, course
+    error, bank with reference and limits, airspeed, altitude, solve time).
+
+    ``runs`` maps entity prefix (``""`` for a single run) -> result."""
+    p = list(runs)
+    series = rrb.Vertical(
+        _series_view("cross-track [m]", ["errors/xtrack_m"], p),
+        _series_view("course error [rad]", ["errors/course_err_rad"], p),
+        _series_view("bank, bank ref, limits [rad]", ["bank/**"], p),
+        _series_view("airspeed [m/s]", ["energy/airspeed_mps", "energy/airspeed_setpoint_mps"], p),
+        _series_view("altitude [m]", ["energy/alt_m", "energy/alt_setpoint_m"], p),
+        _series_view("solve time [ms]", ["solver/solve_ms"], p),
+    )
+    return rrb.Blueprint(rrb.Horizontal(_map_view(runs), series, column_shares=[1.2, 1.0]),
+                         collapse_panels=False)
+
+
+# --------------------------------------------------------------------------- streams
+def check_connect_url(url: str) -> str:
+    """Return ``url`` if it is a rerun gRPC URL (``rerun[+http[s]]://host:port/proxy``), else raise ValueError."""
+    if not url.startswith(_URL_SCHEMES) or not url.rstrip("/").endswith("/proxy"):
+        raise ValueError(f"--connect URL {url!r} must look like {DEFAULT_CONNECT_URL}")
+    return url
+
+
+def url_is_reachable(url: str, timeout_s: float = 1.0) -> bool:
+    """True if something accepts TCP connections at the URL's host and port (True when the
+    URL names no port: then rerun decides)."""
+    parts = urlsplit(url)
+    if parts.hostname is None or parts.port is None:
+        return True
+    try:
+        socket.create_connection((parts.hostname, parts.port), timeout=timeout_s).close()
+    except OSError:
+        return False
+    return True
+
+
+def rerun_executable() -> str:
+    """Path of the ``rerun`` binary shipped with rerun-sdk (``rerun_cli``), else ``rerun`` on PATH.
+
+    The binary itself, not the Python wrapper script, so a spawned process is the viewer."""
+    spec = importlib.util.find_spec("rerun_cli")
+    if spec is not None and spec.origin is not None:
+        exe = Path(spec.origin).parent / "rerun"
+        if exe.is_file():
+            return str(exe)
+    return shutil.which("rerun") or "rerun"
+
+
+def spawn_viewer(port: int = DEFAULT_VIEWER_PORT, *, executable_path: str | None = None) -> str:
+    """Start a rerun viewer listening on loopback only (``--bind 127.0.0.1``) and return its URL.
+
+    If a viewer already listens on ``port`` it is reused. ``executable_path`` defaults to
+    :func:`rerun_executable`. The tests never start the real viewer (it needs a display)."""
+    import rerun_bindings
+
+    rerun_bindings.spawn(port=port, executable_path=executable_path or rerun_executable(),
+                         extra_args=["--bind", LOOPBACK], extra_env=[("RERUN_APP_ONLY", "true")])
+    return f"rerun+http://{LOOPBACK}:{port}/proxy"
+
+
+def open_recording(rrd_path: str | Path | None, blueprint: rrb.Blueprint, *, recording_id: str | None = None,
+                   spawn: bool = False, connect_url: str | None = None,
+                   viewer_port: int = DEFAULT_VIEWER_PORT, viewer_executable: str | None = None,
+                   name: str | None = None) -> rr.RecordingStream | None:
+    """A recording stream with every requested sink attached (file, spawned viewer, server).
+
+    A ``connect_url`` where nothing listens is skipped with a warning (the file is still
+    written); None is returned when that leaves no sink. Raises ValueError when no sink is
+    requested or the connect URL is malformed."""
+    sinks: list[rr.FileSink | rr.GrpcSink] = []
+    if rrd_path is not None:
+        sinks.append(rr.FileSink(str(rrd_path)))
+    if connect_url is not None:
+        if url_is_reachable(check_connect_url(connect_url)):
+            sinks.append(rr.GrpcSink(connect_url))
+        else:
+            log.warning("rerun live stream: nothing listens at %s; not streaming (start a viewer with "
+                        "`rerun --bind 127.0.0.1`)", connect_url)
+    if spawn:
+        url = spawn_viewer(viewer_port, executable_path=viewer_executable)
+        if connect_url != url:
+            sinks.append(rr.GrpcSink(url))
+    if rrd_path is None and not spawn and connect_url is None:
+        raise ValueError("open_recording needs an rrd path, spawn or connect_url")
+    if not sinks:
+        return None
+    rec = rr.RecordingStream(APP_ID, recording_id=recording_id or uuid.uuid4().hex)
+    rec.set_sinks(*sinks, default_blueprint=blueprint)
+    if name:
+        rec.send_recording_name(name)
+    rec.log("/", rr.ViewCoordinates.RFU, static=True)
+    return rec
+
+
+def close_recording(rec: rr.RecordingStream, timeout_s: float = FLUSH_TIMEOUT_S) -> None:
+    """Flush every sink and close them; the ``.rrd`` gets its footer. A live sink that
+    cannot be reached is reported as a warning (the file is still complete)."""
+    try:
+        rec.flush(timeout_sec=timeout_s)
+    except RuntimeError as e:
+        log.warning("rerun live stream did not take all data: %s", e)
+    rec.disconnect()
+
+
+def record_runs(runs: Mapping[str, RunResult], rrd_path: str | Path | None, *, spawn: bool = False,
+                connect_url: str | None = None, recording_id: str | None = None,
+                viewer_executable: str | None = None) -> Path | None:
+    """Record several runs into one recording, each under its prefix (the mapping's keys;
+    ``""`` for a single run without prefix). Returns the ``.rrd`` path (or None)."""
+    if not runs:
+        raise ValueError("record_runs needs at least one run")
+    first = next(iter(runs.values()))
+    name = f"{first.scenario_name}: " + " vs ".join(r.controller for r in runs.values())
+    rec = open_recording(rrd_path, build_blueprint(runs), recording_id=recording_id, spawn=spawn,
+                         connect_url=connect_url, viewer_executable=viewer_executable, name=name)
+    if rec is None:
+        return None
+    try:
+        for i, (prefix, r) in enumerate(runs.items()):
+            log_run(rec, r, prefix=prefix, color=controller_color(r.controller, i))
+    finally:
+        close_recording(rec)
+    return None if rrd_path is None else Path(rrd_path)
+
+
+def record_run(result: RunResult, rrd_path: str | Path | None, *, spawn: bool = False,
+               connect_url: str | None = None, recording_id: str | None = None) -> Path | None:
+    """Record one run without prefix (``run.rrd``); see :func:`record_runs`."""
+    return record_runs({"": result}, rrd_path, spawn=spawn, connect_url=connect_url, recording_id=recording_id)
+
+
+def record_comparison(results: Mapping[str, RunResult], rrd_path: str | Path | None, *, spawn: bool = False,
+                      connect_url: str | None = None) -> Path | None:
+    """Record several controllers' runs in one recording (``compare.rrd``), each under
+    its controller name (``nmpc/...``, ``l1/...``)."""
+    return record_runs(dict(results), rrd_path, spawn=spawn, connect_url=connect_url)

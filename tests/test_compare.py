@@ -1,0 +1,128 @@
+"""Comparison outputs: compare.json/md/png/rrd, best marking, text summaries."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from rerun.chunk import RrdReader
+from test_metrics import circle_run
+
+from harness.compare import (
+    COMPARE_ARTIFACTS,
+    KEY_METRICS,
+    best_controllers,
+    comparison_markdown,
+    comparison_text,
+    format_summary,
+    metric_value,
+    run_comparison,
+    write_comparison,
+)
+from harness.metrics import compute_metrics
+from harness.outputs import OutputExistsError
+from harness.scenario import validate_scenario
+
+CHECKER = Path("/work/shared/tools/check_run_dir.py")
+
+
+@pytest.fixture(scope="module")
+def results() -> dict:
+    # nmpc settles 1 m off the path, l1 3 m off: nmpc is better on every cross-track metric
+    nmpc = circle_run(duration_s=30.0, offset_before_m=4.0, offset_after_m=1.0)
+    l1 = circle_run(duration_s=30.0, offset_before_m=6.0, offset_after_m=3.0, controller="l1",
+                    horizons=False, wall_time_s=0.1)
+    return {"nmpc": (nmpc, compute_metrics(nmpc)), "l1": (l1, compute_metrics(l1))}
+
+
+@pytest.fixture(scope="module")
+def compare_dir(results: dict, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    out = tmp_path_factory.mktemp("cmp")
+    return out, write_comparison(results, out)
+
+
+def test_all_files_written(compare_dir: tuple[Path, dict]) -> None:
+    out, _ = compare_dir
+    for name in COMPARE_ARTIFACTS:
+        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+
+
+def test_json_holds_metrics_per_controller_and_best(compare_dir: tuple[Path, dict], results: dict) -> None:
+    out, doc = compare_dir
+    stored = json.loads((out / "compare.json").read_text())
+    assert stored == doc
+    assert stored["controllers"] == ["nmpc", "l1"]
+    assert stored["metrics"]["l1"] == results["l1"][1]
+    assert stored["best"]["xtrack_rms_settled_m"] == ["nmpc"]
+    assert stored["best"]["realtime_factor"] == ["l1"]  # 0.1 s wall vs 0.5 s
+    assert stored["best"]["alt_err_rms_m"] == ["nmpc", "l1"]  # identical: a tie marks both
+    assert stored["best"]["solve_ms.mean"] == ["nmpc"]  # l1 has no solve times: not ranked
+
+
+def test_markdown_table_marks_best(compare_dir: tuple[Path, dict]) -> None:
+    out, _ = compare_dir
+    md = (out / "compare.md").read_text()
+    assert "| metric | nmpc | l1 |" in md
+    row = next(line for line in md.splitlines() if line.startswith("| cross-track rms, settled [m]"))
+    assert row == "| cross-track rms, settled [m] | **1.00** | 3.00 |"
+    solve = next(line for line in md.splitlines() if line.startswith("| solve time mean"))
+    assert solve.endswith("| n/a |")
+    table = [line for line in md.splitlines() if line.startswith("| ")]
+    assert len(table) == len(KEY_METRICS) + 3  # header, rule, status
+
+
+def test_rrd_has_both_prefixes(compare_dir: tuple[Path, dict]) -> None:
+    out, _ = compare_dir
+    ents = {c.entity_path for c in RrdReader(out / "compare.rrd").stream().to_chunks()}
+    assert {"/nmpc/errors/xtrack_m", "/l1/errors/xtrack_m", "/nmpc/world/nmpc/horizon"} <= ents
+
+
+def test_text_table_and_summary(results: dict) -> None:
+    by = {c: m for c, (_, m) in results.items()}
+    text = comparison_text(by)
+    line = next(x for x in text.splitlines() if x.startswith("cross-track rms, settled"))
+    assert line.split()[-2:] == ["1.00*", "3.00"]
+    s = format_summary(by["l1"])
+    assert "circle_offset / l1 / kinematic: completed" in s and "solve mean n/a" in s
+    assert "settled (t >= 20 s) rms 3.00 m" in s
+
+
+def test_no_data_metrics_are_not_ranked() -> None:
+    short = compute_metrics(circle_run(duration_s=5.0))  # shorter than settle_s
+    full = compute_metrics(circle_run(duration_s=30.0, offset_after_m=9.0))
+    assert metric_value(short, "xtrack_rms_settled_m") is None
+    assert best_controllers({"a": short, "b": full})["xtrack_rms_settled_m"] == ["b"]
+    assert "| n/a |" in comparison_markdown({"a": short, "b": full})
+
+
+def test_failed_run_status_shown() -> None:
+    res = circle_run(duration_s=5.0)
+    res.completed, res.failure = False, "solver diverged"
+    m = compute_metrics(res)
+    assert "FAILED (solver diverged)" in format_summary(m)
+    assert "FAILED (solver diverged)" in comparison_markdown({"nmpc": m})
+
+
+def test_run_comparison_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """``harness compare`` on the real run loop (JSBSim, 4 s): run dirs, comparison files, refusal."""
+    scn = validate_scenario({"name": "cmp_smoke", "duration_s": 4,
+                             "mission": {"type": "circle", "radius_m": 60, "direction": "cw"}})
+    out = tmp_path / "cmp"
+    assert run_comparison(scn, ["nmpc", "l1"], out, rrd=False) == 0
+    assert "cross-track rms [m]" in capsys.readouterr().out
+    doc = json.loads((out / "compare.json").read_text())
+    assert doc["controllers"] == ["nmpc", "l1"]
+    for c in ("nmpc", "l1"):
+        assert doc["metrics"][c]["controller"] == c
+        assert yaml.safe_load((out / c / "scenario.yaml").read_text())["guidance"]["controller"] == c
+        if CHECKER.is_file():
+            p = subprocess.run([sys.executable, str(CHECKER), str(out / c), "--no-rrd"], capture_output=True,
+                               text=True, timeout=60)
+            assert p.returncode == 0, p.stdout
+    assert not (out / "compare.rrd").exists()
+    with pytest.raises(OutputExistsError):
+        run_comparison(scn, ["l1"], out)

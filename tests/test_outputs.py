@@ -1,0 +1,144 @@
+"""Run directory of SPEC section 7: files, CSV round trip, metrics recomputed from the CSV,
+the contract checker, refusing an existing directory."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from test_metrics import circle_run
+
+from harness.metrics import compute_metrics
+from harness.outputs import (
+    RUN_ARTIFACTS,
+    OutputExistsError,
+    default_out_dir,
+    prepare_out_dir,
+    read_timeseries_csv,
+    write_run_dir,
+)
+from harness.runlog import COLUMNS, RunResult
+from harness.scenario import Scenario, load_scenario, validate_scenario
+
+CHECKER = Path("/work/shared/tools/check_run_dir.py")
+
+
+def circle_scenario() -> Scenario:
+    return validate_scenario({"name": "circle_offset", "duration_s": 40, "plant": "kinematic",
+                              "mission": {"type": "circle", "center_m": [0, 0], "radius_m": 60, "direction": "cw"}})
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, RunResult, dict]:
+    out = tmp_path_factory.mktemp("run") / "circle"
+    res = circle_run()
+    metrics = write_run_dir(res, circle_scenario(), prepare_out_dir(out))
+    return out, res, metrics
+
+
+def test_run_dir_has_every_file(run_dir: tuple[Path, RunResult, dict]) -> None:
+    out, _, _ = run_dir
+    for name in RUN_ARTIFACTS:
+        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    assert (out / "summary.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.skipif(not CHECKER.is_file(), reason="shared contract checker not present")
+def test_contract_checker_accepts_the_run_dir(run_dir: tuple[Path, RunResult, dict]) -> None:
+    out, _, _ = run_dir
+    p = subprocess.run([sys.executable, str(CHECKER), str(out)], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert p.stdout.strip() == "ok"
+
+
+def test_csv_header_and_values_round_trip_exactly(run_dir: tuple[Path, RunResult, dict]) -> None:
+    out, res, _ = run_dir
+    header = (out / "timeseries.csv").read_text().splitlines()[0]
+    assert header == ",".join(COLUMNS)
+    back = read_timeseries_csv(out / "timeseries.csv")
+    assert list(back) == list(COLUMNS)
+    for name in COLUMNS:
+        np.testing.assert_array_equal(back[name], res.columns[name], err_msg=name)
+
+
+def test_metrics_recomputed_from_csv_agree(run_dir: tuple[Path, RunResult, dict]) -> None:
+    out, res, _ = run_dir
+    stored = json.loads((out / "metrics.json").read_text())
+    back = read_timeseries_csv(out / "timeseries.csv")
+    again = compute_metrics(RunResult(
+        scenario_name=stored["scenario"], controller=stored["controller"], plant=stored["plant"], columns=back,
+        horizons_t_s=list(res.horizons_t_s), completed=stored["completed"], failure=stored["failure"],
+        wall_time_s=stored["wall_time_s"], solver_failures=stored["solver_failures"],
+        segments_completed=stored["segments_completed"], settle_s=stored["settle_s"],
+        setpoints=res.setpoints, bank_limit_rad=math.radians(stored["bank_limit_deg"])))
+    assert set(again) == set(stored)
+    for k, v in stored.items():
+        if isinstance(v, float):
+            assert again[k] == pytest.approx(v, rel=1e-9, abs=1e-6), k
+        elif isinstance(v, dict):
+            for kk, vv in v.items():
+                assert again[k][kk] == pytest.approx(vv, rel=1e-9, abs=1e-6), f"{k}.{kk}"
+        else:
+            assert again[k] == v, k
+
+
+def test_metrics_json_is_the_returned_dict_and_strict(run_dir: tuple[Path, RunResult, dict]) -> None:
+    out, _, metrics = run_dir
+    text = (out / "metrics.json").read_text()
+    assert "NaN" not in text and "Infinity" not in text
+    assert json.loads(text) == metrics
+
+
+def test_resolved_scenario_reloads_to_the_same_scenario(run_dir: tuple[Path, RunResult, dict]) -> None:
+    out, _, _ = run_dir
+    doc = yaml.safe_load((out / "scenario.yaml").read_text())
+    for key in ("name", "duration_s", "plant", "initial", "setpoints", "wind", "guidance", "roll_model"):
+        assert key in doc
+    again = load_scenario(out / "scenario.yaml")
+    assert again.resolved_dict() == circle_scenario().resolved_dict()
+
+
+def test_existing_non_empty_dir_is_refused_unless_forced(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    prepare_out_dir(out)  # a new directory is created
+    assert out.is_dir()
+    prepare_out_dir(out)  # an empty existing one is fine
+    (out / "metrics.json").write_text("{}")
+    (out / "notes.txt").write_text("mine")
+    with pytest.raises(OutputExistsError, match="--force"):
+        prepare_out_dir(out)
+    assert (out / "metrics.json").read_text() == "{}"
+    prepare_out_dir(out, force=True)
+    assert not (out / "metrics.json").exists(), "stale artifacts of a previous run are removed"
+    assert (out / "notes.txt").read_text() == "mine", "other files are left alone"
+
+
+def test_a_file_in_the_way_is_refused(tmp_path: Path) -> None:
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(NotADirectoryError):
+        prepare_out_dir(tmp_path / "f", force=True)
+
+
+def test_default_out_dir_name() -> None:
+    when = datetime(2025, 3, 4, 5, 6, 7, tzinfo=timezone.utc)
+    expected = Path("runs/loiter_strong_wind-nmpc-20250304T050607Z")
+    assert default_out_dir("loiter_strong_wind", "nmpc", now=when) == expected
+
+
+def test_no_rrd_and_failed_run_still_pass_the_checker(tmp_path: Path) -> None:
+    res = circle_run(duration_s=6.0, controller="l1", horizons=False)
+    res.completed, res.failure = False, "plant diverged"
+    metrics = write_run_dir(res, circle_scenario(), tmp_path / "failed", rrd=False)
+    assert not (tmp_path / "failed" / "run.rrd").exists()
+    assert metrics["completed"] is False and "xtrack_rms_settled_m" in metrics["no_data"]
+    if CHECKER.is_file():
+        p = subprocess.run([sys.executable, str(CHECKER), str(tmp_path / "failed"), "--no-rrd"],
+                           capture_output=True, text=True, timeout=60)
+        assert p.returncode == 0, p.stdout

@@ -1,0 +1,283 @@
+"""rerun recording (SPEC section 8): entities and rows read back from the ``.rrd``, the CLI
+verifier, the blueprint, compare prefixes, and live streaming to a loopback receiver.
+
+No viewer is ever started: the live tests run ``rerun --save FILE`` (a headless gRPC
+receiver that writes what it gets to disk) bound to 127.0.0.1 on a free port.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import socket
+import subprocess
+import time
+from collections import defaultdict
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rerun as rr
+from rerun.chunk import RrdReader
+from test_metrics import circle_run
+
+from harness.recording import (
+    APP_ID,
+    TIMELINE,
+    build_blueprint,
+    check_connect_url,
+    close_recording,
+    log_run,
+    open_recording,
+    record_comparison,
+    record_run,
+    rerun_executable,
+)
+from harness.runlog import RunResult
+
+REQUIRED = ("world/path", "world/trajectory", "world/aircraft", "world/wind", "world/nmpc/horizon",
+            "errors/xtrack_m", "errors/course_err_rad", "bank/bank_rad", "bank/bank_ref_rad",
+            "energy/airspeed_mps", "energy/alt_m", "solver/solve_ms")
+
+
+@pytest.fixture(autouse=True)
+def _strict_rerun() -> Iterator[None]:
+    """Misused rerun APIs raise instead of logging a warning."""
+    rr.set_strict_mode(True)
+    yield
+
+
+def read_rrd(path: Path) -> dict[str, dict[str, list]]:
+    """entity path (no leading /) -> {"static": [chunks], "temporal": [chunks]}."""
+    out: dict[str, dict[str, list]] = defaultdict(lambda: {"static": [], "temporal": []})
+    for ch in RrdReader(path).stream().to_chunks():
+        out[ch.entity_path.lstrip("/")]["static" if ch.is_static else "temporal"].append(ch)
+    return out
+
+
+def temporal_rows(chunks: dict[str, list]) -> int:
+    return sum(c.num_rows for c in chunks["temporal"])
+
+
+def column(chunks: list, name: str) -> list:
+    """Values of one column over chunks: times as int64 ns, component batches as lists."""
+    vals: list = []
+    for c in chunks:
+        rb = c.to_record_batch()
+        col = rb.column(name)
+        if name == TIMELINE:
+            col = col.cast("int64")
+        vals += col.to_pylist()
+    return vals
+
+
+@pytest.fixture(scope="module")
+def nmpc_run() -> RunResult:
+    return circle_run(duration_s=12.0, settle_s=5.0)
+
+
+@pytest.fixture(scope="module")
+def run_rrd(nmpc_run: RunResult, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    rr.set_strict_mode(True)
+    return record_run(nmpc_run, tmp_path_factory.mktemp("rrd") / "run.rrd")
+
+
+def test_entities_and_row_counts(run_rrd: Path, nmpc_run: RunResult) -> None:
+    ents = read_rrd(run_rrd)
+    n = len(nmpc_run.columns["t_s"])
+    for e in REQUIRED:
+        assert e in ents, e
+    assert ents["world/path"]["temporal"] == [] and len(ents["world/path"]["static"]) == 1
+    for e in ("world/trajectory", "world/aircraft", "world/wind", "errors/xtrack_m", "errors/course_err_rad",
+              "bank/bank_rad", "bank/bank_ref_rad", "energy/airspeed_mps", "energy/alt_m", "solver/solve_ms"):
+        assert temporal_rows(ents[e]) == n, e
+    assert temporal_rows(ents["world/nmpc/horizon"]) == len(nmpc_run.horizons_ne)
+    assert temporal_rows(ents["bank/limit_pos_rad"]) == 2
+
+
+def test_batched_not_per_step(run_rrd: Path) -> None:
+    ents = read_rrd(run_rrd)
+    # send_columns puts a whole series in one (or a few) chunks, not one chunk per step
+    assert len(ents["errors/xtrack_m"]["temporal"]) <= 2
+    assert len(ents["world/trajectory"]["temporal"]) <= 2
+
+
+def test_values_and_sim_time(run_rrd: Path, nmpc_run: RunResult) -> None:
+    ents = read_rrd(run_rrd)
+    c = nmpc_run.columns
+    xt = ents["errors/xtrack_m"]["temporal"]
+    t_ns = np.array(column(xt, TIMELINE))
+    np.testing.assert_array_equal(t_ns, np.round(c["t_s"] * 1e9).astype(np.int64))
+    np.testing.assert_allclose(column(xt, "Scalars:scalars"), c["xtrack_m"][:, None])
+    pos = np.array([p[0] for p in column(ents["world/trajectory"]["temporal"], "Points3D:positions")])
+    np.testing.assert_allclose(pos, np.column_stack([c["east_m"], c["north_m"], c["alt_m"]]), atol=1e-4)
+    strips = column(ents["world/nmpc/horizon"]["temporal"], "LineStrips3D:strips")
+    assert all(len(row) == 1 and len(row[0]) == 41 for row in strips)
+    path_strips = column(ents["world/path"]["static"], "LineStrips3D:strips")[0]
+    radii = np.hypot(*np.array(path_strips[0])[:, :2].T)
+    np.testing.assert_allclose(radii, 60.0, rtol=1e-6)  # the loiter, sampled, on the map
+
+
+def test_rerun_cli_verifies_the_file(run_rrd: Path) -> None:
+    p = subprocess.run([rerun_executable(), "rrd", "verify", str(run_rrd)], capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 0, p.stdout + p.stderr
+
+
+def test_recording_identity_and_blueprint(run_rrd: Path) -> None:
+    reader = RrdReader(run_rrd)
+    assert [s.application_id for s in reader.recordings()] == [APP_ID]
+    (bp,) = reader.blueprints()
+    chunks = list(reader.stream(store=bp).to_chunks())
+    views = [c for c in chunks if "ViewBlueprint:class_identifier" in c.to_record_batch().schema.names]
+    classes = column(views, "ViewBlueprint:class_identifier")
+    classes = [c[0] for c in classes]
+    names = [n[0] for n in column(views, "ViewBlueprint:display_name")]
+    assert classes.count("3D") == 1 and "map (top-down, north up)" in names
+    for view in ("cross-track [m]", "course error [rad]", "bank, bank ref, limits [rad]", "airspeed [m/s]",
+                 "altitude [m]", "solve time [ms]"):
+        assert classes[names.index(view)] == "TimeSeries", view
+    queries = " ".join(str(q) for q in column([c for c in chunks if c.entity_path.endswith("/ViewContents")],
+                                               "ViewContents:query"))
+    for e in REQUIRED[5:]:
+        assert f"/{e}" in queries or f"/{e.split('/')[0]}/**" in queries, e
+    assert any(c.entity_path.endswith("/EyeControls3D") for c in chunks)
+
+
+def test_compare_puts_each_controller_under_its_prefix(tmp_path: Path) -> None:
+    runs = {"nmpc": circle_run(duration_s=6.0), "l1": circle_run(duration_s=6.0, controller="l1", horizons=False)}
+    ents = read_rrd(record_comparison(runs, tmp_path / "compare.rrd"))
+    assert not any(e.startswith(("world", "errors", "bank")) for e in ents)
+    for prefix in runs:
+        for e in ("world/path", "world/trajectory", "errors/xtrack_m", "bank/bank_ref_rad"):
+            assert f"{prefix}/{e}" in ents
+        assert temporal_rows(ents[f"{prefix}/errors/xtrack_m"]) == 120
+    assert "nmpc/world/nmpc/horizon" in ents and "l1/world/nmpc/horizon" not in ents
+    assert "l1/solver/solve_ms" not in ents  # L1 reports no solve times (all NaN): nothing logged
+
+
+def test_connect_url_is_checked() -> None:
+    assert check_connect_url("rerun+http://127.0.0.1:9876/proxy")
+    with pytest.raises(ValueError, match="proxy"):
+        check_connect_url("http://127.0.0.1:9876")
+    with pytest.raises(ValueError):
+        open_recording(None, build_blueprint({"": circle_run(duration_s=1.0)}))
+
+
+# --------------------------------------------------------------------------- live
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def wait_for_port(port: int, timeout_s: float = 20.0) -> None:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout_s:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
+            return
+        except OSError:
+            time.sleep(0.05)
+    raise TimeoutError(f"nothing listens on 127.0.0.1:{port}")
+
+
+def wait_for_rows(path: Path, ent: str, rows: int, timeout_s: float = 20.0) -> int:
+    """Poll a file another process is writing until ``ent`` has ``rows`` temporal rows."""
+    t0, got = time.monotonic(), 0
+    while time.monotonic() - t0 < timeout_s:
+        if path.is_file() and path.stat().st_size:
+            try:
+                got = temporal_rows(read_rrd(path).get(ent, {"temporal": []}))
+            except Exception:  # noqa: BLE001 - a partially written message; read again
+                got = 0
+            if got >= rows:
+                return got
+        time.sleep(0.1)
+    return got
+
+
+def listening_addresses(pid: int) -> set[str]:
+    p = subprocess.run(["ss", "-ltnpH"], capture_output=True, text=True, timeout=10)
+    return {line.split()[3].rsplit(":", 1)[0] for line in p.stdout.splitlines() if f"pid={pid}," in line}
+
+
+@pytest.fixture
+def receiver(tmp_path: Path) -> Iterator[tuple[str, Path, int]]:
+    """A headless ``rerun --save`` gRPC receiver on loopback: (url, its file, pid)."""
+    port, out = free_port(), tmp_path / "received.rrd"
+    proc = subprocess.Popen([rerun_executable(), "--save", str(out), "--bind", "127.0.0.1", "--port", str(port)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        wait_for_port(port)
+        yield f"rerun+http://127.0.0.1:{port}/proxy", out, proc.pid
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=10)
+
+
+@pytest.mark.filterwarnings("ignore:RRD file has no footer")
+def test_live_stream_arrives_while_the_file_is_written(receiver: tuple[str, Path, int], tmp_path: Path,
+                                                       nmpc_run: RunResult) -> None:
+    url, received, pid = receiver
+    assert listening_addresses(pid) <= {"127.0.0.1"}
+    n = len(nmpc_run.columns["t_s"])
+    local = tmp_path / "run.rrd"
+    rec = open_recording(local, build_blueprint({"": nmpc_run}), connect_url=url)
+    try:
+        log_run(rec, nmpc_run)
+        rec.flush(timeout_sec=10)
+        # the recording is still open (the local file has no footer yet) and the server has the data
+        assert wait_for_rows(received, "errors/xtrack_m", n) == n
+    finally:
+        close_recording(rec)
+    here, there = read_rrd(local), read_rrd(received)
+    for e in ("world/trajectory", "errors/xtrack_m", "bank/bank_rad", "world/nmpc/horizon"):
+        assert temporal_rows(there[e]) == temporal_rows(here[e]) > 0, e
+    assert "world/path" in there
+
+
+@pytest.mark.filterwarnings("ignore:RRD file has no footer")
+def test_spawn_starts_the_viewer_on_loopback(tmp_path: Path, nmpc_run: RunResult) -> None:
+    """``spawn`` path with a stand-in executable: the arguments the viewer gets bind it to
+    127.0.0.1, and the data reaches it. (The stand-in is the headless receiver.)"""
+    port, got, args, pidfile = free_port(), tmp_path / "viewer.rrd", tmp_path / "args.txt", tmp_path / "pid"
+    fake = tmp_path / "fake_viewer.sh"
+    fake.write_text(f'#!/bin/sh\necho "$@" > {args}\necho $$ > {pidfile}\n'
+                    f'exec {rerun_executable()} --save {got} "$@"\n')
+    fake.chmod(0o755)
+    rec = None
+    try:
+        rec = open_recording(None, build_blueprint({"": nmpc_run}), spawn=True, viewer_port=port,
+                             viewer_executable=str(fake))
+        log_run(rec, nmpc_run)
+        close_recording(rec)
+        assert "--bind 127.0.0.1" in args.read_text() and f"--port={port}" in args.read_text()
+        assert listening_addresses(int(pidfile.read_text())) <= {"127.0.0.1"}
+        assert wait_for_rows(got, "errors/xtrack_m", len(nmpc_run.columns["t_s"])) == len(nmpc_run.columns["t_s"])
+    finally:
+        if pidfile.is_file():
+            try:
+                os.kill(int(pidfile.read_text()), signal.SIGINT)
+            except ProcessLookupError:
+                pass
+
+
+def test_unreachable_server_is_skipped_and_the_file_is_complete(tmp_path: Path, nmpc_run: RunResult,
+                                                                caplog: pytest.LogCaptureFixture) -> None:
+    local, url = tmp_path / "run.rrd", f"rerun+http://127.0.0.1:{free_port()}/proxy"
+    with caplog.at_level(logging.WARNING, logger="harness.recording"):
+        t0 = time.monotonic()
+        record_run(nmpc_run, local, connect_url=url)
+        assert time.monotonic() - t0 < 5.0, "an absent server must not stall the run"
+        assert record_run(nmpc_run, None, connect_url=url) is None
+    assert any("nothing listens" in r.getMessage() for r in caplog.records)
+    assert temporal_rows(read_rrd(local)["errors/xtrack_m"]) == len(nmpc_run.columns["t_s"])
+    p = subprocess.run([rerun_executable(), "rrd", "verify", str(local)], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stdout + p.stderr
