@@ -156,10 +156,9 @@ def _cmd_sysid(args) -> int:
                      write=args.write, force=args.force)
 
 
-def _cmd_reproduce(args) -> int:
-    from harness.reproduce import reproduce
-
-    return reproduce(out=args.out, quick=args.quick, force=args.force)
+def _cmd_reproduce(args) -> int:  # noqa: ARG001
+    raise BadInput("the paper reproduction suite is not built yet; run `harness compare "
+                   "loiter_strong_wind` for the strong-wind loiter comparison")
 
 
 def _cmd_list(args) -> int:  # noqa: ARG001

@@ -275,6 +275,7 @@ class NmpcSettings(_Model):
     solver: Literal["rti", "converged"] = "rti"
     codegen: bool = False
     switch_distance_m: PosFloat = 35.0
+    integrator_substeps: Annotated[int, Field(ge=1, le=20)] = 1
 
 
 class ScriptStep(_Model):

@@ -1,0 +1,271 @@
+"""The lateral NMPC as a guidance law (Stastny et al. 2017), plus a kinematic closed loop.
+
+Each call of :meth:`NmpcGuidance.step`:
+
+1. builds ``x0 = [n, e, mu, xi, q_mu, x_sw = 0]`` from the state and the model
+   parameters from airspeed, wind and the tracker's active/next segments;
+2. time-aligns the previous plan to this call (:func:`~controllers.guidance.nmpc.ocp.align_plan`
+   with ``shift = (t - t_prev) / dt_s``, 0.5 nodes at 20 Hz with 0.1 s nodes). The aligned
+   controls are both the plan-change reference ``mu_r_ref`` and, with the aligned states,
+   the warm start. The original ACADO loop compared node ``i`` with node ``i + 1`` of the
+   previous plan (a full node, 0.1 s, although only 0.05 s had passed) and warm-started
+   without shifting; here the reference is what the previous plan would apply over the
+   same time interval;
+3. runs one solver call (RTI by default) and applies ``u[0]``, the control of the
+   interval that starts now. The original applied ``u[1]`` together with a 10 ms old
+   state; the harness holds the plant while guidance computes, so there is no computation
+   delay to compensate and ``u[0]`` is the consistent choice;
+4. on any failure (non-finite input, solver failure, NaN) applies the time-aligned
+   previous plan instead (``failed=True``), keeps it as the plan, and re-initialises the
+   guess by a rollout on the next call. The output is always finite and within the bank
+   limit.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from controllers.guidance.base import Guidance, GuidanceInput, GuidanceOutput
+from controllers.guidance.nmpc.model import NP, NX, model_params, update_model_params
+from controllers.guidance.nmpc.ocp import LateralOcp, align_plan, plan_change_weights
+from controllers.guidance.nmpc.solver import SolveResult, make_solver
+from harness.mission.geometry import Segment
+from harness.plant.kinematic import KinematicPlant
+from harness.scenario import NmpcSettings, RollModel, Scenario
+
+log = logging.getLogger(__name__)
+
+
+class NmpcGuidance(Guidance):
+    """Lateral NMPC guidance: bank reference from the real-time-iteration NMPC.
+
+    Parameters
+    ----------
+    bank_limit_rad : hard bound on ``mu_r``, rad
+    settings : NMPC settings (horizon, dt, weights, solver, codegen, ...)
+    roll_model : closed-loop roll model the NMPC predicts with
+
+    Notes
+    -----
+    ``GuidanceOutput.solve_ms`` is the wall time of the whole :meth:`step`;
+    ``extras`` holds ``solver_ms`` (solver call only), ``qp_iterations``,
+    ``predicted_e_t`` (N+1,) and ``plan_bank_ref_rad`` (N,).
+    """
+
+    name = "nmpc"
+
+    def __init__(self, bank_limit_rad: float, settings: NmpcSettings | None = None,
+                 roll_model: RollModel | None = None) -> None:
+        super().__init__(bank_limit_rad)
+        self.settings = settings if settings is not None else NmpcSettings()
+        self.roll_model = roll_model if roll_model is not None else RollModel()
+        s = self.settings
+        self.ocp = LateralOcp(s.horizon, s.dt_s, s.integrator_substeps)
+        self.solver = make_solver(self.ocp, s.solver, codegen=s.codegen)
+        n = self.ocp.horizon
+        self._P = self.ocp.pack_params(np.zeros(NP), s.weights, np.zeros(n),
+                                       plan_change_weights(n, s.weights.plan_change, s.deviation_penalty),
+                                       self.bank_limit_rad)
+        self._p_model = self._P[self.ocp.layout.model]  # view: filled in place
+        self._u_ref = self._P[self.ocp.layout.u_ref]    # view
+        self._x0 = np.zeros(NX)
+        self._w_guess = np.zeros(self.ocp.nw)
+        self._X = np.zeros((n + 1, NX))
+        self._U = np.zeros(n)
+        self._lam = np.zeros((n, NX))
+        self._t_plan = math.nan
+        self._needs_init = True
+        self._segments: tuple[Segment | None, Segment | None] | None = None
+
+    @classmethod
+    def from_scenario(cls, scn: Scenario) -> "NmpcGuidance":
+        """Build from ``scn.guidance.nmpc``, the bank limit and the resolved roll model."""
+        return cls(scn.guidance.bank_limit_rad, scn.guidance.nmpc, scn.resolved_roll_model())
+
+    @property
+    def plan_change_reference_rad(self) -> np.ndarray:
+        """The time-aligned previous plan used as ``mu_r_ref`` at the last call (N,), rad."""
+        return self._u_ref.copy()
+
+    @property
+    def plan_rad(self) -> np.ndarray:
+        """The current plan ``mu_r`` (N,), rad."""
+        return self._U.copy()
+
+    # ------------------------------------------------------------------ helpers
+    def _fill_x0(self, inp: GuidanceInput) -> bool:
+        st = inp.state
+        x0 = self._x0
+        x0[0], x0[1], x0[2] = st.north_m, st.east_m, st.bank_rad
+        x0[3], x0[4], x0[5] = st.heading_air_rad, st.bank_rate_rps, 0.0
+        return bool(np.all(np.isfinite(x0)))
+
+    def _fill_model_params(self, inp: GuidanceInput) -> bool:
+        if inp.active is None:
+            return False
+        s, rm = self.settings, self.roll_model
+        segs = (inp.active, inp.next)
+        if segs != self._segments:
+            model_params(inp.state.airspeed_mps, inp.wind_ned_mps, rm.b0, rm.a1, rm.a0,
+                         s.course_field_gain, s.switch_distance_m, inp.active, inp.next,
+                         out=self._p_model)
+            self._segments = segs
+        else:  # only airspeed and wind change between calls
+            update_model_params(self._p_model, inp.state.airspeed_mps, inp.wind_ned_mps)
+        return bool(np.all(np.isfinite(self._p_model)))
+
+    def _initial_plan(self, u_traj: np.ndarray) -> None:
+        """Plan and guess from a rollout of ``u_traj`` from the current ``x0``."""
+        u = np.clip(np.nan_to_num(u_traj), -self.bank_limit_rad, self.bank_limit_rad)
+        self._U[:] = u
+        self._X[:] = self.ocp.rollout(self._x0, u, self._p_model)
+        self._lam[:] = 0.0
+
+    def reset(self, inp: GuidanceInput) -> None:
+        """Initialise the horizon with a wings-level rollout (``mu_r = 0``) from ``inp``."""
+        self._segments = None
+        self._t_plan = inp.t_s
+        if self._fill_x0(inp) and self._fill_model_params(inp):
+            self._initial_plan(np.zeros(self.ocp.horizon))
+            self._needs_init = False
+        else:
+            self._X[:] = 0.0
+            self._U[:] = 0.0
+            self._needs_init = True
+
+    # ------------------------------------------------------------------ step
+    def step(self, inp: GuidanceInput) -> GuidanceOutput:
+        """One NMPC call (module docstring); ``bank_ref_rad = u[0]`` of the new plan."""
+        t_start = time.perf_counter()
+        if math.isnan(self._t_plan):
+            self.reset(inp)
+        shift = max(inp.t_s - self._t_plan, 0.0) / self.ocp.dt_s
+        if not math.isfinite(shift):
+            shift = 0.0
+        # previous plan, time-aligned to now: plan-change reference and warm start
+        u_aligned = align_plan(self._U, shift)
+        inputs_ok = self._fill_x0(inp) and self._fill_model_params(inp)
+        if inputs_ok and self._needs_init:
+            self._initial_plan(u_aligned)
+            x_guess, u_guess = self._X, self._U
+            self._needs_init = False
+        else:
+            x_guess = align_plan(self._X, shift, extrapolate=True)
+            u_guess = u_aligned
+        self._u_ref[:] = u_aligned
+        self.ocp.join(x_guess, u_guess, out=self._w_guess)
+
+        result: SolveResult | None = None
+        if inputs_ok:
+            lam = align_plan(self._lam, shift).reshape(-1)
+            result = self.solver.solve(self._w_guess, self._x0, self._P, lam_g=lam)
+        ok = result is not None and result.success
+        if result is not None and ok:
+            self._X[:], self._U[:] = self.ocp.split(result.w)
+            self._lam[:] = result.lam_g.reshape(self.ocp.horizon, NX)
+            status, cost, e_t = result.status, result.cost, result.e_t
+        else:
+            # fall back on the previous plan, time-aligned; rebuild the guess next call
+            if result is not None:
+                status = result.status
+            else:
+                status = "invalid_input" if inp.active is not None else "no_path"
+            if np.all(np.isfinite(x_guess)):
+                self._X[:] = x_guess
+            self._U[:] = np.clip(np.nan_to_num(u_aligned), -self.bank_limit_rad, self.bank_limit_rad)
+            self._needs_init = True
+            cost, e_t = math.nan, np.full(self.ocp.horizon + 1, math.nan)
+            log.debug("NMPC fallback at t=%.2f s: %s", inp.t_s, status)
+        self._t_plan = inp.t_s
+        return GuidanceOutput(
+            bank_ref_rad=self.clamp_bank(float(self._U[0])),
+            solve_ms=(time.perf_counter() - t_start) * 1e3,
+            status=status,
+            failed=not ok,
+            cost=cost,
+            predicted_ne=self._X[:, :2].copy(),
+            extras={
+                "solver_ms": result.solve_ms if result is not None else math.nan,
+                "qp_iterations": result.iterations if result is not None else 0,
+                "predicted_e_t": e_t,
+                "plan_bank_ref_rad": self._U.copy(),
+            },
+        )
+
+
+# --------------------------------------------------------------------------- closed loop
+@dataclass
+class KinematicLoopResult:
+    """Time series of :func:`fly_kinematic`, one row per guidance call.
+
+    Attributes
+    ----------
+    t_s, north_m, east_m : time and position at the call
+    xtrack_m : cross-track error of the path at the call (geometry.py), m
+    bank_ref_rad : commanded bank reference
+    solve_ms : ``GuidanceOutput.solve_ms`` (whole guidance call), ms
+    solver_ms : ``extras["solver_ms"]`` (solver call only; NaN when absent), ms
+    qp_iterations : ``extras["qp_iterations"]`` (0 when absent)
+    failed : fallback flags
+    """
+
+    t_s: np.ndarray
+    north_m: np.ndarray
+    east_m: np.ndarray
+    xtrack_m: np.ndarray
+    bank_ref_rad: np.ndarray
+    solve_ms: np.ndarray
+    solver_ms: np.ndarray
+    qp_iterations: np.ndarray
+    failed: np.ndarray
+
+    def settled_rms_xtrack_m(self, settle_s: float) -> float:
+        """RMS cross-track error over ``t >= settle_s``, m."""
+        m = self.t_s >= settle_s
+        return float(np.sqrt(np.mean(self.xtrack_m[m] ** 2)))
+
+    def mean_abs_bank_step_rad(self) -> float:
+        """Mean ``|mu_r[k] - mu_r[k-1]|`` over consecutive calls, rad."""
+        return float(np.mean(np.abs(np.diff(self.bank_ref_rad))))
+
+
+def fly_kinematic(guidance: Guidance, plant: KinematicPlant, path: Segment, next_seg: Segment | None,
+                  wind_ned_mps: tuple[float, float, float], duration_s: float, rate_hz: float = 20.0,
+                  north_m: float = 0.0, east_m: float = 0.0, airspeed_mps: float = 14.0,
+                  heading_rad: float = 0.0, bank_rad: float = 0.0) -> KinematicLoopResult:
+    """Fly ``guidance`` against ``plant`` on one path segment in steady wind.
+
+    A minimal loop for tests and benchmarks (the harness has the full run loop): the
+    plant steps at ``plant.dt_s``, guidance runs every ``round(1 / (rate_hz dt_s))`` plant
+    steps and its bank reference is held in between. The active segment is ``path``
+    throughout (no mission tracker), ``next_seg`` is handed over as the next segment.
+    """
+    every = max(1, int(round(1.0 / (rate_hz * plant.dt_s))))
+    n_steps = int(round(duration_s / plant.dt_s))
+    wind = np.asarray(wind_ned_mps, dtype=float)
+    state = plant.reset(north_m, east_m, 100.0, airspeed_mps, heading_rad, bank_rad, wind)
+    rows: list[tuple[float, ...]] = []
+    bank_ref = 0.0
+    first = True
+    for k in range(n_steps):
+        if k % every == 0:
+            inp = GuidanceInput(t_s=state.t_s, state=state, wind_ned_mps=wind, active=path, next=next_seg)
+            if first:
+                guidance.reset(inp)
+                first = False
+            out = guidance.step(inp)
+            bank_ref = out.bank_ref_rad
+            err = path.errors(state.position_ne, state.course_rad)
+            rows.append((state.t_s, state.north_m, state.east_m, err.xtrack_m, bank_ref,
+                         out.solve_ms, out.extras.get("solver_ms", math.nan),
+                         out.extras.get("qp_iterations", 0), float(out.failed)))
+        state = plant.step(bank_ref, wind)
+    a = np.array(rows)
+    return KinematicLoopResult(t_s=a[:, 0], north_m=a[:, 1], east_m=a[:, 2], xtrack_m=a[:, 3],
+                               bank_ref_rad=a[:, 4], solve_ms=a[:, 5], solver_ms=a[:, 6],
+                               qp_iterations=a[:, 7].astype(int), failed=a[:, 8].astype(bool))

@@ -1,0 +1,264 @@
+"""Symbolic lateral model of the NMPC (Stastny et al. 2017), CasADi SX.
+
+State ``x = [n, e, mu, xi, q_mu, x_sw]`` (m, m, rad, rad, rad/s, s), control
+``u = [mu_r]`` (rad). Frames and signs follow SPEC section 3: NED, heading ``xi``
+(air-relative) clockwise from north, bank positive right.
+
+Dynamics::
+
+    n_dot    = V cos(xi) + w_n
+    e_dot    = V sin(xi) + w_e
+    mu_dot   = q_mu
+    xi_dot   = g tan(mu) / V
+    q_mu_dot = b0 mu_r - a1 q_mu - a0 mu
+    x_sw_dot = 1 while the switch condition holds or once x_sw >= 0.05, else 0
+
+The outputs ``y = [e_t, e_chi, mu, q_mu, mu_r]`` refer to the current segment while
+``x_sw < 0.05`` and to the next one afterwards (in-horizon segment switching of the
+original ACADO code). ``e_t`` is the SPEC cross-track error (positive right of the
+path). The desired course is ``chi_d = atan2(T_e, T_n) - atan(k_chi e_t)``: the minus
+sign makes a positive ``k_chi`` steer back toward the path with SPEC's sign of ``e_t``
+(the original code wrote ``+atan(k_chi e_t)`` with ``e_t = T x (d - p)``, the opposite
+sign; both are the same law). ``e_chi = atan2(sin(chi_d - chi), cos(chi_d - chi))``
+with ``chi = atan2(e_dot, n_dot)`` the predicted ground course.
+
+Segment parameters (``SEG_LEN = 9`` numbers, built by :func:`segment_params`)::
+
+    line:   [0, a_n, a_e, b_n, b_e, t_n, t_e, 0, 0]      a -> b, unit tangent t
+    arc:    [1, c_n, c_e, R, dir, p_n, p_e, T_n, T_e]    end point p, end tangent T
+    loiter: [2, c_n, c_e, R, dir, 0, 0, 0, 0]            endless arc: never switches
+
+``dir`` is +1 clockwise, -1 counter-clockwise. Model parameters (``NP`` numbers, built
+by :func:`model_params`): ``[V, w_n, w_e, b0, a1, a0, k_chi, d_sw, seg_cur(9),
+seg_next(9)]``.
+
+Switch conditions (against the current segment, as in the original): line: past the
+end point ``b`` along the tangent and within ``d_sw`` of it; arc: past the end point
+along the end tangent, ``T_end . v_g / |v_g| > 0.8`` and within ``d_sw`` of the end.
+Known limitation (shared with the original): on an arc sweeping more than about
+``2 pi - d_sw / R`` the end condition can already hold near the arc's start.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+import casadi as ca
+import numpy as np
+
+from harness.frames import G_MPS2
+from harness.mission.geometry import Arc, Line, Segment
+
+# state / control layout
+NX: int = 6
+NU: int = 1
+IX_N, IX_E, IX_MU, IX_XI, IX_QMU, IX_SW = range(NX)
+STATE_NAMES: tuple[str, ...] = ("n", "e", "mu", "xi", "q_mu", "x_sw")
+NY: int = 5
+"""Stage outputs ``[e_t, e_chi, mu, q_mu, mu_r]``."""
+NY_N: int = 4
+"""Terminal outputs ``[e_t, e_chi, mu, q_mu]``."""
+
+# segment parameter layout
+SEG_LEN: int = 9
+SEG_LINE: int = 0
+SEG_ARC: int = 1
+SEG_LOITER: int = 2
+
+# model parameter layout
+IP_V, IP_WN, IP_WE, IP_B0, IP_A1, IP_A0, IP_KCHI, IP_DSW = range(8)
+IP_SEG_CUR: int = 8
+IP_SEG_NEXT: int = IP_SEG_CUR + SEG_LEN
+NP: int = IP_SEG_NEXT + SEG_LEN
+
+SWITCH_THRESHOLD: float = 0.05
+"""``x_sw`` at or above which the next segment is used (s of switch-condition time)."""
+ALIGN_MIN: float = 0.8
+"""Arc switch: minimum of ``T_end . v_g / |v_g|``."""
+_EPS_NORM: float = 1e-10
+_MIN_AIRSPEED_MPS: float = 1.0
+
+
+@dataclass(frozen=True)
+class LateralModel:
+    """Symbolic model (acados-examples style): expressions and their functions.
+
+    Attributes
+    ----------
+    x, u, p : SX symbols, shapes (NX,), (NU,), (NP,)
+    f_expl : SX, explicit ODE right-hand side ``x_dot(x, u, p)``
+    y, y_e : SX, stage outputs ``[e_t, e_chi, mu, q_mu, mu_r]`` and terminal outputs
+        ``[e_t, e_chi, mu, q_mu]``
+    switch : SX, 1 when the switch condition holds at ``x`` (against the current segment)
+    f_dyn : Function ``(x, u, p) -> x_dot``
+    f_out : Function ``(x, u, p) -> y``
+    f_out_e : Function ``(x, p) -> y_e``
+    """
+
+    x: ca.SX
+    u: ca.SX
+    p: ca.SX
+    f_expl: ca.SX
+    y: ca.SX
+    y_e: ca.SX
+    switch: ca.SX
+    f_dyn: ca.Function
+    f_out: ca.Function
+    f_out_e: ca.Function
+    name: str = "fw_lateral"
+
+
+# --------------------------------------------------------------------------- numeric helpers
+def segment_params(seg: Optional[Segment], current: Optional[Segment] = None) -> np.ndarray:
+    """Parameter vector (``SEG_LEN``,) of a path segment for the model.
+
+    Parameters
+    ----------
+    seg : Line or Arc (geometry.py), or None
+    current : used instead when ``seg`` is None (a missing next segment repeats the
+        current one)
+
+    Returns
+    -------
+    np.ndarray of shape (SEG_LEN,), layout in the module docstring. An Arc with
+    infinite sweep is a loiter (type 2), which never triggers a switch.
+    """
+    if seg is None:
+        if current is None:
+            raise ValueError("segment_params needs a segment (seg and current are both None)")
+        seg = current
+    out = np.zeros(SEG_LEN)
+    if isinstance(seg, Line):
+        t = seg.tangent_ne
+        out[:] = (SEG_LINE, seg.start_ne[0], seg.start_ne[1], seg.end_ne[0], seg.end_ne[1],
+                  t[0], t[1], 0.0, 0.0)
+    elif isinstance(seg, Arc):
+        if math.isinf(seg.sweep_rad):
+            out[:5] = (SEG_LOITER, seg.center_ne[0], seg.center_ne[1], seg.radius_m, seg.direction)
+        else:
+            p_n, p_e, chi_end = seg.end_pose()
+            out[:] = (SEG_ARC, seg.center_ne[0], seg.center_ne[1], seg.radius_m, seg.direction,
+                      p_n, p_e, math.cos(chi_end), math.sin(chi_end))
+    else:
+        raise TypeError(f"not a path segment: {seg!r}")
+    return out
+
+
+def model_params(airspeed_mps: float, wind_ne_mps: np.ndarray, roll_b0: float, roll_a1: float,
+                 roll_a0: float, course_field_gain: float, switch_distance_m: float,
+                 active: Segment, next_seg: Optional[Segment], out: Optional[np.ndarray] = None,
+                 ) -> np.ndarray:
+    """Fill the model parameter vector (``NP``,).
+
+    Parameters
+    ----------
+    airspeed_mps : V, m/s (floored at 1 m/s so that ``g tan(mu) / V`` stays finite)
+    wind_ne_mps : air-mass velocity ``[w_n, w_e]`` (blowing toward), m/s
+    roll_b0, roll_a1, roll_a0 : roll model ``mu_ddot = b0 mu_r - a1 q_mu - a0 mu``
+    course_field_gain : ``k_chi``, 1/m
+    switch_distance_m : switch acceptance distance to the segment end, m
+    active, next_seg : current and next path segment (None next repeats the current)
+    out : optional preallocated array to fill
+    """
+    p = np.empty(NP) if out is None else out
+    update_model_params(p, airspeed_mps, wind_ne_mps)
+    p[IP_B0], p[IP_A1], p[IP_A0] = roll_b0, roll_a1, roll_a0
+    p[IP_KCHI] = course_field_gain
+    p[IP_DSW] = switch_distance_m
+    p[IP_SEG_CUR:IP_SEG_CUR + SEG_LEN] = segment_params(active)
+    p[IP_SEG_NEXT:IP_SEG_NEXT + SEG_LEN] = segment_params(next_seg, active)
+    return p
+
+
+def update_model_params(p_model: np.ndarray, airspeed_mps: float, wind_ne_mps: np.ndarray) -> None:
+    """Write airspeed (floored at 1 m/s) and wind ``[w_n, w_e]`` into ``p_model`` in place."""
+    p_model[IP_V] = max(float(airspeed_mps), _MIN_AIRSPEED_MPS)
+    p_model[IP_WN] = wind_ne_mps[0]
+    p_model[IP_WE] = wind_ne_mps[1]
+
+
+# --------------------------------------------------------------------------- symbolic pieces
+def _cross(a_n: ca.SX, a_e: ca.SX, b_n: ca.SX, b_e: ca.SX) -> ca.SX:
+    return a_n * b_e - a_e * b_n
+
+
+def path_errors_sym(pos_n: ca.SX, pos_e: ca.SX, seg: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """Cross-track error and unit tangent of a position against a segment vector.
+
+    Returns
+    -------
+    (e_t, T_n, T_e) : ``e_t = (d - p) x T`` (m, positive right of the path) and the unit
+        tangent at the closest point ``d`` (line: the line's direction; arc/loiter:
+        ``dir * (-r_e, r_n)`` with ``r = (p - c)/|p - c|``).
+    """
+    # line
+    a_n, a_e, t_n, t_e = seg[1], seg[2], seg[5], seg[6]
+    et_line = _cross(a_n - pos_n, a_e - pos_e, t_n, t_e)
+    # arc / loiter
+    c_n, c_e, radius, direction = seg[1], seg[2], seg[3], seg[4]
+    r_n, r_e = pos_n - c_n, pos_e - c_e
+    dist = ca.sqrt(r_n * r_n + r_e * r_e + _EPS_NORM)
+    ru_n, ru_e = r_n / dist, r_e / dist
+    d_n, d_e = c_n + radius * ru_n, c_e + radius * ru_e
+    ta_n, ta_e = -direction * ru_e, direction * ru_n
+    et_arc = _cross(d_n - pos_n, d_e - pos_e, ta_n, ta_e)
+    is_line = seg[0] < 0.5
+    return (ca.if_else(is_line, et_line, et_arc), ca.if_else(is_line, t_n, ta_n),
+            ca.if_else(is_line, t_e, ta_e))
+
+
+def switch_condition_sym(pos_n: ca.SX, pos_e: ca.SX, vg_n: ca.SX, vg_e: ca.SX, seg: ca.SX,
+                         switch_distance_m: ca.SX) -> ca.SX:
+    """1 when the end of segment ``seg`` is reached (module docstring), else 0."""
+    d2_max = switch_distance_m * switch_distance_m
+    # line: end point b, tangent t
+    b_n, b_e, t_n, t_e = seg[3], seg[4], seg[5], seg[6]
+    bp_n, bp_e = pos_n - b_n, pos_e - b_e
+    line_ok = ca.logic_and(bp_n * t_n + bp_e * t_e > 0, bp_n * bp_n + bp_e * bp_e < d2_max)
+    # arc: end point p, end tangent T
+    p_n, p_e, te_n, te_e = seg[5], seg[6], seg[7], seg[8]
+    ep_n, ep_e = pos_n - p_n, pos_e - p_e
+    vg = ca.sqrt(vg_n * vg_n + vg_e * vg_e + _EPS_NORM)
+    arc_ok = ca.logic_and(
+        ca.logic_and(ep_n * te_n + ep_e * te_e > 0, (te_n * vg_n + te_e * vg_e) > ALIGN_MIN * vg),
+        ep_n * ep_n + ep_e * ep_e < d2_max)
+    seg_type = seg[0]
+    return ca.if_else(seg_type < 0.5, line_ok, ca.if_else(seg_type < 1.5, arc_ok, 0))
+
+
+def export_lateral_model() -> LateralModel:
+    """Build the symbolic lateral model (see the module docstring)."""
+    x = ca.SX.sym("x", NX)
+    u = ca.SX.sym("u", NU)
+    p = ca.SX.sym("p", NP)
+    pos_n, pos_e, mu, xi, q_mu, x_sw = (x[i] for i in range(NX))
+    mu_r = u[0]
+    airspeed = p[IP_V]
+    seg_cur = p[IP_SEG_CUR:IP_SEG_CUR + SEG_LEN]
+    seg_next = p[IP_SEG_NEXT:IP_SEG_NEXT + SEG_LEN]
+
+    n_dot = airspeed * ca.cos(xi) + p[IP_WN]
+    e_dot = airspeed * ca.sin(xi) + p[IP_WE]
+    xi_dot = G_MPS2 * ca.tan(mu) / airspeed
+    q_mu_dot = p[IP_B0] * mu_r - p[IP_A1] * q_mu - p[IP_A0] * mu
+    switch = switch_condition_sym(pos_n, pos_e, n_dot, e_dot, seg_cur, p[IP_DSW])
+    sw_dot = ca.if_else(ca.logic_or(x_sw >= SWITCH_THRESHOLD, switch), 1.0, 0.0)
+    f_expl = ca.vertcat(n_dot, e_dot, q_mu, xi_dot, q_mu_dot, sw_dot)
+
+    seg = ca.if_else(x_sw < SWITCH_THRESHOLD, seg_cur, seg_next)
+    e_t, t_n, t_e = path_errors_sym(pos_n, pos_e, seg)
+    chi_d = ca.atan2(t_e, t_n) - ca.atan(p[IP_KCHI] * e_t)
+    chi = ca.atan2(e_dot, n_dot)
+    dchi = chi_d - chi
+    e_chi = ca.atan2(ca.sin(dchi), ca.cos(dchi))
+    y_e = ca.vertcat(e_t, e_chi, mu, q_mu)
+    y = ca.vertcat(y_e, mu_r)
+
+    return LateralModel(
+        x=x, u=u, p=p, f_expl=f_expl, y=y, y_e=y_e, switch=switch,
+        f_dyn=ca.Function("fw_lateral_dyn", [x, u, p], [f_expl], ["x", "u", "p"], ["xdot"]),
+        f_out=ca.Function("fw_lateral_y", [x, u, p], [y], ["x", "u", "p"], ["y"]),
+        f_out_e=ca.Function("fw_lateral_y_e", [x, p], [y_e], ["x", "p"], ["y_e"]),
+    )

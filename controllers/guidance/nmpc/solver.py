@@ -1,0 +1,453 @@
+"""Solvers of the lateral NMPC OCP: Gauss-Newton real-time iteration and a converged reference.
+
+:class:`RtiSolver` does one Gauss-Newton SQP step per call (real-time iteration):
+
+1. *condition the guess* (CasADi function ``prep``): put the measured state at node 0,
+   shift the heading column by the multiple of 2 pi that matches it, and re-propagate
+   the switch state ``x_sw`` along the guess so the in-horizon segment selection is
+   consistent with the guessed positions;
+2. *linearise* (``lin``): Gauss-Newton Hessian ``H = 2 J'J + reg`` of the least-squares
+   residual (``reg`` a small diagonal on the states, a Levenberg-Marquardt term on the
+   step), gradient ``2 J'r``, shooting-gap Jacobian and bounds on the step;
+3. *solve the QP* with HPIPM (``conic('hpipm')``, mode ``speed_abs``, structure
+   ``[x0 u0 x1 u1 ...]`` given explicitly);
+4. *post* (``post``): ``w + dw``, its cost and the cross-track error along the horizon.
+
+``prep``, ``lin`` and ``post`` are MX graphs that map stage-level SX functions over the
+horizon. Interpreted, they are expanded to SX (the fastest CasADi virtual machine form);
+with ``codegen=True`` the MX graphs are generated as C (small, independent of N),
+compiled once with ``gcc -O3`` into a cache directory keyed by a hash of the source
+(``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harness``) and loaded with
+``casadi.external``; without a working compiler a warning is logged and the interpreted
+functions are used. The QP solver is the same HPIPM library either way (interpreted
+plugin). Every function is called through a CasADi ``FunctionBuffer`` bound to
+preallocated NumPy arrays, which removes most of the Python call overhead.
+
+HPIPM status: 0 is success; 1 (iteration limit) is accepted when the result is finite
+(interior-point iterates stay within the bounds); anything else, a non-finite QP or a
+non-finite result is a failure (``success=False``) for the caller to handle.
+
+:class:`ConvergedSolver` solves the same NLP to convergence with IPOPT (exact Hessian,
+warm-started primal and dual) as a reference.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from controllers.guidance.nmpc.model import IX_SW, IX_XI, NX
+from controllers.guidance.nmpc.ocp import LateralOcp
+
+log = logging.getLogger(__name__)
+
+CACHE_ENV: str = "FW_NMPC_CACHE_DIR"
+DEFAULT_CACHE_DIR: Path = Path.home() / ".cache" / "fw-nmpc-harness"
+_CFLAGS: tuple[str, ...] = ("-O3", "-fPIC", "-shared")
+_HPIPM_OK, _HPIPM_MAX_ITER = 0, 1
+_HPIPM_STATUS = {0: "ok", 1: "qp_max_iter", 2: "qp_min_step", 3: "qp_nan"}
+
+
+@dataclass
+class SolveResult:
+    """Outcome of one solver call.
+
+    Attributes
+    ----------
+    w : decision vector after the call (copy), layout of :class:`LateralOcp`
+    lam_g : multipliers of the shooting gaps (copy)
+    cost : objective ``J`` at ``w``
+    e_t : cross-track error along the horizon at ``w``, (N+1,), m
+    status : ``"ok"``, ``"qp_max_iter"`` (accepted), or a failure text
+    success : False when the result must not be used
+    iterations : QP (RTI) or NLP (converged) iterations
+    solve_ms : wall time of the call, ms
+    """
+
+    w: np.ndarray
+    lam_g: np.ndarray
+    cost: float
+    e_t: np.ndarray
+    status: str
+    success: bool
+    iterations: int
+    solve_ms: float
+
+
+# --------------------------------------------------------------------------- symbolic pieces
+# The horizon-level functions are MX graphs that map stage-level SX functions over the
+# nodes, so that generated C does not grow with N.
+def _horizon_views(ocp: LateralOcp, w: ca.MX) -> tuple[ca.MX, ca.MX]:
+    """States (NX, N+1) and controls (1, N) of an MX decision vector."""
+    n = ocp.horizon
+    xu = ca.reshape(ca.vertcat(w, ca.MX.zeros(ocp.nu, 1)), NX + ocp.nu, n + 1)
+    return xu[:NX, :], xu[NX:, :n]
+
+
+def _join_horizon(ocp: LateralOcp, xs: ca.MX, us: ca.MX) -> ca.MX:
+    """Decision vector from states (NX, N+1) and controls (1, N)."""
+    xu = ca.vertcat(xs, ca.horzcat(us, ca.MX.zeros(ocp.nu, 1)))
+    return ca.vec(xu)[:ocp.nw]
+
+
+def _stage_param_symbols(ocp: LateralOcp) -> tuple[ca.SX, ...]:
+    """SX symbols of the stage-level parameters: p_model, w_stage, w_terminal, u_ref, w_pc."""
+    lay = ocp.layout
+    return (ca.SX.sym("p", lay.model.stop - lay.model.start),
+            ca.SX.sym("w_stage", lay.w_stage.stop - lay.w_stage.start),
+            ca.SX.sym("w_terminal", lay.w_terminal.stop - lay.w_terminal.start),
+            ca.SX.sym("u_ref"), ca.SX.sym("w_pc"))
+
+
+def _prep_function(ocp: LateralOcp) -> ca.Function:
+    """``(w_guess, x_init, P) -> w_lin``: see step 1 of the module docstring."""
+    x_k, u_k, xg = ca.SX.sym("x_k", NX), ca.SX.sym("u_k", ocp.nu), ca.SX.sym("x_guess", NX)
+    p_model, d_xi = _stage_param_symbols(ocp)[0], ca.SX.sym("d_xi")
+    sw_next = ocp.f_step(x_k, u_k, p_model)[IX_SW]
+    x_next = ca.vertcat(xg[:IX_XI], xg[IX_XI] + d_xi, xg[IX_XI + 1:IX_SW], sw_next)
+    step = ca.Function("fw_nmpc_prep_step", [x_k, u_k, xg, p_model, d_xi], [x_next])
+    chain = step.mapaccum("fw_nmpc_prep_chain", ocp.horizon)
+
+    w = ca.MX.sym("w_guess", ocp.nw)
+    x_init = ca.MX.sym("x_init", NX)
+    P = ca.MX.sym("P", ocp.layout.size)
+    xs, us = _horizon_views(ocp, w)
+    two_pi = 2.0 * math.pi
+    d_xi_val = two_pi * ca.floor((x_init[IX_XI] - xs[IX_XI, 0]) / two_pi + 0.5)
+    x_rest = chain(x_init, us, xs[:, 1:], P[ocp.layout.model], d_xi_val)
+    w_lin = _join_horizon(ocp, ca.horzcat(x_init, x_rest), us)
+    return ca.Function("fw_nmpc_prep", [w, x_init, P], [w_lin], ["w_guess", "x_init", "P"], ["w_lin"])
+
+
+def _lin_function(ocp: LateralOcp, hessian_reg: float) -> ca.Function:
+    """``(w, P) -> (H, g, A, b, lbx, ubx)`` of the QP in the step ``dw``.
+
+    QP: ``min 0.5 dw' H dw + g' dw`` s.t. ``A dw = b`` (linearised gaps) and
+    ``lbx <= dw <= ubx`` (``dw`` of node 0 fixed to 0, ``|u + du| <= u_max``).
+    """
+    n, nu, nxu = ocp.horizon, ocp.nu, NX + ocp.nu
+    lay = ocp.layout
+    # stage: Gauss-Newton blocks and gap linearisation
+    x, u, x1 = ca.SX.sym("x", NX), ca.SX.sym("u", nu), ca.SX.sym("x_next", NX)
+    p_model, w_st, w_te, u_ref, w_pc = _stage_param_symbols(ocp)
+    xu = ca.vertcat(x, u)
+    r, _ = ocp.f_stage_residual(x, u, p_model, w_st, u_ref, w_pc)
+    jr = ca.jacobian(r, xu)
+    reg = ca.diag(ca.vertcat(ca.DM.ones(NX) * hessian_reg, ca.DM.zeros(nu)))
+    h_k = ca.densify(2.0 * ca.mtimes(jr.T, jr) + reg)
+    g_k = 2.0 * ca.mtimes(jr.T, r)
+    gap = ocp.f_gap(x, u, x1, p_model)
+    a_k = ca.densify(ca.jacobian(gap, xu))
+    stage = ca.Function("fw_nmpc_lin_stage", [x, u, x1, p_model, w_st, u_ref, w_pc],
+                        [h_k, g_k, a_k, -gap]).map(n, "serial")
+    r_n, _ = ocp.f_terminal_residual(x, p_model, w_te)
+    jr_n = ca.jacobian(r_n, x)
+    terminal = ca.Function("fw_nmpc_lin_terminal", [x, p_model, w_te],
+                           [ca.densify(2.0 * ca.mtimes(jr_n.T, jr_n) + hessian_reg * ca.DM.eye(NX)),
+                            2.0 * ca.mtimes(jr_n.T, r_n)])
+
+    w = ca.MX.sym("w", ocp.nw)
+    P = ca.MX.sym("P", lay.size)
+    xs, us = _horizon_views(ocp, w)
+    pm = P[lay.model]
+    hs, gs, as_, bs = stage(xs[:, :n], us, xs[:, 1:], pm, P[lay.w_stage], P[lay.u_ref].T,
+                            P[lay.w_plan_change].T)
+    h_n, g_n = terminal(xs[:, n], pm, P[lay.w_terminal])
+    hess = ca.diagcat(*ca.horzsplit(hs, nxu), h_n)
+    grad = ca.vertcat(ca.vec(gs), g_n)
+    # A = [blkdiag(A_k) 0] - E with E selecting x_{k+1} (the -I blocks HPIPM expects)
+    eye_next = ca.DM(ca.Sparsity(ocp.ng, ocp.nw))
+    for k in range(n):
+        for i in range(NX):
+            eye_next[k * NX + i, int(ocp.ix[k + 1, i])] = -1.0
+    a_mat = ca.horzcat(ca.diagcat(*ca.horzsplit(as_, nxu)), ca.MX(ocp.ng, NX)) + eye_next
+    b = ca.vec(bs)
+    u_max = P[lay.u_max]
+    inf_x = ca.DM.inf(NX, n + 1)
+    inf_x[:, 0] = 0.0
+    lbx = _join_horizon(ocp, -inf_x, -u_max - us)
+    ubx = _join_horizon(ocp, inf_x, u_max - us)
+    return ca.Function("fw_nmpc_lin", [w, P], [hess, grad, a_mat, b, lbx, ubx],
+                       ["w", "P"], ["H", "g", "A", "b", "lbx", "ubx"])
+
+
+def _post_function(ocp: LateralOcp) -> ca.Function:
+    """``(w_lin, dw, P) -> (w_new, J, e_t)``."""
+    n, lay = ocp.horizon, ocp.layout
+    x, u = ca.SX.sym("x", NX), ca.SX.sym("u", ocp.nu)
+    p_model, w_st, w_te, u_ref, w_pc = _stage_param_symbols(ocp)
+    r, e_t = ocp.f_stage_residual(x, u, p_model, w_st, u_ref, w_pc)
+    stage = ca.Function("fw_nmpc_post_stage", [x, u, p_model, w_st, u_ref, w_pc],
+                        [ca.sumsqr(r), e_t]).map(n, "serial")
+    r_n, e_t_n = ocp.f_terminal_residual(x, p_model, w_te)
+    terminal = ca.Function("fw_nmpc_post_terminal", [x, p_model, w_te], [ca.sumsqr(r_n), e_t_n])
+
+    w_lin = ca.MX.sym("w_lin", ocp.nw)
+    dw = ca.MX.sym("dw", ocp.nw)
+    P = ca.MX.sym("P", lay.size)
+    w_new = w_lin + dw
+    xs, us = _horizon_views(ocp, w_new)
+    pm = P[lay.model]
+    costs, e_ts = stage(xs[:, :n], us, pm, P[lay.w_stage], P[lay.u_ref].T, P[lay.w_plan_change].T)
+    cost_n, e_t_n = terminal(xs[:, n], pm, P[lay.w_terminal])
+    return ca.Function("fw_nmpc_post", [w_lin, dw, P],
+                       [w_new, ca.sum2(costs) + cost_n, ca.vertcat(e_ts.T, e_t_n)],
+                       ["w_lin", "dw", "P"], ["w", "J", "e_t"])
+
+
+# --------------------------------------------------------------------------- code generation
+def cache_dir() -> Path:
+    """Directory of compiled solvers: ``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harness``."""
+    env = os.environ.get(CACHE_ENV)
+    return Path(env).expanduser() if env else DEFAULT_CACHE_DIR
+
+
+def compile_functions(functions: list[ca.Function], name: str,
+                      directory: Path | None = None) -> list[ca.Function] | None:
+    """Generate C for ``functions``, compile it once (cached by hash) and load it.
+
+    Parameters
+    ----------
+    functions : CasADi functions to put into one shared library
+    name : base name of the library
+    directory : cache directory (default :func:`cache_dir`)
+
+    Returns
+    -------
+    The loaded ``casadi.external`` functions in the same order, or None (with a logged
+    warning) when no compiler is available or compilation fails.
+    """
+    cc = shutil.which(os.environ.get("CC", "gcc"))
+    if cc is None:
+        log.warning("NMPC codegen: no C compiler found (CC=%s); using interpreted CasADi functions",
+                    os.environ.get("CC", "gcc"))
+        return None
+    directory = Path(directory) if directory is not None else cache_dir()
+    with tempfile.TemporaryDirectory(prefix="fw_nmpc_gen_") as tmp:
+        src_name = f"{name}.c"
+        cg = ca.CodeGenerator(src_name, {"with_header": False})
+        for f in functions:
+            cg.add(f)
+        src_path = Path(cg.generate(str(Path(tmp)) + os.sep))
+        source = src_path.read_bytes()
+        salt = (" ".join(_CFLAGS) + ca.__version__).encode()
+        key = hashlib.sha256(source + salt).hexdigest()[:16]
+        lib = directory / f"{name}_{key}.so"
+        if not lib.is_file():
+            directory.mkdir(parents=True, exist_ok=True)
+            tmp_lib = Path(tmp) / f"{name}.so"
+            t0 = time.perf_counter()
+            proc = subprocess.run([cc, *_CFLAGS, str(src_path), "-o", str(tmp_lib), "-lm"],
+                                  capture_output=True, text=True)
+            if proc.returncode != 0:
+                log.warning("NMPC codegen: compilation failed, using interpreted functions:\n%s",
+                            proc.stderr[-2000:])
+                return None
+            shutil.copyfile(tmp_lib, lib.with_suffix(".so.tmp"))
+            os.replace(lib.with_suffix(".so.tmp"), lib)  # atomic for concurrent builders
+            log.info("NMPC codegen: compiled %s in %.1f s", lib, time.perf_counter() - t0)
+    try:
+        return [ca.external(f.name(), str(lib)) for f in functions]
+    except RuntimeError as exc:
+        log.warning("NMPC codegen: cannot load %s (%s); using interpreted functions", lib, exc)
+        return None
+
+
+# --------------------------------------------------------------------------- buffered calls
+class _Buffered:
+    """A CasADi function bound once to NumPy arrays (``FunctionBuffer``)."""
+
+    def __init__(self, f: ca.Function, args: list[np.ndarray]) -> None:
+        self.f = f
+        self.args = args
+        self.res = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
+        self.buf, self._eval = f.buffer()
+        for i, a in enumerate(args):
+            self.buf.set_arg(i, memoryview(a))
+        for i, r in enumerate(self.res):
+            self.buf.set_res(i, memoryview(r))
+
+    def __call__(self) -> int:
+        self._eval()
+        return self.buf.ret()
+
+
+# --------------------------------------------------------------------------- solvers
+class RtiSolver:
+    """Gauss-Newton real-time iteration with HPIPM (module docstring).
+
+    Parameters
+    ----------
+    ocp : the discretised OCP
+    codegen : compile ``prep``/``lin``/``post`` to C (cached; falls back when impossible)
+    hessian_reg : diagonal term added to the state block of the Gauss-Newton Hessian
+    qp_iter_max : HPIPM iteration limit (a limited but finite QP result is accepted)
+    cache : directory of compiled solvers (default :func:`cache_dir`)
+    """
+
+    mode = "rti"
+
+    def __init__(self, ocp: LateralOcp, codegen: bool = False, hessian_reg: float = 1e-4,
+                 qp_iter_max: int = 50, cache: Path | None = None) -> None:
+        self.ocp = ocp
+        funcs = [_prep_function(ocp), _lin_function(ocp, hessian_reg), _post_function(ocp)]
+        self.codegen_active = False
+        compiled = compile_functions(funcs, f"fw_nmpc_rti_n{ocp.horizon}", cache) if codegen else None
+        if compiled is not None:
+            prep, lin, post = compiled
+            self.codegen_active = True
+        else:  # interpreted: the expanded SX form evaluates faster than the mapped MX graph
+            prep, lin, post = (f.expand() for f in funcs)
+        hpipm_opts = {
+            "N": ocp.horizon, "nx": [NX] * (ocp.horizon + 1), "nu": [ocp.nu] * ocp.horizon + [0],
+            "ng": [0] * (ocp.horizon + 1), "error_on_fail": False, "record_time": True,
+            "hpipm": {"mode": "speed_abs", "iter_max": int(qp_iter_max)},
+        }
+        conic = ca.conic("fw_nmpc_qp", "hpipm", {"h": lin.sparsity_out(0), "a": lin.sparsity_out(2)},
+                         hpipm_opts)
+        # called through an MX wrapper: a FunctionBuffer on the conic itself returned stale
+        # results on repeated calls (CasADi 3.8.2), the wrapper's buffer does not
+        names = ["H", "g", "A", "b", "lbx", "ubx"]
+        h, g, a, b, lbx, ubx = qp_in = [ca.MX.sym(n, lin.sparsity_out(i)) for i, n in enumerate(names)]
+        sol = conic(h=h, g=g, a=a, lba=b, uba=b, lbx=lbx, ubx=ubx)
+        qp = ca.Function("fw_nmpc_qp_call", qp_in, [sol["x"], sol["lam_a"]], names, ["dw", "lam_a"])
+
+        # preallocated inputs
+        self.w_guess = np.zeros(ocp.nw)
+        self.x_init = np.zeros(NX)
+        self.P = np.zeros(ocp.layout.size)
+        self._prep = _Buffered(prep, [self.w_guess, self.x_init, self.P])
+        w_lin = self._prep.res[0]
+        self._lin = _Buffered(lin, [w_lin, self.P])
+        self._qp = _Buffered(qp, list(self._lin.res))
+        dw, self._lam_a = self._qp.res
+        self._post = _Buffered(post, [w_lin, dw, self.P])
+        self.last_qp_stats: dict = {}
+
+    def solve(self, w_guess: np.ndarray, x_init: np.ndarray, P: np.ndarray,
+              lam_g: np.ndarray | None = None) -> SolveResult:
+        """One RTI step from the guess ``w_guess`` at state ``x_init`` with parameters ``P``.
+
+        ``lam_g`` is accepted for interface symmetry and ignored: the Gauss-Newton
+        Hessian does not use multipliers and HPIPM starts cold.
+        """
+        t0 = time.perf_counter()
+        np.copyto(self.w_guess, w_guess)
+        np.copyto(self.x_init, x_init)
+        np.copyto(self.P, P)
+        ret = self._prep() or self._lin()
+        status, ok, iters = "ok", True, 0
+        if ret:
+            status, ok = "linearisation_failed", False
+        elif not all(np.all(np.isfinite(a)) for a in self._lin.res[:4]):
+            status, ok = "nan_in_qp", False
+        else:
+            self._qp()
+            stats = self._qp.buf.stats()
+            self.last_qp_stats = stats
+            code = int(stats.get("return_status", -1))
+            iters = int(stats.get("iter_count", 0))
+            status = _HPIPM_STATUS.get(code, f"qp_status_{code}")
+            ok = code in (_HPIPM_OK, _HPIPM_MAX_ITER)
+            if ok and self._post():
+                status, ok = "post_failed", False
+        w_new, cost, e_t = self._post.res
+        if ok and not (np.all(np.isfinite(w_new)) and math.isfinite(cost[0])):
+            status, ok = "nan_in_solution", False
+        if not ok:  # report the conditioned guess, never a stale result
+            return SolveResult(w=self._prep.res[0].copy(), lam_g=np.full(self.ocp.ng, math.nan),
+                               cost=math.nan, e_t=np.full(self.ocp.horizon + 1, math.nan),
+                               status=status, success=False, iterations=iters,
+                               solve_ms=(time.perf_counter() - t0) * 1e3)
+        return SolveResult(w=w_new.copy(), lam_g=self._lam_a.copy(), cost=float(cost[0]),
+                           e_t=e_t.copy(), status=status, success=True, iterations=iters,
+                           solve_ms=(time.perf_counter() - t0) * 1e3)
+
+
+class ConvergedSolver:
+    """The same OCP solved to convergence with IPOPT (reference for the RTI).
+
+    Parameters
+    ----------
+    ocp : the discretised OCP
+    tol : IPOPT tolerance
+    max_iter : IPOPT iteration limit
+    """
+
+    mode = "converged"
+
+    def __init__(self, ocp: LateralOcp, tol: float = 1e-8, max_iter: int = 200) -> None:
+        self.ocp = ocp
+        self.codegen_active = False
+        x_init = ca.SX.sym("x_init", NX)
+        p_all = ca.vertcat(x_init, ocp.P)
+        opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
+                "ipopt.tol": tol, "ipopt.max_iter": max_iter, "ipopt.warm_start_init_point": "yes",
+                "ipopt.mu_init": 1e-3, "error_on_fail": False, "record_time": True,
+                "calc_lam_p": False}
+        self._nlp = ca.nlpsol("fw_nmpc_ipopt", "ipopt",
+                              {"x": ocp.w, "p": p_all, "f": ocp.cost, "g": ocp.gaps}, opts)
+        self._prep = _prep_function(ocp).expand()
+        self._outputs = ocp.f_e_t
+        self._lbx = np.full(ocp.nw, -np.inf)
+        self._ubx = np.full(ocp.nw, np.inf)
+        self._lam_g = np.zeros(ocp.ng)
+        self._lam_x = np.zeros(ocp.nw)
+        self.last_stats: dict = {}
+
+    def solve(self, w_guess: np.ndarray, x_init: np.ndarray, P: np.ndarray,
+              lam_g: np.ndarray | None = None) -> SolveResult:
+        """Solve from the guess (primal ``w_guess``, dual ``lam_g`` or the last duals)."""
+        t0 = time.perf_counter()
+        ocp = self.ocp
+        w0 = np.asarray(self._prep(w_guess, x_init, P)).reshape(-1)
+        u_max = float(P[ocp.layout.u_max])
+        self._lbx[ocp.ix[0]] = x_init
+        self._ubx[ocp.ix[0]] = x_init
+        self._lbx[ocp.iu] = -u_max
+        self._ubx[ocp.iu] = u_max
+        np.clip(w0, self._lbx, self._ubx, out=w0)
+        lam0 = self._lam_g if lam_g is None else lam_g
+        try:
+            sol = self._nlp(x0=w0, p=np.concatenate([x_init, P]), lbx=self._lbx, ubx=self._ubx,
+                            lbg=0.0, ubg=0.0, lam_g0=lam0, lam_x0=self._lam_x)
+        except RuntimeError as exc:  # evaluation errors (NaN parameters, ...)
+            return SolveResult(w=w0, lam_g=np.zeros(ocp.ng), cost=math.nan,
+                               e_t=np.full(ocp.horizon + 1, math.nan), status=f"nlp_error: {exc}"[:80],
+                               success=False, iterations=0,
+                               solve_ms=(time.perf_counter() - t0) * 1e3)
+        stats = self._nlp.stats()
+        self.last_stats = stats
+        w = np.asarray(sol["x"]).reshape(-1)
+        ok = bool(stats.get("success", False)) and bool(np.all(np.isfinite(w)))
+        if ok:
+            self._lam_g = np.asarray(sol["lam_g"]).reshape(-1)
+            self._lam_x = np.asarray(sol["lam_x"]).reshape(-1)
+        e_t = np.asarray(self._outputs(w, P)).reshape(-1)
+        return SolveResult(w=w, lam_g=self._lam_g.copy(), cost=float(sol["f"]), e_t=e_t,
+                           status="ok" if ok else str(stats.get("return_status", "failed")),
+                           success=ok, iterations=int(stats.get("iter_count", 0)),
+                           solve_ms=(time.perf_counter() - t0) * 1e3)
+
+
+def make_solver(ocp: LateralOcp, mode: str = "rti", codegen: bool = False,
+                **kwargs: object) -> RtiSolver | ConvergedSolver:
+    """``"rti"`` -> :class:`RtiSolver`, ``"converged"`` -> :class:`ConvergedSolver`."""
+    if mode == "rti":
+        return RtiSolver(ocp, codegen=codegen, **kwargs)  # type: ignore[arg-type]
+    if mode == "converged":
+        if codegen:
+            log.info("NMPC: codegen is ignored by the converged (IPOPT) reference solver")
+        return ConvergedSolver(ocp, **kwargs)  # type: ignore[arg-type]
+    raise ValueError(f"unknown NMPC solver mode {mode!r} (rti | converged)")
