@@ -42,10 +42,9 @@ class RunOptions:
     duration_s: float | None = None
 
 
-def _make_plant(scn: Scenario):
+def _make_plant(scn: Scenario, wind: WindField):
     """Build and trim the plant; returns ``(plant, autopilot or None, initial state)``."""
     ic = scn.initial
-    wind = WindField(scn.wind)
     w0 = wind(0.0)
     if scn.plant == "jsbsim":
         from harness.plant.jsbsim_plant import JSBSimPlant
@@ -100,7 +99,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     path: MissionPath | None = path_for_scenario(scn) if scn.mission is not None else None
     tracker = MissionTracker(path) if path is not None else None
     wind = WindField(scn.wind)
-    plant, ap, state = _make_plant(scn)
+    plant, ap, state = _make_plant(scn, wind)
     guid = guidance if guidance is not None else make_guidance(name, scn)
 
     decim = max(1, int(round(1.0 / (scn.guidance.rate_hz * PLANT_DT_S))))

@@ -15,13 +15,11 @@ from typing import NamedTuple
 import jsbsim
 
 from harness import AIRCRAFT_ROOT
-from harness.frames import G_MPS2, M_PER_FT, wrap_pi
-from harness.plant.state import AircraftState, SurfaceCommands
+from harness.frames import FT_PER_M as FPS_PER_MPS
+from harness.frames import G_MPS2, KTS_PER_MPS, M_PER_FT, wrap_pi
+from harness.plant.state import AircraftState
 
 log = logging.getLogger(__name__)
-
-FPS_PER_MPS = 1.0 / M_PER_FT
-KTS_PER_MPS = 1.0 / 0.514444
 
 #: Geodetic origin of the local frame (Zurich; any point works, the projection is local).
 HOME_LAT_DEG = 47.4
@@ -245,12 +243,12 @@ class JSBSimPlant:
             fdm["atmosphere/wind-down-fps"] = w[2]
             self._wind_fps = w
 
-    def step(self, cmd: SurfaceCommands) -> None:
-        """Apply normalised commands and advance one ``dt_s``."""
-        self.apply(cmd.aileron, cmd.elevator, cmd.rudder, cmd.throttle)
-
     def apply(self, aileron: float, elevator: float, rudder: float, throttle: float) -> None:
-        """Fast path of :meth:`step`: plain floats, no objects."""
+        """Apply normalised commands and advance one ``dt_s``.
+
+        Surfaces in [-1, 1], throttle in [0, 1]. Signs (the Techpod FCS): aileron +
+        rolls right, elevator + is trailing edge down (nose down), rudder + yaws left.
+        """
         fdm = self.fdm
         fdm["fcs/aileron-cmd-norm"] = aileron
         fdm["fcs/elevator-cmd-norm"] = elevator

@@ -1,8 +1,8 @@
-"""Typed plant state and actuator commands, SI units, local NED frame."""
+"""Typed plant state, SI units, local NED frame."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -64,18 +64,3 @@ class AircraftState:
     def is_finite(self) -> bool:
         """True when every numeric field is finite (used to detect divergence)."""
         return bool(np.all(np.isfinite([getattr(self, f) for f in self.__dataclass_fields__])))
-
-
-@dataclass
-class SurfaceCommands:
-    """Normalised actuator commands: surfaces in [-1, 1], throttle in [0, 1].
-
-    Sign conventions are JSBSim's: positive aileron rolls right, positive elevator
-    (trailing edge down) pitches nose down, positive rudder yaws left.
-    """
-
-    aileron: float = 0.0
-    elevator: float = 0.0
-    rudder: float = 0.0
-    throttle: float = 0.0
-    extras: dict = field(default_factory=dict)

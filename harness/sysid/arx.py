@@ -483,17 +483,17 @@ class RollModelFit:
     @property
     def omega_n_rps(self) -> float:
         """Natural frequency ``sqrt(a0)`` (rad/s)."""
-        return math.sqrt(self.a0)
+        return self.to_roll_model().omega_n_rps
 
     @property
     def zeta(self) -> float:
         """Damping ratio ``a1 / (2 sqrt(a0))``."""
-        return self.a1 / (2.0 * math.sqrt(self.a0))
+        return self.to_roll_model().zeta
 
     @property
     def dc_gain(self) -> float:
         """Steady-state ``mu / mu_r`` = ``b0 / a0``."""
-        return self.b0 / self.a0
+        return self.to_roll_model().dc_gain
 
     def to_roll_model(self) -> Any:
         """The scenario schema's :class:`harness.scenario.RollModel`."""
