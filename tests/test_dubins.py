@@ -173,6 +173,18 @@ def test_close_reversal_needs_ccc() -> None:
     _check_path((0.0, 0.0, 0.0), (0.0, 10.0, math.pi), r, p)
 
 
+def test_tiny_backward_step_is_a_loop_not_an_empty_path() -> None:
+    # found by hypothesis: 1 um straight behind the start; the CCC words' middle arc is a
+    # real full turn that the rounding tolerance once took for a zero turn (empty path)
+    start, end, r = (1e-6, 0.0, 0.0), (0.0, 0.0, 0.0), 10.0
+    for word, path in all_words(start, end, r).items():
+        if path is not None:
+            _check_path(start, end, r, path)
+    best = dubins_path(start, end, r)
+    assert best.length_m == pytest.approx(2 * math.pi * r, rel=1e-6)
+    _check_path(start, end, r, best)
+
+
 def test_invalid_arguments() -> None:
     with pytest.raises(ValueError):
         dubins_path((0.0, 0.0, 0.0), (10.0, 0.0, 0.0), 0.0)

@@ -126,7 +126,9 @@ def _chain(start_ne: np.ndarray, pieces: list[_Piece], radius_m: float) -> tuple
     Each piece starts where the previous one ended, so positions are continuous by
     construction. An (almost) empty piece is dropped and the previous piece is stretched
     to its target (dropping that one too if it becomes empty), so the chain still ends
-    exactly at the last target.
+    exactly at the last target. If every piece collapses although the target is away
+    from the start (e.g. a real full turn that the tolerances took for a zero turn), the
+    word does not exist here: ``(inf, [])``.
     """
     start_ne = np.asarray(start_ne, dtype=float)
     stack: list[tuple[np.ndarray, _Piece, Segment]] = []  # (from point, piece, segment)
@@ -141,6 +143,10 @@ def _chain(start_ne: np.ndarray, pieces: list[_Piece], radius_m: float) -> tuple
         if seg is not None:
             stack.append((cur, piece, seg))
     segs = [seg for _, _, seg in stack]
+    end_ne = segs[-1].end_pose()[:2] if segs else start_ne
+    target = pieces[-1].target_ne
+    if math.hypot(end_ne[0] - target[0], end_ne[1] - target[1]) > MIN_PIECE_M:
+        return math.inf, []
     return float(sum(seg.length_m for seg in segs)), segs
 
 
@@ -193,7 +199,7 @@ def dubins_word(start_pose: Pose, end_pose: Pose, radius_m: float, word: str) ->
         res = _csc(start_pose, end_pose, radius_m, d1, d3)
     else:
         res = _ccc(start_pose, end_pose, radius_m, d1)
-    if res is None:
+    if res is None or not math.isfinite(res[0]):
         return None
     length, segs = res
     return DubinsPath(word, float(length), tuple(segs))
