@@ -33,6 +33,7 @@ from harness.sysid.arx import (
 )
 from harness.sysid.experiment import (
     ESTIMATION,
+    CHECK,
     VALIDATION,
     SysidSettings,
     fly_plan,
@@ -276,13 +277,17 @@ def test_two_one_one_shape() -> None:
 def test_plan_covers_amplitudes_directions_and_holds_one_out_per_group() -> None:
     s = SysidSettings()
     plan = manoeuvre_plan(s)
-    assert len(plan) == 24 and len({m.name for m in plan}) == 24
+    assert len(plan) == 28 and len({m.name for m in plan}) == 28
+    check = [m for m in plan if m.role == CHECK]
+    assert len(check) == 4  # 30 deg, both directions, two units: reported, never fitted
+    assert {round(math.degrees(abs(m.signal.amplitude_rad))) for m in check} == {30}
     val = [m for m in plan if m.role == VALIDATION]
     groups = {(round(abs(m.signal.amplitude_rad), 9), math.copysign(1, m.signal.amplitude_rad)) for m in val}
     assert len(val) == 6 and len(groups) == 6  # one per amplitude x direction
     assert {m.signal.unit_s for m in val} == set(s.unit_durations_s)
     assert all(4.0 <= m.duration_s <= 9.0 for m in plan)
-    assert {round(math.degrees(abs(m.signal.amplitude_rad))) for m in plan} == {10, 20, 30}
+    fitted = [m for m in plan if m.role != CHECK]
+    assert {round(math.degrees(abs(m.signal.amplitude_rad))) for m in fitted} == {5, 10, 15}
 
 
 def test_fly_plan_passes_flight_conditions_and_removes_the_offset() -> None:
@@ -296,7 +301,7 @@ def test_fly_plan_passes_flight_conditions_and_removes_the_offset() -> None:
         return rec
 
     s = SysidSettings(seed=7, airspeed_mps=16.0, turbulence={"model": "dryden"}, amplitudes_deg=(10.0,),
-                      unit_durations_s=(0.4, 0.6))
+                      unit_durations_s=(0.4, 0.6), check_amplitudes_deg=())
     exps = fly_plan(spy, manoeuvre_plan(s), s)
     assert [c["seed"] for c in calls] == [7, 8, 9, 10]
     assert all(c["airspeed_mps"] == 16.0 and c["turbulence"] == {"model": "dryden"} for c in calls)
@@ -326,9 +331,11 @@ def test_identify_recovers_the_paper_model(rate_hz: float, noise: float) -> None
     assert result.warnings == [] and not result.poor_fit
     # the fit is limited by the noise only: close to 100 (1 - noise / signal spread)
     assert rm.fit_val_percent > (97.0 if noise == 0.01 else 85.0)
-    assert len(result.experiments) == 24
+    assert len(result.experiments) == 28
     assert sum(e.role == ESTIMATION for e in result.experiments) == 18
     assert len(result.validation_traces) == 6
+    # a linear truth is linear at large amplitude too: the check manoeuvres fit as well
+    assert result.check_fit_percent > (97.0 if noise == 0.01 else 85.0)
     # 24 manoeuvres of 5.6-8 s: the estimation takes seconds, not minutes
     assert result.identify_wall_s < 5.0
 

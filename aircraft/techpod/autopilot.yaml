@@ -2,10 +2,10 @@
 # (REFERENCE D, D2); values tuned for this model, see aircraft/techpod/README.md.
 trim_airspeed_mps: 14.0
 stall_airspeed_mps: 9.0
-bank_rate_limit_dps: 120.0
+bank_rate_limit_dps: 240.0
 roll:
-  time_constant_s: 0.25
-  rate: {p: 0.15, i: 0.2, ff: 0.65, i_max: 0.2, rate_max_dps: 70.0}
+  time_constant_s: 0.4
+  rate: {p: 0.3, i: 1.0, ff: 0.65, i_max: 0.2, rate_max_dps: 90.0}
 pitch:
   time_constant_s: 0.4
   rate: {p: 0.25, i: 0.2, ff: 0.3, i_max: 0.4, rate_max_dps: 60.0}

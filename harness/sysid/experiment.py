@@ -37,6 +37,7 @@ from harness.sysid.arx import (
     fit_roll_model,
     nrmse_fit_percent,
     order_grid,
+    pooled_fit_percent,
     select_order,
     simulate_arx,
 )
@@ -45,6 +46,8 @@ log = logging.getLogger(__name__)
 
 ESTIMATION = "estimation"
 VALIDATION = "validation"
+#: Large-amplitude manoeuvres flown only to measure how far the linear model holds.
+CHECK = "check"
 
 
 # --------------------------------------------------------------------------- design
@@ -102,7 +105,13 @@ class SysidSettings:
     ----------
     aircraft, airspeed_mps, turbulence, seed : flight conditions (seed + manoeuvre index
         per flight)
-    amplitudes_deg, directions, unit_durations_s : the manoeuvre grid
+    amplitudes_deg, directions, unit_durations_s : the manoeuvre grid. The default
+        amplitudes keep the shipped loop linear: a 2-1-1 reverses the reference by 2 A,
+        which asks the angle loop for a roll rate of 2 A / FW_R_TC; with 0.4 s and the
+        90 deg/s rate limit that stays unsaturated up to A = 18 deg
+    check_amplitudes_deg, check_unit_durations_s : extra manoeuvres (both directions)
+        flown only to report how well the linear model holds beyond that range
+        (roll-rate saturation); used neither for estimation nor for validation
     start_s, settle_s : quiet time before the 2-1-1 and after it (s)
     arx_sample_time_s : sample time for the ARX models (data are decimated to it)
     arx_method : ``"iv"`` (instrumental variables, default) or ``"ls"``
@@ -118,9 +127,11 @@ class SysidSettings:
     airspeed_mps: float = 14.0
     turbulence: Any = None
     seed: int = 0
-    amplitudes_deg: tuple[float, ...] = (10.0, 20.0, 30.0)
+    amplitudes_deg: tuple[float, ...] = (5.0, 10.0, 15.0)
     directions: tuple[int, ...] = (1, -1)
     unit_durations_s: tuple[float, ...] = (0.4, 0.6, 0.8, 1.0)
+    check_amplitudes_deg: tuple[float, ...] = (30.0,)
+    check_unit_durations_s: tuple[float, ...] = (0.6, 1.0)
     start_s: float = 1.0
     settle_s: float = 3.0
     arx_sample_time_s: float = 0.05
@@ -166,14 +177,22 @@ def manoeuvre_plan(settings: SysidSettings) -> list[Manoeuvre]:
     for amp_deg in settings.amplitudes_deg:
         for direction in settings.directions:
             for i, unit_s in enumerate(units):
-                amp_rad = math.copysign(math.radians(abs(amp_deg)), direction)
-                sig = two_one_one(amp_rad, unit_s, settings.start_s)
-                side = "r" if direction > 0 else "l"
-                name = f"a{abs(amp_deg):g}{side}_u{unit_s:g}".replace(".", "p")
                 role = VALIDATION if i == group % len(units) else ESTIMATION
-                plan.append(Manoeuvre(name, sig, sig.end_s + settings.settle_s, role))
+                plan.append(_manoeuvre(amp_deg, direction, unit_s, role, settings))
             group += 1
+    for amp_deg in settings.check_amplitudes_deg:
+        for direction in settings.directions:
+            for unit_s in settings.check_unit_durations_s:
+                plan.append(_manoeuvre(amp_deg, direction, unit_s, CHECK, settings))
     return plan
+
+
+def _manoeuvre(amp_deg: float, direction: int, unit_s: float, role: str, settings: SysidSettings) -> Manoeuvre:
+    amp_rad = math.copysign(math.radians(abs(amp_deg)), direction)
+    sig = two_one_one(amp_rad, unit_s, settings.start_s)
+    side = "r" if direction > 0 else "l"
+    name = f"a{abs(amp_deg):g}{side}_u{unit_s:g}".replace(".", "p")
+    return Manoeuvre(name, sig, sig.end_s + settings.settle_s, role)
 
 
 # --------------------------------------------------------------------------- flights
@@ -305,6 +324,8 @@ class SysidResult:
     warnings : human-readable problems (empty when all is well)
     poor_fit : True when a validation fit is below ``settings.poor_fit_percent``
     identify_wall_s : wall time of the estimation (flights excluded)
+    check_fit_percent : the continuous model's pooled fit on the large-amplitude
+        :data:`CHECK` manoeuvres (NaN when none were flown)
     """
 
     settings: SysidSettings
@@ -317,6 +338,7 @@ class SysidResult:
     warnings: list[str] = field(default_factory=list)
     poor_fit: bool = False
     identify_wall_s: float = math.nan
+    check_fit_percent: float = math.nan
 
     @property
     def validation_traces(self) -> list[Trace]:
@@ -376,13 +398,21 @@ def identify_experiments(experiments: Sequence[Experiment], settings: SysidSetti
              roll.b0, roll.a1, roll.a0, roll.fit_val_percent)
 
     traces = [_trace(e, dec[id(e)], chosen.model, roll) for e in experiments]
+    checks = [t for t in traces if t.role == CHECK]
+    check_fit = (pooled_fit_percent([t.bank_rad for t in checks], [t.bank_model_rad for t in checks])
+                 if checks else math.nan)
     warnings, poor = _assess(table, chosen, roll, settings)
+    if checks and not check_fit >= settings.poor_fit_percent:
+        warnings.append(
+            f"beyond the identification amplitudes the loop is not linear (roll-rate saturation?): the "
+            f"model fits the {', '.join(f'{a:g}' for a in settings.check_amplitudes_deg)} deg check "
+            f"manoeuvres at {check_fit:.1f} %")
     for w in warnings:
         log.warning("sysid: %s", w)
     return SysidResult(
         settings=settings, experiments=list(experiments), table=table, chosen=chosen,
         arx_sample_time_s=arx_dt, roll_model=roll, traces=traces, warnings=warnings,
-        poor_fit=poor, identify_wall_s=time.perf_counter() - t_start,
+        poor_fit=poor, identify_wall_s=time.perf_counter() - t_start, check_fit_percent=check_fit,
     )
 
 

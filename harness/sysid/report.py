@@ -64,7 +64,7 @@ def roll_model_document(result: SysidResult, identified_utc: str | None = None) 
 
     Top level: ``b0, a1, a0`` (1/s^2, 1/s, 1/s^2), ``sample_time_s`` (ARX), ``fit_percent``
     (continuous model, held-out manoeuvres), ``omega_n_rps``, ``zeta``, ``dc_gain``,
-    ``delay_s``; then ``arx`` (chosen order and coefficients), ``orders_tried`` (the
+    ``delay_s``, ``check_fit_percent`` (large-amplitude check); then ``arx`` (chosen order and coefficients), ``orders_tried`` (the
     table), ``experiment`` (settings and manoeuvres), ``warnings``, ``identified_utc``.
     Unstable orders have ``fit_est``/``fit_val`` ``null``.
     """
@@ -86,6 +86,7 @@ def roll_model_document(result: SysidResult, identified_utc: str | None = None) 
         "zeta": float(rm.zeta),
         "dc_gain": float(rm.dc_gain),
         "delay_s": float(rm.delay_s),
+        "check_fit_percent": _finite_or_none(result.check_fit_percent),
         "method": rm.method,
         "arx": {**chosen.model.to_dict(), "fit_est": _finite_or_none(chosen.fit_est),
                 "fit_val": _finite_or_none(chosen.fit_val)},
@@ -146,6 +147,10 @@ def markdown_report(result: SysidResult, identified_utc: str | None = None) -> s
     ]
     if rm.delay_s > 0.0:
         lines += [f"Dead time found: {rm.delay_s:.3f} s (not part of the NMPC model).", ""]
+    if st.check_amplitudes_deg:
+        lines += [f"Large-amplitude check ({', '.join(f'{a:g}' for a in st.check_amplitudes_deg)} deg 2-1-1, "
+                  f"units {', '.join(f'{u:g}' for u in st.check_unit_durations_s)} s, not used for the fit): "
+                  f"the model fits them at {_fmt_fit(result.check_fit_percent)} %.", ""]
     lines += [
         f"Chosen ARX order: na={ch.na}, nb={ch.nb}, nk={ch.nk} ({ch.n_params} parameters, validation "
         f"fit {_fmt_fit(ch.fit_val)} %, tolerance {st.order_tolerance_percent:g} points, "
