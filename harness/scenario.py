@@ -346,25 +346,42 @@ class Scenario(_Model):
         self._check_turn_radii()
         return self
 
+    def _arc_radii(self) -> list[tuple[str, float]]:
+        """``(field path, radius_m)`` of every circular piece the mission asks for."""
+        m = self.mission
+        if isinstance(m, CircleMission):
+            return [("mission.radius_m", m.radius_m)]
+        if isinstance(m, (BoxMission, DubinsMission)) and m.turn_radius_m is not None:
+            return [("mission.turn_radius_m", m.turn_radius_m)]
+        if isinstance(m, SegmentsMission):
+            return [(f"mission.items.{i}.radius_m", it.radius_m)
+                    for i, it in enumerate(m.items) if isinstance(it, ArcItem)]
+        return []
+
     def _check_turn_radii(self) -> None:
         """Reject arcs the bank limit cannot fly in still air at the airspeed setpoint."""
-        m = self.mission
-        if m is None:
-            return
         r_min = min_turn_radius_m(self.setpoints.airspeed_mps, self.guidance.bank_limit_rad)
-        checks: list[tuple[str, float]] = []
-        if isinstance(m, CircleMission):
-            checks.append(("mission.radius_m", m.radius_m))
-        elif isinstance(m, (BoxMission, DubinsMission)) and m.turn_radius_m is not None:
-            checks.append(("mission.turn_radius_m", m.turn_radius_m))
-        elif isinstance(m, SegmentsMission):
-            checks += [(f"mission.items.{i}.radius_m", it.radius_m)
-                       for i, it in enumerate(m.items) if isinstance(it, ArcItem)]
-        for path, r in checks:
+        for path, r in self._arc_radii():
             if r < r_min - 1e-9:
                 raise _FieldError(path, f"radius {r:g} m is tighter than the {r_min:.1f} m that "
                                   f"{self.guidance.bank_limit_deg:g} deg of bank allows at "
                                   f"{self.setpoints.airspeed_mps:g} m/s (V^2/(g tan mu_max))")
+
+    def feasibility_warnings(self) -> list[str]:
+        """Arcs that the bank limit cannot hold on their downwind side in the steady wind.
+
+        Downwind the ground speed is up to ``V + W`` and holding radius R needs
+        ``tan(mu) = (V + W)^2 / (g R)``; such a mission is legal (the paper's strong-wind
+        loiter is one) but some cross-track error is then unavoidable.
+        """
+        winds = [self.wind.steady] + [c.steady for c in self.wind.schedule]
+        w_max = max(math.hypot(*w.ned_mps()[:2]) for w in winds)
+        if w_max <= 0.0:
+            return []
+        r_need = min_turn_radius_m(self.setpoints.airspeed_mps + w_max, self.guidance.bank_limit_rad)
+        return [f"{path} = {r:g} m: downwind in {w_max:g} m/s of wind it needs {r_need:.1f} m at "
+                f"{self.guidance.bank_limit_deg:g} deg of bank; expect saturated bank and some "
+                f"cross-track error there" for path, r in self._arc_radii() if r < r_need]
 
     def resolved_roll_model(self) -> RollModel:
         """The scenario's roll model, else the aircraft's identified ``roll_model.yaml``."""

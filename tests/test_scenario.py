@@ -1,0 +1,62 @@
+"""Scenario schema (SPEC section 4): defaults, wind forms, overrides, round trip, feasibility."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import yaml
+
+from harness.scenario import ScenarioError, apply_overrides, dump_scenario, load_scenario, validate_scenario
+
+BASE = {"name": "t", "duration_s": 10, "mission": {"type": "circle", "radius_m": 60}}
+
+
+def test_defaults_fill_everything_but_the_required_keys():
+    scn = validate_scenario(dict(BASE))
+    assert scn.plant == "jsbsim" and scn.guidance.controller == "nmpc"
+    assert scn.guidance.nmpc.horizon == 40 and scn.guidance.nmpc.dt_s == 0.1
+    assert scn.guidance.bank_limit_rad == pytest.approx(math.radians(35))
+    for missing in ("name", "duration_s", "mission"):
+        doc = {k: v for k, v in BASE.items() if k != missing}
+        with pytest.raises(ScenarioError, match=missing):
+            validate_scenario(doc, "f.yaml")
+
+
+@pytest.mark.parametrize("from_deg, expected", [(90, (0.0, -10.0)), (0, (-10.0, 0.0)), (270, (0.0, 10.0)),
+                                                (180, (10.0, 0.0))])
+def test_speed_from_means_the_same_as_the_vector(from_deg, expected):
+    a = validate_scenario({**BASE, "wind": {"steady": {"speed_mps": 10, "from_deg": from_deg}}})
+    b = validate_scenario({**BASE, "wind": {"steady": {"north_mps": expected[0], "east_mps": expected[1]}}})
+    assert a.wind.steady.ned_mps() == b.wind.steady.ned_mps()
+
+
+def test_mixed_wind_forms_are_rejected():
+    with pytest.raises(ScenarioError, match="wind.steady"):
+        validate_scenario({**BASE, "wind": {"steady": {"speed_mps": 10, "from_deg": 90, "east_mps": 1}}}, "f")
+
+
+def test_overrides_are_yaml_typed_and_create_paths():
+    doc = apply_overrides({**BASE}, ["guidance.nmpc.horizon=80", "wind.steady.east_mps=-8", "plant=kinematic"])
+    scn = validate_scenario(doc)
+    assert scn.guidance.nmpc.horizon == 80 and scn.wind.steady.east_mps == -8.0 and scn.plant == "kinematic"
+    with pytest.raises(ScenarioError, match="KEY.PATH=VALUE"):
+        apply_overrides({}, ["nonsense"])
+
+
+def test_resolved_scenario_reloads_identically(tmp_path):
+    scn = validate_scenario({**BASE, "wind": {"steady": {"speed_mps": 4, "from_deg": 30}}})
+    path = tmp_path / "scenario.yaml"
+    dump_scenario(scn, path)
+    again = load_scenario(path)
+    assert again.model_dump() == {**scn.model_dump(), "roll_model": again.roll_model.model_dump()}
+    assert yaml.safe_load(path.read_text())["roll_model"]["b0"] == pytest.approx(scn.resolved_roll_model().b0)
+
+
+def test_feasibility_warning_for_arcs_tighter_than_the_downwind_turn():
+    calm = validate_scenario(dict(BASE))
+    assert calm.feasibility_warnings() == []
+    windy = validate_scenario({**BASE, "wind": {"steady": {"east_mps": -10}}})
+    (warning,) = windy.feasibility_warnings()
+    # (14 + 10)^2 / (g tan 35 deg) = 83.9 m > 60 m
+    assert "mission.radius_m" in warning and "83.9 m" in warning
