@@ -27,7 +27,7 @@ from harness.metrics import compute_metrics
 from harness.outputs import OutputExistsError
 from harness.scenario import validate_scenario
 
-CHECKER = Path("/work/shared/tools/check_run_dir.py")
+from support import CHECKER
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ from harness.scenario import load_scenario
 
 
 def fly(name: str, **kw):
-    scn = load_scenario(resolve_scenario_path(name), [f"guidance.controller=l1"])
+    scn = load_scenario(resolve_scenario_path(name), ["guidance.controller=l1"])
     res = simulate(scn, options=RunOptions(progress=False, **kw))
     assert res.completed, res.failure
     return res, compute_metrics(res)

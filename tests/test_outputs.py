@@ -27,7 +27,7 @@ from harness.outputs import (
 from harness.runlog import COLUMNS, RunResult
 from harness.scenario import Scenario, load_scenario, validate_scenario
 
-CHECKER = Path("/work/shared/tools/check_run_dir.py")
+from support import CHECKER
 
 
 def circle_scenario() -> Scenario:
