@@ -208,16 +208,8 @@ class DubinsMission(_Model):
         return self
 
 
-class LineItem(_Model):
-    type: Literal["line"]
-    start_m: Vec2
-    end_m: Vec2
-
-    @model_validator(mode="after")
-    def _length(self) -> "LineItem":
-        if math.dist(self.start_m, self.end_m) < 1e-6:
-            raise ValueError("start_m and end_m coincide: zero-length line")
-        return self
+#: A line item of a ``segments`` mission has the same form as a ``line`` mission.
+LineItem = LineMission
 
 
 class ArcItem(_Model):

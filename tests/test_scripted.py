@@ -23,7 +23,7 @@ def test_two_one_one_shape():
     assert maneuver_value("pulse", 0.0, A, 1.0, 0.5) == A
 
 
-def test_steps_plus_maneuvers_and_clamp(tmp_path):
+def test_steps_plus_maneuvers_and_clamp():
     g = ScriptedGuidance(math.radians(35), steps=[(2.0, math.radians(30))],
                          maneuvers=[("pulse", 3.0, math.radians(20), 1.0)])
     assert g.reference(1.0) == 0.0 and g.reference(2.5) == pytest.approx(math.radians(30))
