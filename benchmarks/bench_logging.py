@@ -56,7 +56,7 @@ def synthetic_run(duration_s: float = DURATION_S, rate_hz: float = RATE_HZ, hori
     """A loiter-like run with noise: ``duration_s * rate_hz`` rows, a horizon every
     ``horizon_every`` rows (``HORIZON_POINTS`` points each)."""
     rng = np.random.default_rng(seed)
-    t = np.arange(int(round(duration_s * rate_hz))) / rate_hz
+    t = np.arange(round(duration_s * rate_hz)) / rate_hz
     b = t * 14.0 / 60.0
     cols = {name: rng.normal(0.0, 0.1, t.size) for name in COLUMNS}
     cols.update({"t_s": t, "north_m": 60.0 * np.cos(b), "east_m": 60.0 * np.sin(b),

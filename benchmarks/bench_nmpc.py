@@ -2,12 +2,22 @@
 
 Flies the paper's strong-wind loiter (R = 60 m cw, V = 14 m/s, wind east -10 m/s,
 start 100 m north, 50 s, guidance at 20 Hz = 1000 calls) against the kinematic plant,
-``--repeats`` times per set-up, for each horizon with and without generated C. Reports
-median, p99 and max of the whole ``NmpcGuidance.step`` (``step_*``, the SPEC figure) and
-of the solver call alone (``solver_*``), the mean QP iterations and the build time
-(first build with code generation includes compilation unless cached).
+``--repeats`` missions per set-up, for each horizon with and without generated C.
 
-    python benchmarks/bench_nmpc.py [--horizons 40,80] [--repeats 3] [--no-codegen] [--json]
+Reported per set-up: median and p99 over all calls of the whole ``NmpcGuidance.step``
+(``step``, the SPEC figure) and of the solver call alone (``solver``); the per-mission
+maximum (median over the missions and the worst one); mean QP iterations; build time
+(with code generation the first build compiles unless cached).
+
+This machine (a 2-core VM) loses the CPU now and then for tens of milliseconds: a fixed
+pure-Python loop of 0.25 ms peaks at about 50 ms in 20 000 runs, in wall and in thread
+CPU time alike, also under SCHED_FIFO. To read the NMPC maxima against that, each NMPC
+call is followed by a *control*: a fixed pure-Python work unit calibrated to the same
+median duration as the NMPC call, so both see the same machine for the same time. For
+both the table gives the median, p99, p99.9, maximum and the share of calls over the
+SPEC's 2 ms; the NMPC maximum also per mission (median over missions).
+
+    python benchmarks/bench_nmpc.py [--horizons 40,80] [--repeats 5] [--no-codegen] [--json]
 
 SPEC targets: N = 40 median <= 0.5 ms, max <= 2 ms; N = 80 median <= 1 ms.
 """
@@ -21,85 +31,121 @@ import time
 
 import numpy as np
 
+from controllers.guidance.base import Guidance, GuidanceInput, GuidanceOutput
 from controllers.guidance.nmpc.controller import NmpcGuidance, fly_kinematic
 from harness.mission.geometry import Arc
 from harness.plant.kinematic import KinematicPlant
 from harness.scenario import NmpcSettings, RollModel
 
 TARGETS_MS = {40: {"median": 0.5, "max": 2.0}, 80: {"median": 1.0}}
+LIMIT_MS = 2.0
+"""SPEC section 9 per-call maximum (N = 40)."""
+
+
+def work_unit_ms(iterations: int) -> float:
+    """Wall time of a fixed pure-Python work unit (the same work every call), ms."""
+    t0 = time.perf_counter()
+    acc = 0
+    for k in range(iterations):
+        acc += k
+    return (time.perf_counter() - t0) * 1e3
+
+
+def calibrate_work_unit(target_ms: float, samples: int = 200) -> int:
+    """Loop count whose median :func:`work_unit_ms` is about ``target_ms``."""
+    probe = 4000
+    median_ms = float(np.median([work_unit_ms(probe) for _ in range(samples)]))
+    return max(1, round(probe * target_ms / median_ms))
+
+
+class ControlledGuidance(Guidance):
+    """Delegates to ``inner`` and times a fixed work unit right after each step."""
+
+    def __init__(self, inner: Guidance, unit_iterations: int) -> None:
+        super().__init__(inner.bank_limit_rad)
+        self.inner = inner
+        self.unit_iterations = unit_iterations
+        self.control_ms: list[float] = []
+
+    def reset(self, inp: GuidanceInput) -> None:
+        self.inner.reset(inp)
+
+    def step(self, inp: GuidanceInput) -> GuidanceOutput:
+        out = self.inner.step(inp)
+        self.control_ms.append(work_unit_ms(self.unit_iterations))
+        return out
+
+
+def spread(ms: np.ndarray) -> dict:
+    """Median, p99, p99.9, max and share over :data:`LIMIT_MS` of per-call times."""
+    return {"median": float(np.median(ms)), "p99": float(np.percentile(ms, 99)),
+            "p999": float(np.percentile(ms, 99.9)), "max": float(ms.max()),
+            "over_limit_pct": float(100.0 * np.mean(ms > LIMIT_MS))}
 
 
 def run_case(horizon: int, codegen: bool, repeats: int) -> dict:
-    """Time ``repeats`` closed-loop loiters of one set-up."""
+    """Time ``repeats`` closed-loop loiters (missions) of one set-up, with the control."""
     roll = RollModel()
     t0 = time.perf_counter()
-    guidance = NmpcGuidance(math.radians(35.0), NmpcSettings(horizon=horizon, codegen=codegen), roll)
+    nmpc = NmpcGuidance(math.radians(35.0), NmpcSettings(horizon=horizon, codegen=codegen), roll)
     build_s = time.perf_counter() - t0
-    step_ms, solver_ms, iters, rms = [], [], [], []
+
+    def mission(guidance: Guidance):
+        return fly_kinematic(guidance, KinematicPlant.from_roll_model(roll), Arc((0.0, 0.0), 60.0, 1),
+                             None, (0.0, -10.0, 0.0), 50.0, rate_hz=20.0, north_m=100.0)
+
+    warm = mission(nmpc)  # warm-up mission: calibrates the control to the NMPC median
+    unit = calibrate_work_unit(float(np.median(warm.solve_ms)))
+    step_ms, solver_ms, control_ms, iters, rms, mission_max = [], [], [], [], [], []
     for _ in range(repeats):
-        r = fly_kinematic(guidance, KinematicPlant.from_roll_model(roll), Arc((0.0, 0.0), 60.0, 1), None,
-                          (0.0, -10.0, 0.0), 50.0, rate_hz=20.0, north_m=100.0)
+        guidance = ControlledGuidance(nmpc, unit)
+        r = mission(guidance)
         step_ms.append(r.solve_ms)
         solver_ms.append(r.solver_ms)
+        control_ms.append(np.asarray(guidance.control_ms))
         iters.append(r.qp_iterations)
         rms.append(r.settled_rms_xtrack_m(20.0))
-    s, v = np.concatenate(step_ms), np.concatenate(solver_ms)
+        mission_max.append(float(r.solve_ms.max()))
+    s = np.concatenate(step_ms)
     return {
-        "horizon": horizon, "codegen": guidance.solver.codegen_active, "calls": int(s.size),
-        "build_s": build_s,
-        "step_median_ms": float(np.median(s)), "step_p99_ms": float(np.percentile(s, 99)),
-        "step_max_ms": float(s.max()),
-        "solver_median_ms": float(np.median(v)), "solver_p99_ms": float(np.percentile(v, 99)),
-        "solver_max_ms": float(v.max()),
+        "horizon": horizon, "codegen": nmpc.solver.codegen_active, "calls": int(s.size),
+        "missions": repeats, "build_s": build_s,
+        "step_ms": spread(s),
+        "step_mission_max_ms": {"median": float(np.median(mission_max)), "max": float(max(mission_max))},
+        "solver_ms": spread(np.concatenate(solver_ms)),
+        "control_ms": spread(np.concatenate(control_ms)),
         "qp_iterations_mean": float(np.concatenate(iters).mean()),
         "xtrack_rms_settled_m": float(np.mean(rms)),
     }
 
 
-def jitter_control(calls: int) -> dict:
-    """Per-call wall time of a fixed pure-Python work unit (~0.3 ms), ``calls`` times.
-
-    Identical work every call, so its spread is the machine's scheduling jitter: read the
-    NMPC maxima against it.
-    """
-    times = np.empty(calls)
-    for i in range(calls):
-        t0 = time.perf_counter()
-        acc = 0
-        for k in range(12000):
-            acc += k
-        times[i] = (time.perf_counter() - t0) * 1e3
-    return {"median_ms": float(np.median(times)), "p99_ms": float(np.percentile(times, 99)),
-            "max_ms": float(times.max())}
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--horizons", default="40,80", help="comma-separated horizons N")
-    ap.add_argument("--repeats", type=int, default=3, help="closed-loop loiters per set-up")
+    ap.add_argument("--repeats", type=int, default=5, help="closed-loop loiters (missions) per set-up")
     ap.add_argument("--no-codegen", action="store_true", help="skip the generated-C set-ups")
     ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = ap.parse_args()
     horizons = [int(h) for h in args.horizons.split(",")]
     cases = [(n, cg) for n in horizons for cg in ((False,) if args.no_codegen else (False, True))]
     rows = [run_case(n, cg, args.repeats) for n, cg in cases]
-    control = jitter_control(rows[0]["calls"] if rows else 1000)
     if args.json:
-        print(json.dumps({"targets_ms": TARGETS_MS, "results": rows, "jitter_control": control},
-                         indent=2))
+        print(json.dumps({"targets_ms": TARGETS_MS, "results": rows}, indent=2))
         return
-    head = (f"{'N':>3} {'codegen':>7} {'calls':>5} {'step med':>9} {'p99':>7} {'max':>7} "
-            f"{'solver med':>10} {'p99':>7} {'max':>7} {'QP it':>6} {'build s':>8} {'RMS e_t':>8}")
+    head = (f"{'N':>3} {'codegen':>7} {'calls':>5} | {'step med':>8} {'p99':>6} {'p99.9':>6} {'max':>6} "
+            f"{'>2ms %':>6} {'mission max med':>15} | {'control med':>11} {'p99.9':>6} {'max':>6} "
+            f"{'>2ms %':>6} | {'QP it':>5} {'build s':>7} {'RMS e_t':>7}")
     print(head)
     print("-" * len(head))
     for r in rows:
-        print(f"{r['horizon']:>3} {str(r['codegen']):>7} {r['calls']:>5} {r['step_median_ms']:>9.3f} "
-              f"{r['step_p99_ms']:>7.3f} {r['step_max_ms']:>7.3f} {r['solver_median_ms']:>10.3f} "
-              f"{r['solver_p99_ms']:>7.3f} {r['solver_max_ms']:>7.3f} {r['qp_iterations_mean']:>6.2f} "
-              f"{r['build_s']:>8.2f} {r['xtrack_rms_settled_m']:>8.2f}")
-    print(f"jitter control (fixed work unit, same number of calls): median {control['median_ms']:.3f}, "
-          f"p99 {control['p99_ms']:.3f}, max {control['max_ms']:.3f}")
-    print("times in ms; targets (step): N=40 median <= 0.5, max <= 2; N=80 median <= 1")
+        st, c = r["step_ms"], r["control_ms"]
+        print(f"{r['horizon']:>3} {r['codegen']!s:>7} {r['calls']:>5} | {st['median']:>8.3f} {st['p99']:>6.3f} "
+              f"{st['p999']:>6.2f} {st['max']:>6.1f} {st['over_limit_pct']:>6.2f} "
+              f"{r['step_mission_max_ms']['median']:>15.2f} | {c['median']:>11.3f} {c['p999']:>6.2f} "
+              f"{c['max']:>6.1f} {c['over_limit_pct']:>6.2f} | {r['qp_iterations_mean']:>5.2f} "
+              f"{r['build_s']:>7.2f} {r['xtrack_rms_settled_m']:>7.2f}")
+    print("times in ms; control: a fixed work unit of the same median duration run after every NMPC call;"
+          " targets (step): N=40 median <= 0.5, max <= 2; N=80 median <= 1")
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@ One row of the SPEC section 7 time series is logged per guidance step.
 
 from __future__ import annotations
 
+import gc
 import logging
 import math
 import sys
@@ -115,6 +116,10 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     first = True
     wall0 = time.perf_counter()
     k = 0
+    # Objects alive before the loop (scenario, JSBSim wrapper, earlier runs' plots in a
+    # compare) need no cyclic GC while flying: freezing them keeps the collector's
+    # generation-2 passes from re-walking them every few hundred steps.
+    gc.freeze()
     try:
         while k <= n_steps:
             t_s = k * PLANT_DT_S
@@ -172,6 +177,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                 plant.step(bank_ref, w)
             k += 1
     finally:
+        gc.unfreeze()
         if bar is not None:
             bar.close()
     wall = time.perf_counter() - wall0

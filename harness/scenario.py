@@ -242,32 +242,78 @@ class L1Settings(_Model):
 
 
 class NmpcWeights(_Model):
-    """Diagonal weights of ``y = [e_t, e_chi, mu, q_mu, mu_r]`` (stage) and terminal ``y_N``."""
+    """Diagonal weights of ``y = [e_t, e_chi, mu, q_mu, mu_r]`` (stage) and terminal ``y_N``.
 
-    e_t: NonNegFloat = 0.01
-    e_chi: NonNegFloat = 1.0
+    The field defaults are the original implementation's (``acado_sim`` in
+    :data:`NMPC_WEIGHT_PRESETS`); a scenario normally picks a preset with
+    ``guidance.nmpc.weights_preset`` and overrides single weights here.
+    """
+
+    e_t: NonNegFloat = 0.1
+    e_chi: NonNegFloat = 10.0
     mu: NonNegFloat = 0.1
     q_mu: NonNegFloat = 0.01
     mu_r: NonNegFloat = 10.0
     plan_change: NonNegFloat = 100.0
     e_t_terminal: NonNegFloat = 0.1
     e_chi_terminal: NonNegFloat = 10.0
-    mu_terminal: NonNegFloat = 0.0
+    mu_terminal: NonNegFloat = 0.1
     q_mu_terminal: NonNegFloat = 0.01
 
 
+NMPC_WEIGHT_PRESETS: dict[str, dict[str, float]] = {
+    # tstastny/ACADOscripts, nmptc_dubins_2D_coursefield_O2/sim_nmptc.m: the simulation
+    # script of the paper's study, Q_output = QN_output = [0.1 10 0 0 0.1 0.01 10] over
+    # [e_t, e_chi, int e_t, int e_chi, mu, mu_dot, mu_r], Q_prev = 100 (i/N - 1)^2.
+    "acado_sim": dict(e_t=0.1, e_chi=10.0, mu=0.1, q_mu=0.01, mu_r=10.0, plan_change=100.0,
+                      e_t_terminal=0.1, e_chi_terminal=10.0, mu_terminal=0.1,
+                      q_mu_terminal=0.01),
+    # The paper's printed simulation table (seed): Q = diag(0.01, 1, 0.1, 0.01, 100),
+    # R = 10, P = diag(0.1, 10, 0, 0.01, 0).
+    "paper_table": dict(e_t=0.01, e_chi=1.0, mu=0.1, q_mu=0.01, mu_r=10.0, plan_change=100.0,
+                        e_t_terminal=0.1, e_chi_terminal=10.0, mu_terminal=0.0,
+                        q_mu_terminal=0.01),
+    # The paper's printed flight-test table: Q = P = diag(0.01, 10, 0.1, 0.01, 100), R = 10.
+    "paper_flight": dict(e_t=0.01, e_chi=10.0, mu=0.1, q_mu=0.01, mu_r=10.0, plan_change=100.0,
+                         e_t_terminal=0.01, e_chi_terminal=10.0, mu_terminal=0.1,
+                         q_mu_terminal=0.01),
+}
+"""Named NMPC weight sets (``guidance.nmpc.weights_preset``); see aircraft/README or docs."""
+
+WeightsPreset = Literal["acado_sim", "paper_table", "paper_flight"]
+
+
 class NmpcSettings(_Model):
-    """Lateral NMPC settings (paper defaults: N = 40, dt 0.1 s)."""
+    """Lateral NMPC settings (paper defaults: N = 40, dt 0.1 s).
+
+    ``weights`` starts from ``weights_preset`` (default ``acado_sim``, the original
+    implementation's weights); keys given under ``weights`` override single entries. The
+    resolved scenario records every weight.
+    """
 
     horizon: Annotated[int, Field(ge=5, le=400)] = 40
     dt_s: Annotated[float, Field(gt=0, le=1.0)] = 0.1
     deviation_penalty: bool = True
     course_field_gain: NonNegFloat = 0.0
+    weights_preset: WeightsPreset = "acado_sim"
     weights: NmpcWeights = Field(default_factory=NmpcWeights)
     solver: Literal["rti", "converged"] = "rti"
     codegen: bool = False
     switch_distance_m: PosFloat = 35.0
     integrator_substeps: Annotated[int, Field(ge=1, le=20)] = 1
+
+    @model_validator(mode="before")
+    @classmethod
+    def _weights_from_preset(cls, data: Any) -> Any:
+        """Fill ``weights`` from the preset, then apply the keys the file gives."""
+        if not isinstance(data, dict):
+            return data
+        preset = data.get("weights_preset", "acado_sim")
+        base = NMPC_WEIGHT_PRESETS.get(preset) if isinstance(preset, str) else None
+        given = data.get("weights")
+        if base is None or not (given is None or isinstance(given, dict)):
+            return data  # field validation reports the bad preset / weights
+        return {**data, "weights": {**base, **(given or {})}}
 
 
 class ScriptStep(_Model):

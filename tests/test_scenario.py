@@ -7,7 +7,14 @@ import math
 import pytest
 import yaml
 
-from harness.scenario import ScenarioError, apply_overrides, dump_scenario, load_scenario, validate_scenario
+from harness.scenario import (
+    NMPC_WEIGHT_PRESETS,
+    ScenarioError,
+    apply_overrides,
+    dump_scenario,
+    load_scenario,
+    validate_scenario,
+)
 
 BASE = {"name": "t", "duration_s": 10, "mission": {"type": "circle", "radius_m": 60}}
 
@@ -60,3 +67,37 @@ def test_feasibility_warning_for_arcs_tighter_than_the_downwind_turn():
     (warning,) = windy.feasibility_warnings()
     # (14 + 10)^2 / (g tan 35 deg) = 83.9 m > 60 m
     assert "mission.radius_m" in warning and "83.9 m" in warning
+
+
+def _nmpc(**nmpc):
+    return validate_scenario({**BASE, "guidance": {"nmpc": nmpc}}, "f.yaml").guidance.nmpc
+
+
+def test_nmpc_weights_start_from_the_preset_and_keys_override_it():
+    assert _nmpc().weights_preset == "acado_sim"
+    assert _nmpc().weights.model_dump() == NMPC_WEIGHT_PRESETS["acado_sim"]
+    for name, values in NMPC_WEIGHT_PRESETS.items():
+        assert _nmpc(weights_preset=name).weights.model_dump() == values
+    w = _nmpc(weights_preset="paper_table", weights={"e_t": 0.5}).weights
+    assert w.e_t == 0.5 and w.e_chi == NMPC_WEIGHT_PRESETS["paper_table"]["e_chi"]
+    # the paper's printed simulation table (seed section "simulation settings")
+    assert NMPC_WEIGHT_PRESETS["paper_table"] == dict(
+        e_t=0.01, e_chi=1.0, mu=0.1, q_mu=0.01, mu_r=10.0, plan_change=100.0,
+        e_t_terminal=0.1, e_chi_terminal=10.0, mu_terminal=0.0, q_mu_terminal=0.01)
+
+
+def test_resolved_weights_reload_to_the_same_numbers(tmp_path):
+    scn = validate_scenario({**BASE, "guidance": {"nmpc": {"weights_preset": "paper_flight",
+                                                           "weights": {"mu_r": 3.0}}}})
+    dump_scenario(scn, tmp_path / "s.yaml")
+    again = load_scenario(tmp_path / "s.yaml")
+    assert again.guidance.nmpc == scn.guidance.nmpc
+
+
+def test_bad_preset_or_weight_names_the_field():
+    with pytest.raises(ScenarioError, match=r"guidance\.nmpc\.weights_preset"):
+        validate_scenario({**BASE, "guidance": {"nmpc": {"weights_preset": "paper"}}}, "f.yaml")
+    with pytest.raises(ScenarioError, match=r"guidance\.nmpc\.weights\.e_tt"):
+        validate_scenario({**BASE, "guidance": {"nmpc": {"weights": {"e_tt": 1.0}}}}, "f.yaml")
+    with pytest.raises(ScenarioError, match=r"guidance\.nmpc\.weights\.e_t"):
+        validate_scenario({**BASE, "guidance": {"nmpc": {"weights": {"e_t": -1.0}}}}, "f.yaml")
