@@ -33,6 +33,8 @@ PLANT_DT_S: float = 1.0 / 120.0
 GROUND_ALT_M: float = 0.5
 #: Bank beyond which the aircraft counts as out of control.
 UPSET_BANK_RAD: float = math.radians(85.0)
+#: How many segments after the active one guidance is handed (``GuidanceInput.upcoming``).
+UPCOMING_SEGMENTS: int = 4
 
 
 @dataclass
@@ -130,14 +132,16 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                     failure = f"plant diverged at t={t_s:.2f} s: {bad}"
                     break
                 active = nxt = None
+                upcoming: tuple = ()
                 seg_idx, e_t, e_chi = math.nan, math.nan, math.nan
                 if tracker is not None:
                     tracker.update(state.position_ne, state.ground_velocity_ne)
-                    active, nxt = tracker.active, tracker.next
+                    active, upcoming = tracker.active, tracker.upcoming(UPCOMING_SEGMENTS)
+                    nxt = upcoming[0] if upcoming else None
                     err = tracker.errors(state.position_ne, state.course_rad)
                     seg_idx, e_t, e_chi = tracker.index, err.xtrack_m, err.course_err_rad
                 inp = GuidanceInput(t_s, state, np.array([state.wind_n_mps, state.wind_e_mps, state.wind_d_mps]),
-                                    active, nxt)
+                                    active, nxt, upcoming)
                 if first:
                     guid.reset(inp)
                     first = False

@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from harness.frames import wrap_pi
 from harness.mission.dubins import (
     FULL_TURN_TOL_RAD,
+    MIN_PIECE_M,
     WORDS,
     all_words,
     dubins_path,
@@ -251,7 +252,10 @@ def test_segments_agree_with_integrated_controls(start, end, r) -> None:
         path = ours[w]
         if not path.segments:
             continue
-        assert flown[-1, 0] == pytest.approx(path.length_m, abs=1e-6)
+        # ours leaves out pieces under MIN_PIECE_M and takes turns within FULL_TURN_TOL_RAD
+        # of a full circle for zero turns; the textbook controls keep them
+        length_tol = 3 * MIN_PIECE_M + 2 * r * FULL_TURN_TOL_RAD + 1e-9
+        assert flown[-1, 0] == pytest.approx(path.length_m, abs=length_tol)
         bounds = np.cumsum([0.0] + [seg.length_m for seg in path.segments])
         for s in np.linspace(0.0, path.length_m, 25):
             k = int(np.clip(np.searchsorted(bounds, s, side="right") - 1, 0, len(path.segments) - 1))

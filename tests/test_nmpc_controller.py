@@ -14,7 +14,12 @@ import numpy as np
 import pytest
 
 from controllers.guidance.base import GuidanceInput
-from controllers.guidance.nmpc.controller import KinematicLoopResult, NmpcGuidance, fly_kinematic
+from controllers.guidance.nmpc.controller import (
+    KinematicLoopResult,
+    NmpcGuidance,
+    fly_kinematic,
+    resolvable_next_segment,
+)
 from controllers.guidance.nmpc.ocp import align_plan
 from harness.mission.geometry import Arc, Line
 from harness.plant.kinematic import KinematicPlant
@@ -31,9 +36,10 @@ def nmpc(**kw) -> NmpcGuidance:
     return NmpcGuidance(BANK_LIMIT, NmpcSettings(**kw), ROLL)
 
 
-def input_at(plant_state, t_s, active=LOITER, nxt=None, wind=(0.0, -10.0, 0.0)) -> GuidanceInput:
+def input_at(plant_state, t_s, active=LOITER, nxt=None, wind=(0.0, -10.0, 0.0),
+             upcoming=()) -> GuidanceInput:
     return GuidanceInput(t_s=t_s, state=dataclasses.replace(plant_state, t_s=t_s),
-                         wind_ned_mps=np.array(wind), active=active, next=nxt)
+                         wind_ned_mps=np.array(wind), active=active, next=nxt, upcoming=tuple(upcoming))
 
 
 def loiter(guidance: NmpcGuidance, wind_e: float = -10.0, duration_s: float = 50.0) -> KinematicLoopResult:
@@ -123,6 +129,31 @@ def test_in_horizon_switch_to_next_segment() -> None:
             distinct += abs(e_arc - e_line) > 0.5         # nodes where the two really differ
     assert on_line >= 5 and on_arc >= 10 and distinct >= 5
     assert out.predicted_ne[-1, 1] > 3.0                  # the plan turns right onto the arc
+
+
+def test_a_piece_shorter_than_a_node_spacing_is_skipped_in_the_prediction() -> None:
+    """Line, then a 1 m LEFT arc, then a long RIGHT turn (a Dubins waypoint joint): the
+    prediction switches to the right turn, not to the left arc's circle."""
+    tiny_left = Arc((200.0, -60.0), 60.0, -1, start_rad=math.pi / 2, sweep_rad=1.0 / 60.0)
+    p_n, p_e, _ = tiny_left.end_pose()
+    right = Arc((p_n, p_e + 60.0), 60.0, 1, start_rad=-math.pi / 2, sweep_rad=math.pi)
+    state = KinematicPlant.from_roll_model(ROLL).reset(175.0, 0.0, 100.0, 14.0, 0.0)
+    calm = (0.0, 0.0, 0.0)
+    inp = input_at(state, 0.0, active=LINE, nxt=tiny_left, wind=calm, upcoming=(tiny_left, right))
+    assert resolvable_next_segment(inp, 14.0 * 0.1) is right
+    assert resolvable_next_segment(inp, 0.5) is tiny_left  # long enough for a finer grid
+    assert resolvable_next_segment(input_at(state, 0.0, active=LINE, nxt=tiny_left, wind=calm),
+                                   1.4) is tiny_left       # nothing known beyond next
+    g = nmpc(horizon=40)
+    for k in range(8):
+        out = g.step(input_at(state, 0.05 * k, active=LINE, nxt=tiny_left, wind=calm,
+                              upcoming=(tiny_left, right)))
+    e_t = out.extras["predicted_e_t"]
+    late = [i for i, p in enumerate(out.predicted_ne) if LINE.along_m(p) > LINE.length_m + 5.0]
+    assert len(late) >= 10
+    for i in late:  # after the joint the errors are the right turn's
+        assert e_t[i] == pytest.approx(right.errors(out.predicted_ne[i], 0.0).xtrack_m, abs=1e-6)
+    assert out.predicted_ne[-1, 1] > 3.0  # and the plan turns right
 
 
 # --------------------------------------------------------------------------- closed loops

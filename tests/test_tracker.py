@@ -98,6 +98,20 @@ def test_dubins_finishes_and_keeps_last_segment(seed: int, offset: float) -> Non
     assert tracker.errors(p, 0.0).along_m == pytest.approx(last.errors(p, 0.0).along_m)
 
 
+def test_upcoming_lists_the_following_segments_in_order() -> None:
+    box = build_path(BOX, V_MPS, BANK_RAD)
+    tracker = MissionTracker(box)
+    n = len(box.segments)
+    assert tracker.upcoming(3) == box.segments[1:4]
+    assert tracker.upcoming(n + 1) == box.segments[1:] + box.segments[:2]  # a loop wraps
+    assert tracker.upcoming(0) == () and tracker.upcoming(1)[0] is tracker.next
+    dubins = build_path(DubinsMission(type="dubins", waypoints=WAYPOINTS), V_MPS, BANK_RAD)
+    tracker = MissionTracker(dubins)
+    assert tracker.upcoming(100) == dubins.segments[1:]  # no wrap without a loop
+    circle = MissionTracker(build_path(CircleMission(type="circle", radius_m=60), V_MPS, BANK_RAD))
+    assert circle.upcoming(3) == ()  # an endless loiter has nothing after it
+
+
 def test_dubins_loop_wraps() -> None:
     path = build_path(DubinsMission(type="dubins", waypoints=WAYPOINTS, loop=True), V_MPS, BANK_RAD)
     tracker = MissionTracker(path)

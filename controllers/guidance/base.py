@@ -2,7 +2,7 @@
 
 The harness calls :meth:`Guidance.step` at ``rate_hz``; the returned bank reference is
 held until the next call. The mission tracker (owned by the harness) hands the
-controller the active and next path segments.
+controller the active and next path segments, and a few more upcoming ones.
 """
 
 from __future__ import annotations
@@ -28,6 +28,9 @@ class GuidanceInput:
     wind_ned_mps : air-mass velocity known to guidance (truth by default), NED, m/s
     active : active path segment, or None (no mission)
     next : segment after the active one, or None
+    upcoming : the segments after the active one in flying order (``upcoming[0]`` is
+        ``next``), as many as the harness hands out; may be empty even when ``next`` is
+        set (callers that only know the next segment)
     """
 
     t_s: float
@@ -35,6 +38,7 @@ class GuidanceInput:
     wind_ned_mps: np.ndarray
     active: Segment | None
     next: Segment | None
+    upcoming: tuple[Segment, ...] = ()
 
 
 @dataclass

@@ -50,14 +50,26 @@ class MissionTracker:
     @property
     def next(self) -> Segment | None:
         """The segment after the active one (wrapping on a looped path), else None."""
-        if self._finished or self._is_endless(self.active):
-            return None
-        j = self._index + 1
-        if j >= len(self._segments):
-            if not self.path.loop:
-                return None
-            j = 0
-        return self._segments[j]
+        following = self.upcoming(1)
+        return following[0] if following else None
+
+    def upcoming(self, count: int) -> tuple[Segment, ...]:
+        """Up to ``count`` segments after the active one, in flying order.
+
+        A looped path wraps around (and may repeat segments when ``count`` exceeds its
+        length); a finished path or an endless active arc has none.
+        """
+        if self._finished or self._is_endless(self.active) or count <= 0:
+            return ()
+        n = len(self._segments)
+        out = []
+        for j in range(self._index + 1, self._index + 1 + count):
+            if j >= n and not self.path.loop:
+                break
+            out.append(self._segments[j % n])
+            if self._is_endless(out[-1]):
+                break
+        return tuple(out)
 
     @property
     def segments_completed(self) -> int:

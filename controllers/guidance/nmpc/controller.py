@@ -109,10 +109,11 @@ class NmpcGuidance(Guidance):
         if inp.active is None:
             return False
         s, rm = self.settings, self.roll_model
-        segs = (inp.active, inp.next)
+        spacing_m = max(inp.state.groundspeed_mps, inp.state.airspeed_mps) * s.dt_s
+        segs = (inp.active, resolvable_next_segment(inp, spacing_m))
         if segs != self._segments:
             model_params(inp.state.airspeed_mps, inp.wind_ned_mps, rm.b0, rm.a1, rm.a0,
-                         s.course_field_gain, s.switch_distance_m, inp.active, inp.next,
+                         s.course_field_gain, s.switch_distance_m, segs[0], segs[1],
                          out=self._p_model)
             self._segments = segs
         else:  # only airspeed and wind change between calls
@@ -196,6 +197,24 @@ class NmpcGuidance(Guidance):
                 "plan_bank_ref_rad": self._U.copy(),
             },
         )
+
+
+def resolvable_next_segment(inp: GuidanceInput, node_spacing_m: float) -> Segment | None:
+    """The next segment the prediction should switch to, skipping ones it cannot resolve.
+
+    The model knows two segments, the current one and the next (paper design). A path
+    piece shorter than the distance between two prediction nodes (``node_spacing_m``,
+    ground speed times ``dt_s``) is never seen by the nodes: if it were handed over as
+    "next", the prediction would follow its circle (or line) for the rest of the horizon
+    instead of the segment after it, e.g. a 1 m left arc between a line and a long right
+    arc at a Dubins waypoint. So the first upcoming segment at least one node spacing
+    long is used; without ``inp.upcoming`` (or when none is long enough) it is
+    ``inp.next``. The tracker still flies and scores every segment.
+    """
+    for seg in inp.upcoming:
+        if seg.length_m >= node_spacing_m:
+            return seg
+    return inp.next
 
 
 # --------------------------------------------------------------------------- closed loop
