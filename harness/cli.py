@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from harness import SCENARIO_ROOT
+from harness.scenario import resolve_scenario_path  # re-exported: older callers import it from here
 
 log = logging.getLogger("harness")
 
@@ -75,28 +76,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--write", action="store_true", help="install the model as aircraft/<aircraft>/roll_model.yaml")
     p.add_argument("--force", action="store_true", help="write into an existing non-empty output directory")
 
-    p = sub.add_parser("reproduce", help="run the paper suite and write REPORT.md",
-                       description="Run scenarios/paper/ and write REPORT.md with tables, figures and claim verdicts.")
-    p.add_argument("--out", type=Path, metavar="DIR")
-    p.add_argument("--quick", action="store_true", help="shorter runs for a smoke check")
-    p.add_argument("--force", action="store_true")
+    p = sub.add_parser("reproduce", help="fly the paper suite and write REPORT.md with claim verdicts",
+                       description="Reproduce the claims of Stastny et al. 2017: the strong-wind loiter "
+                                   "simulation study (the NMPC's own model as plant, N = 40/80, with and "
+                                   "without the plan-change penalty), calm-air loiter/box/Dubins missions "
+                                   "on the JSBSim Techpod with NMPC and L1, the strong-wind loiter on "
+                                   "JSBSim, and the closed-loop roll identification. Writes REPORT.md "
+                                   "(verdict table, one section per claim with its rule, evidence and "
+                                   "figure), report.json, figures/, a run directory per case under "
+                                   "cases/ and sysid/. About 30 s on 2 cores; --quick leaves out the weight "
+                                   "sensitivity runs.",
+                       epilog="Exit status: 0 every run completed (whatever the verdicts), 1 some run "
+                              "failed (the report marks its claims 'not evaluated'), 2 bad input.")
+    p.add_argument("--out", type=Path, metavar="DIR", help="output directory (default runs/reproduce-<UTC timestamp>/)")
+    p.add_argument("--quick", action="store_true",
+                   help="only the paper's weights (no harness-default simulation set, no flight-weight runs)")
+    p.add_argument("--force", action="store_true", help="write into an existing non-empty output directory")
+    p.add_argument("--no-rrd", action="store_true", help="do not write rerun recordings")
+    p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
 
     sub.add_parser("list", help="list the shipped scenarios")
     return parser
-
-
-def resolve_scenario_path(text: str) -> Path:
-    """A path, or the name of a shipped scenario (``loiter_strong_wind``, ``examples/line_calm``)."""
-    p = Path(text)
-    if p.is_file():
-        return p
-    for cand in (SCENARIO_ROOT / text, SCENARIO_ROOT / f"{text}.yaml"):
-        if cand.is_file():
-            return cand
-    hits = sorted(SCENARIO_ROOT.rglob(f"{Path(text).stem}.yaml"))
-    if len(hits) == 1:
-        return hits[0]
-    return p  # load_scenario reports "no such scenario file" naming it
 
 
 def _load(args, controller: str | None = None):
@@ -156,9 +156,11 @@ def _cmd_sysid(args) -> int:
                      write=args.write, force=args.force)
 
 
-def _cmd_reproduce(args) -> int:  # noqa: ARG001
-    raise BadInput("the paper reproduction suite is not built yet; run `harness compare "
-                   "loiter_strong_wind` for the strong-wind loiter comparison")
+def _cmd_reproduce(args) -> int:
+    from harness.reproduce import run_reproduction
+
+    return run_reproduction(args.out, quick=args.quick, force=args.force, rrd=not args.no_rrd,
+                            progress=False if args.no_progress else None)
 
 
 def _cmd_list(args) -> int:  # noqa: ARG001

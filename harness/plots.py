@@ -110,7 +110,7 @@ def _draw_series(ax: Axes, runs: Mapping[str, RunResult], column: str, *, scale:
 def _draw_bank_limits(ax: Axes, bank_limit_rad: float) -> None:
     lim = math.degrees(bank_limit_rad)
     for s in (1.0, -1.0):
-        ax.axhline(s * lim, color="tab:red", lw=0.8, ls=":", label="bank limit" if s > 0 else None)
+        ax.axhline(s * lim, color="k", lw=0.8, ls=":", label="bank limit" if s > 0 else None)
 
 
 def _save(fig: Figure, path: str | Path) -> Path:
@@ -176,4 +176,45 @@ def plot_comparison(runs: Mapping[str, RunResult], path: str | Path) -> Path:
     _draw_series(ax_v, runs, "airspeed_mps", ylabel="airspeed [m/s]")
     ax_v.set_xlabel("t [s]")
     fig.suptitle(f"{first.scenario_name}: " + " vs ".join(runs), fontsize=11)
+    return _save(fig, path)
+
+
+def plot_map_panels(panels: Mapping[str, Mapping[str, RunResult]], path: str | Path, *,
+                    title: str = "") -> Path:
+    """Write one top-down map per panel side by side; ``panels`` maps a panel title to the
+    runs drawn on it (name -> result, the path taken from the first run)."""
+    if not panels:
+        raise ValueError("plot_map_panels needs at least one panel")
+    fig = Figure(figsize=(5.2 * len(panels), 5.4))
+    for k, (name, runs) in enumerate(panels.items()):
+        ax = fig.add_subplot(1, len(panels), k + 1)
+        _draw_map(ax, runs, show_horizons=False)
+        ax.set_title(name, fontsize=10)
+    if title:
+        fig.suptitle(title, fontsize=11)
+    fig.subplots_adjust(left=0.05, right=0.98, bottom=0.1, top=0.86, wspace=0.25)
+    return _save(fig, path)
+
+
+def plot_series_panels(panels: Mapping[str, Mapping[str, RunResult]], column: str, path: str | Path, *,
+                       ylabel: str, scale: float = 1.0, title: str = "", bank_limits: bool = False) -> Path:
+    """Write one time-series panel of ``column`` per entry of ``panels`` (stacked, shared
+    time axis); each panel overlays its runs (name -> result)."""
+    if not panels:
+        raise ValueError("plot_series_panels needs at least one panel")
+    fig = Figure(figsize=(12, 2.8 * len(panels) + 0.8))
+    ax0 = None
+    for k, (name, runs) in enumerate(panels.items()):
+        ax = fig.add_subplot(len(panels), 1, k + 1, sharex=ax0)
+        ax0 = ax0 or ax
+        _draw_series(ax, runs, column, scale=scale, ylabel=ylabel)
+        if bank_limits:
+            _draw_bank_limits(ax, next(iter(runs.values())).bank_limit_rad)
+        ax.set_title(name, fontsize=10)
+        ax.legend(loc="upper right", fontsize=7)
+    if ax0 is not None:
+        fig.axes[-1].set_xlabel("t [s]")
+    if title:
+        fig.suptitle(title, fontsize=11)
+    fig.subplots_adjust(left=0.07, right=0.97, bottom=0.08, top=0.9, hspace=0.45)
     return _save(fig, path)

@@ -16,7 +16,7 @@ from typing import Annotated, Any, Literal, Optional, Union
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from harness import AIRCRAFT_ROOT
+from harness import AIRCRAFT_ROOT, SCENARIO_ROOT
 from harness.frames import min_turn_radius_m, wind_from_speed_dir
 
 
@@ -525,6 +525,20 @@ def validate_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
             msg = msg[len("Value error, "):]
         extra = f" (got {err['input']!r})" if err["type"] not in ("missing", "extra_forbidden") and not isinstance(err.get("input"), dict) else ""
         raise ScenarioError(source, field, msg + extra) from None
+
+
+def resolve_scenario_path(text: str) -> Path:
+    """A path, or the name of a shipped scenario (``loiter_strong_wind``, ``examples/line_calm``)."""
+    p = Path(text)
+    if p.is_file():
+        return p
+    for cand in (SCENARIO_ROOT / text, SCENARIO_ROOT / f"{text}.yaml"):
+        if cand.is_file():
+            return cand
+    hits = sorted(SCENARIO_ROOT.rglob(f"{Path(text).stem}.yaml"))
+    if len(hits) == 1:
+        return hits[0]
+    return p  # load_scenario reports "no such scenario file" naming it
 
 
 def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:

@@ -1,0 +1,112 @@
+"""What the paper reproduction flies: one :class:`Case` per run, all from ``scenarios/paper/``.
+
+Groups (see :func:`paper_cases`):
+
+- ``simulation``: the paper's simulation study as the paper ran it, the NMPC's own model
+  as the plant (``loiter_strong_wind_model``), horizon N = 40 and 80, with and without the
+  plan-change penalty. The paper's printed weights (``paper_table``); the full suite
+  repeats the four runs with the harness default weights (``acado_sim``).
+- ``strong_wind``: the same loiter on the JSBSim Techpod, NMPC and L1 (a harness
+  comparison, not a paper claim).
+- ``calm``: flight-test-like calm-air loiter, box and Dubins missions on the JSBSim
+  Techpod, NMPC and L1; the full suite adds the NMPC with the paper's flight weights.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from harness.runlog import RunResult
+from harness.scenario import Scenario
+
+SIMULATION = "simulation"
+STRONG_WIND = "strong_wind"
+CALM = "calm"
+
+SIM_SCENARIO = "loiter_strong_wind_model"
+STRONG_WIND_SCENARIO = "loiter_strong_wind"
+CALM_SCENARIOS: tuple[str, ...] = ("calm_loiter", "calm_box", "calm_dubins")
+HORIZONS: tuple[int, ...] = (40, 80)
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run of the suite.
+
+    Attributes
+    ----------
+    case_id : unique name, also the run directory name under ``cases/``
+    group : ``simulation``, ``strong_wind`` or ``calm``
+    scenario : shipped scenario name (``harness list``)
+    controller : guidance law
+    overrides : ``--set`` style overrides applied to the scenario
+    label : short legend label for figures
+
+    The NMPC set-up a case flies (horizon, penalty, weights) is read back from its
+    resolved scenario, not restated here.
+    """
+
+    case_id: str
+    group: str
+    scenario: str
+    controller: str
+    overrides: tuple[str, ...] = ()
+    label: str = ""
+
+
+def _nmpc_overrides(horizon: int, penalty: bool, weights: str) -> tuple[str, ...]:
+    return (f"guidance.nmpc.horizon={horizon}", f"guidance.nmpc.deviation_penalty={str(penalty).lower()}",
+            f"guidance.nmpc.weights_preset={weights}")
+
+
+def simulation_cases(weights: str) -> list[Case]:
+    """The four simulation-study runs (N x penalty) with one weight preset."""
+    out = []
+    for n in HORIZONS:
+        for penalty in (True, False):
+            tag = "penalty" if penalty else "no-penalty"
+            out.append(Case(case_id=f"sim-{weights}-n{n}-{tag}", group=SIMULATION, scenario=SIM_SCENARIO,
+                            controller="nmpc", overrides=_nmpc_overrides(n, penalty, weights),
+                            label=f"N={n} {tag}"))
+    return out
+
+
+def paper_cases(quick: bool = False) -> list[Case]:
+    """Every run of the suite, in flying order; ``quick`` leaves out the weight sensitivity runs."""
+    cases = simulation_cases("paper_table")
+    if not quick:
+        cases += simulation_cases("acado_sim")
+    cases += [
+        Case(case_id="strong-wind-nmpc", group=STRONG_WIND, scenario=STRONG_WIND_SCENARIO, controller="nmpc",
+             label="nmpc"),
+        Case(case_id="strong-wind-l1", group=STRONG_WIND, scenario=STRONG_WIND_SCENARIO, controller="l1",
+             label="l1"),
+    ]
+    for scn in CALM_SCENARIOS:
+        cases += [
+            Case(case_id=f"{scn}-nmpc", group=CALM, scenario=scn, controller="nmpc", label="nmpc"),
+            Case(case_id=f"{scn}-l1", group=CALM, scenario=scn, controller="l1", label="l1"),
+        ]
+        if not quick:
+            cases.append(Case(case_id=f"{scn}-nmpc-paper_flight", group=CALM, scenario=scn, controller="nmpc",
+                              overrides=("guidance.nmpc.weights_preset=paper_flight",),
+                              label="nmpc paper_flight"))
+    return cases
+
+
+@dataclass
+class CaseOutcome:
+    """A flown case: the resolved scenario, the run, its metrics and where it was written."""
+
+    case: Case
+    scenario: Scenario
+    result: RunResult
+    metrics: dict[str, Any]
+    run_dir: Path
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def completed(self) -> bool:
+        return bool(self.result.completed)
