@@ -199,7 +199,7 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         return COMMANDS[args.command](args)
-    except (ScenarioError, BadInput, OutputExistsError) as e:
+    except (ScenarioError, BadInput, OutputExistsError, NotADirectoryError) as e:
         print(f"harness {args.command}: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:

@@ -212,16 +212,17 @@ def run_comparison(scn: Scenario, controllers: Sequence[str], out: str | Path | 
     Only ``compare.rrd`` is streamed live (``spawn``/``connect_url``); each run directory
     still gets its own ``run.rrd`` unless ``rrd`` is False.
     """
-    from harness.runner import RunOptions, simulate  # the run loop imports JSBSim: load it only here
+    from harness.runner import RunOptions, simulate, warnings_once  # imports JSBSim: load it only here
 
     out_dir = prepare_out_dir(out or default_compare_dir(scn.name), force, artifacts=COMPARE_ARTIFACTS)
     results: dict[str, tuple[RunResult, dict[str, Any]]] = {}
-    for c in controllers:
-        scn_c = scn.model_copy(update={"guidance": scn.guidance.model_copy(update={"controller": c})})
-        run_dir = prepare_out_dir(out_dir / c, force)
-        result = simulate(scn_c, c, options=RunOptions(progress=progress))
-        results[c] = (result, write_run_dir(result, scn_c, run_dir, rrd=rrd))
-        log.info("%s: %s", c, "completed" if result.completed else f"failed: {result.failure}")
+    with warnings_once():
+        for c in controllers:
+            scn_c = scn.model_copy(update={"guidance": scn.guidance.model_copy(update={"controller": c})})
+            run_dir = prepare_out_dir(out_dir / c, force)
+            result = simulate(scn_c, c, options=RunOptions(progress=progress))
+            results[c] = (result, write_run_dir(result, scn_c, run_dir, rrd=rrd))
+            log.info("%s: %s", c, "completed" if result.completed else f"failed: {result.failure}")
     write_comparison(results, out_dir, rrd=rrd, spawn=spawn, connect_url=connect_url)
     print(comparison_text({c: m for c, (_, m) in results.items()}))
     print(f"comparison directory: {out_dir}")

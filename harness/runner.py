@@ -13,6 +13,8 @@ import logging
 import math
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,6 +45,33 @@ class RunOptions:
 
     progress: bool | None = None  # None: only on an interactive terminal
     duration_s: float | None = None
+
+
+class _OnceFilter(logging.Filter):
+    """Lets each distinct message through once."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._seen: set[str] = set()
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        msg = record.getMessage()
+        if msg in self._seen:
+            return False
+        self._seen.add(msg)
+        return True
+
+
+@contextmanager
+def warnings_once() -> Iterator[None]:
+    """While active, each distinct message of this module is logged once (a comparison or
+    the reproduction flies one scenario several times; its feasibility warning is news once)."""
+    once = _OnceFilter()
+    log.addFilter(once)
+    try:
+        yield
+    finally:
+        log.removeFilter(once)
 
 
 def _make_plant(scn: Scenario, wind: WindField):

@@ -65,6 +65,16 @@ def test_existing_run_dir_is_not_overwritten(tmp_path, capsys):
     assert not (out / "metrics.json").exists()
 
 
+@pytest.mark.parametrize("command", [["run", "circle_calm"], ["compare", "circle_calm"], ["reproduce", "--quick"],
+                                     ["sysid"]])
+def test_an_output_path_that_is_a_file_is_bad_input(tmp_path, capsys, command):
+    target = tmp_path / "a_file"
+    target.write_text("precious")
+    assert main([*command, "--out", str(target)]) == 2
+    assert "not a directory" in capsys.readouterr().err
+    assert target.read_text() == "precious"
+
+
 def test_run_overrides_and_list(tmp_path, capsys):
     out = tmp_path / "run"
     rc = main(["run", "circle_calm", "--controller", "l1", "--out", str(out), "--no-rrd",

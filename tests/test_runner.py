@@ -49,3 +49,18 @@ def test_kinematic_plant_flies_the_roll_model_without_autopilot():
     assert np.all(np.isnan(res.columns["throttle"]) | (res.columns["throttle"] == 0.0))
     # no wind estimation error, no roll-model mismatch: exactly the air-relative speed set
     assert np.allclose(res.columns["airspeed_mps"], 14.0)
+
+
+def test_warnings_once_lets_each_message_through_once(caplog):
+    import logging
+
+    from harness.runner import log as runner_log
+    from harness.runner import warnings_once
+
+    with caplog.at_level(logging.WARNING, logger="harness.runner"):
+        with warnings_once():
+            for _ in range(3):
+                runner_log.warning("same %s", "news")
+            runner_log.warning("other news")
+        runner_log.warning("same %s", "news")  # outside: logged again
+    assert [r.getMessage() for r in caplog.records] == ["same news", "other news", "same news"]

@@ -63,21 +63,6 @@ def _identify(out_dir: Path, force: bool, rrd: bool):
     return result, sysid_dir, None
 
 
-class _OnceFilter(logging.Filter):
-    """Lets each distinct warning through once (the suite flies one scenario many times)."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self._seen: set[str] = set()
-
-    def filter(self, record: logging.LogRecord) -> bool:
-        msg = record.getMessage()
-        if msg in self._seen:
-            return False
-        self._seen.add(msg)
-        return True
-
-
 def _progress(enabled: bool | None, total: int):
     if enabled is None:
         enabled = sys.stderr.isatty()
@@ -100,30 +85,29 @@ def run_reproduction(out: str | Path | None = None, *, quick: bool = False, forc
     """Fly the suite and write the report. Exit status 0 when every run (and the
     identification) completed, 1 otherwise; the report is written either way, with the
     claims that lost a run marked ``not evaluated``."""
+    from harness.runner import warnings_once
+
     out_dir = prepare_out_dir(out or default_reproduce_dir(), force, artifacts=REPORT_ARTIFACTS)
     started = datetime.now(timezone.utc)
     t0 = time.perf_counter()
     cases = paper_cases(quick)
     bar = _progress(progress, len(cases) + 1)
     outcomes: dict[str, CaseOutcome] = {}
-    once = _OnceFilter()
-    runner_log = logging.getLogger("harness.runner")
-    runner_log.addFilter(once)
     try:
-        for case in cases:
+        with warnings_once():  # the suite flies the same scenarios many times
+            for case in cases:
+                if bar is not None:
+                    bar.set_postfix_str(case.case_id)
+                outcomes[case.case_id] = o = fly_case(case, out_dir, force=force, rrd=rrd)
+                log.info("%s: %s", case.case_id, "completed" if o.completed else f"failed: {o.result.failure}")
+                if bar is not None:
+                    bar.update()
             if bar is not None:
-                bar.set_postfix_str(case.case_id)
-            outcomes[case.case_id] = o = fly_case(case, out_dir, force=force, rrd=rrd)
-            log.info("%s: %s", case.case_id, "completed" if o.completed else f"failed: {o.result.failure}")
+                bar.set_postfix_str("roll identification")
+            sysid, sysid_dir, sysid_failure = _identify(out_dir, force, rrd)
             if bar is not None:
                 bar.update()
-        if bar is not None:
-            bar.set_postfix_str("roll identification")
-        sysid, sysid_dir, sysid_failure = _identify(out_dir, force, rrd)
-        if bar is not None:
-            bar.update()
     finally:
-        runner_log.removeFilter(once)
         if bar is not None:
             bar.close()
     claims = evaluate_claims(outcomes, sysid, sysid_failure)
