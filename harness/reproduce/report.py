@@ -31,6 +31,21 @@ REPORT_JSON = "report.json"
 FIGURES_DIR = "figures"
 REPORT_ARTIFACTS: tuple[str, ...] = (REPORT_MD, REPORT_JSON)
 
+#: Known differences between this reproduction and the paper's own runs (REFERENCE section A).
+SETUP_DIFFERENCES: tuple[str, ...] = (
+    "Solver: CasADi Gauss-Newton RTI with HPIPM (structure exploiting) instead of ACADO with full condensing "
+    "and qpOASES; one SQP step per call in both.",
+    "Prediction integrator: classical RK4 per 0.1 s shooting interval instead of implicit Gauss-Legendre 4.",
+    "Simulation plant: the same model integrated with RK4 at 1/120 s instead of explicit Euler at 0.01 s.",
+    "Applied control: the first node of a plan solved from the current state, with the previous plan "
+    "time-aligned by half a node for the plan-change term; the paper's script applied the second node of a "
+    "plan solved from a state one 10 ms step old, and compared node i with node i+1 of the previous plan.",
+    "States: no integral-error states and no bounds on the predicted bank (+-35 deg) and bank rate "
+    "(+-250 deg/s); only the bank reference is bounded, as a hard constraint.",
+    "Flight tests: replaced by the JSBSim Techpod with a Pixhawk-like inner loop in calm air; the paper's "
+    "flight missions' geometry is not published, so loiter, box and Dubins missions of similar size stand in.",
+)
+
 #: Metrics copied per case into ``report.json`` and the case table.
 CASE_METRICS: tuple[str, ...] = (
     "completed", "failure", "xtrack_rms_settled_m", "xtrack_max_settled_m", "bank_ref_max_abs_deg",
@@ -136,6 +151,8 @@ def report_markdown(claims: Sequence[Claim], outcomes: Mapping[str, CaseOutcome]
             lines += ["", f"![{c.title}]({FIGURES_DIR}/{c.figure})"]
         if c.claim_id == "C8" and sysid_dir is not None:
             lines += ["", f"Identification report: [{sysid_dir.name}/sysid.md]({sysid_dir.name}/sysid.md)."]
+    lines += ["", "## How this differs from the paper's set-up", ""]
+    lines += [f"- {d}" for d in SETUP_DIFFERENCES]
     lines += ["", "## Cases flown", ""]
     rows = []
     for o in outcomes.values():
@@ -171,6 +188,7 @@ def report_json(claims: Sequence[Claim], outcomes: Mapping[str, CaseOutcome], *,
     """The content of ``report.json`` (strict JSON: non-finite numbers are null)."""
     return json_safe({
         **header,
+        "setup_differences": list(SETUP_DIFFERENCES),
         "claims": [dataclasses.asdict(c) for c in claims],
         "cases": {cid: {"scenario": o.scenario.name, "plant": o.scenario.plant, "controller": o.case.controller,
                         "group": o.case.group, "overrides": list(o.case.overrides),
