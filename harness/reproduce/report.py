@@ -165,8 +165,10 @@ def report_markdown(claims: Sequence[Claim], outcomes: Mapping[str, CaseOutcome]
                      _fmt(m.get("realtime_factor"), ".0f"), f"[{rel}]({rel}/)"))
     lines += _md_table(("case", "scenario", "plant", "controller", "overrides", "status", "settled RMS [m]",
                         "settled max [m]", "real-time factor", "run directory"), rows)
+    rrd_note = ("and `run.rrd` (open with `rerun <dir>/run.rrd`)" if header.get("rrd", True)
+                else "(no rerun recordings: `--no-rrd`)")
     lines += ["", "Each run directory holds the resolved `scenario.yaml`, `timeseries.csv`, `metrics.json`, "
-              "`summary.png` and `run.rrd` (open with `rerun <dir>/run.rrd`).", ""]
+              f"`summary.png` {rrd_note}.", ""]
     return "\n".join(lines)
 
 

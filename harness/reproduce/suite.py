@@ -112,7 +112,7 @@ def run_reproduction(out: str | Path | None = None, *, quick: bool = False, forc
             bar.close()
     claims = evaluate_claims(outcomes, sysid, sysid_failure)
     header = {"generated_utc": started.strftime("%Y-%m-%dT%H:%M:%SZ"), "mode": "quick" if quick else "full",
-              "wall_time_s": time.perf_counter() - t0, "commit": git_commit(), "versions": versions()}
+              "wall_time_s": time.perf_counter() - t0, "commit": git_commit(), "versions": versions(), "rrd": rrd}
     report = write_reproduction_report(out_dir, claims, outcomes, header=header, sysid_dir=sysid_dir)
     print(verdict_table(claims))
     print(f"report: {report}")
