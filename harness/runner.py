@@ -100,15 +100,19 @@ def _make_plant(scn: Scenario, wind: WindField):
     return plant, None, state
 
 
-def _progress(enabled: bool | None, total_s: float, desc: str):
+def progress_bar(enabled: bool | None, total: float, desc: str, *, unit: str = "sim s",
+                 bar_format: str | None = None):
+    """A tqdm bar on stderr, or None. ``enabled=None`` shows it on a terminal only."""
     if enabled is None:
         enabled = sys.stderr.isatty()
     if not enabled:
         return None
     from tqdm import tqdm
 
-    return tqdm(total=round(total_s, 1), desc=desc, unit="sim s", leave=False,
-                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} sim s [{elapsed}<{remaining}]")
+    return tqdm(total=total, desc=desc, unit=unit, leave=False, bar_format=bar_format)
+
+
+_SIM_BAR_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} sim s [{elapsed}<{remaining}]"
 
 
 def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance | None = None,
@@ -143,7 +147,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     failure: str | None = None
     solver_failures = 0
     bank_ref = 0.0
-    bar = _progress(options.progress, duration_s, f"{scn.name}/{name}")
+    bar = progress_bar(options.progress, round(duration_s, 1), f"{scn.name}/{name}", bar_format=_SIM_BAR_FORMAT)
     first = True
     wall0 = time.perf_counter()
     k = 0

@@ -241,26 +241,6 @@ class L1Settings(_Model):
     damping: Annotated[float, Field(gt=0, le=2)] = 0.75
 
 
-class NmpcWeights(_Model):
-    """Diagonal weights of ``y = [e_t, e_chi, mu, q_mu, mu_r]`` (stage) and terminal ``y_N``.
-
-    The field defaults are the original implementation's (``acado_sim`` in
-    :data:`NMPC_WEIGHT_PRESETS`); a scenario normally picks a preset with
-    ``guidance.nmpc.weights_preset`` and overrides single weights here.
-    """
-
-    e_t: NonNegFloat = 0.1
-    e_chi: NonNegFloat = 10.0
-    mu: NonNegFloat = 0.1
-    q_mu: NonNegFloat = 0.01
-    mu_r: NonNegFloat = 10.0
-    plan_change: NonNegFloat = 100.0
-    e_t_terminal: NonNegFloat = 0.1
-    e_chi_terminal: NonNegFloat = 10.0
-    mu_terminal: NonNegFloat = 0.1
-    q_mu_terminal: NonNegFloat = 0.01
-
-
 NMPC_WEIGHT_PRESETS: dict[str, dict[str, float]] = {
     # tstastny/ACADOscripts, nmptc_dubins_2D_coursefield_O2/sim_nmptc.m: the simulation
     # script of the paper's study, Q_output = QN_output = [0.1 10 0 0 0.1 0.01 10] over
@@ -278,7 +258,30 @@ NMPC_WEIGHT_PRESETS: dict[str, dict[str, float]] = {
                          e_t_terminal=0.01, e_chi_terminal=10.0, mu_terminal=0.1,
                          q_mu_terminal=0.01),
 }
-"""Named NMPC weight sets (``guidance.nmpc.weights_preset``); see aircraft/README or docs."""
+"""Named NMPC weight sets (``guidance.nmpc.weights_preset``), tabled in the README."""
+DEFAULT_WEIGHTS_PRESET = "acado_sim"
+_DEFAULT_WEIGHTS = NMPC_WEIGHT_PRESETS[DEFAULT_WEIGHTS_PRESET]
+
+
+class NmpcWeights(_Model):
+    """Diagonal weights of ``y = [e_t, e_chi, mu, q_mu, mu_r]`` (stage) and terminal ``y_N``.
+
+    The field defaults are the :data:`DEFAULT_WEIGHTS_PRESET` set of
+    :data:`NMPC_WEIGHT_PRESETS`; a scenario normally picks a preset with
+    ``guidance.nmpc.weights_preset`` and overrides single weights here.
+    """
+
+    e_t: NonNegFloat = _DEFAULT_WEIGHTS["e_t"]
+    e_chi: NonNegFloat = _DEFAULT_WEIGHTS["e_chi"]
+    mu: NonNegFloat = _DEFAULT_WEIGHTS["mu"]
+    q_mu: NonNegFloat = _DEFAULT_WEIGHTS["q_mu"]
+    mu_r: NonNegFloat = _DEFAULT_WEIGHTS["mu_r"]
+    plan_change: NonNegFloat = _DEFAULT_WEIGHTS["plan_change"]
+    e_t_terminal: NonNegFloat = _DEFAULT_WEIGHTS["e_t_terminal"]
+    e_chi_terminal: NonNegFloat = _DEFAULT_WEIGHTS["e_chi_terminal"]
+    mu_terminal: NonNegFloat = _DEFAULT_WEIGHTS["mu_terminal"]
+    q_mu_terminal: NonNegFloat = _DEFAULT_WEIGHTS["q_mu_terminal"]
+
 
 WeightsPreset = Literal["acado_sim", "paper_table", "paper_flight"]
 
@@ -295,7 +298,7 @@ class NmpcSettings(_Model):
     dt_s: Annotated[float, Field(gt=0, le=1.0)] = 0.1
     deviation_penalty: bool = True
     course_field_gain: NonNegFloat = 0.0
-    weights_preset: WeightsPreset = "acado_sim"
+    weights_preset: WeightsPreset = DEFAULT_WEIGHTS_PRESET
     weights: NmpcWeights = Field(default_factory=NmpcWeights)
     solver: Literal["rti", "converged"] = "rti"
     codegen: bool = False
@@ -308,7 +311,7 @@ class NmpcSettings(_Model):
         """Fill ``weights`` from the preset, then apply the keys the file gives."""
         if not isinstance(data, dict):
             return data
-        preset = data.get("weights_preset", "acado_sim")
+        preset = data.get("weights_preset", DEFAULT_WEIGHTS_PRESET)
         base = NMPC_WEIGHT_PRESETS.get(preset) if isinstance(preset, str) else None
         given = data.get("weights")
         if base is None or not (given is None or isinstance(given, dict)):

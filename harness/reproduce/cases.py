@@ -14,7 +14,7 @@ Groups (see :func:`paper_cases`):
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -105,7 +105,6 @@ class CaseOutcome:
     result: RunResult
     metrics: dict[str, Any]
     run_dir: Path
-    extras: dict[str, Any] = field(default_factory=dict)
 
     @property
     def completed(self) -> bool:

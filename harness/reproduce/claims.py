@@ -105,8 +105,13 @@ def _missing(outcomes: Sequence[CaseOutcome]) -> str | None:
     return f"failed runs: {', '.join(failed)}" if failed else None
 
 
-def _f(x: float | None, fmt: str = ".2f") -> str:
-    return "n/a" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, fmt)
+def fmt_number(x: Any, fmt: str = ".2f") -> str:
+    """A table cell: numbers with ``fmt``, ``n/a`` for None or non-finite, anything else as text."""
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "n/a"
+    if isinstance(x, (int, float)) and not isinstance(x, bool):
+        return format(x, fmt)
+    return str(x)
 
 
 def bank_steps_deg(o: CaseOutcome) -> np.ndarray:
@@ -153,7 +158,7 @@ def claim_horizon(outcomes: Mapping[str, CaseOutcome]) -> Claim:
             continue
         r40, r80 = by_n[40], by_n[80]
         ok.append(r80 < r40)
-        c.rows.append((preset, "on" if pen else "off", _f(r40), _f(r80), f"{100.0 * (r80 - r40) / r40:+.0f} %"))
+        c.rows.append((preset, "on" if pen else "off", fmt_number(r40), fmt_number(r80), f"{100.0 * (r80 - r40) / r40:+.0f} %"))
         c.data.append({"weights": preset, "penalty": pen, "rms_n40_m": r40, "rms_n80_m": r80})
     c.verdict = _count_verdict(ok)
     c.evidence = (f"N = 80 lower in {sum(ok)} of {len(ok)} set-ups ("
@@ -181,7 +186,7 @@ def claim_bank_bound(outcomes: Mapping[str, CaseOutcome]) -> Claim:
         on = peak >= limit - ON_LIMIT_TOL_DEG
         reached += on
         ok.append(int(m["bank_ref_limit_violations"]) == 0 and peak <= limit + 1e-9)
-        c.rows.append((o.case.case_id, _f(peak, ".3f"), _f(limit, ".1f"), "yes" if on else "no",
+        c.rows.append((o.case.case_id, fmt_number(peak, ".3f"), fmt_number(limit, ".1f"), "yes" if on else "no",
                        str(m["bank_ref_limit_violations"])))
         c.data.append({"case": o.case.case_id, "max_abs_bank_ref_deg": peak, "limit_deg": limit,
                        "violations": int(m["bank_ref_limit_violations"])})
@@ -222,9 +227,9 @@ def claim_unavoidable_error(outcomes: Mapping[str, CaseOutcome]) -> Claim:
         e_dw = float(np.mean(e[st & downwind])) if np.any(st & downwind) else math.nan
         e_uw = float(np.mean(e[st & ~downwind])) if np.any(st & ~downwind) else math.nan
         ok.append(needed > limit and n_on > 0 and share > 0.5 and e_dw > e_uw)
-        c.rows.append((o.case.case_id, _f(needed, ".1f"), _f(limit, ".1f"),
+        c.rows.append((o.case.case_id, fmt_number(needed, ".1f"), fmt_number(limit, ".1f"),
                        f"{100.0 * n_on / max(1, int(np.sum(st))):.0f} %", f"{100.0 * share:.0f} %",
-                       f"{_f(e_dw)} / {_f(e_uw)}"))
+                       f"{fmt_number(e_dw)} / {fmt_number(e_uw)}"))
         c.data.append({"case": o.case.case_id, "needed_downwind_bank_deg": needed, "limit_deg": limit,
                        "settled_share_on_limit": n_on / max(1, int(np.sum(st))), "on_limit_downwind_share": share,
                        "mean_abs_xtrack_downwind_m": e_dw, "mean_abs_xtrack_upwind_m": e_uw})
@@ -290,8 +295,8 @@ def claim_real_time(outcomes: Mapping[str, CaseOutcome]) -> Claim:
         all_over += over
         all_p99_ok &= p99 <= period_ms
         worst = max(worst, mx)
-        c.rows.append((o.case.case_id, str(solve.size), _f(p50, ".3f"), _f(p99, ".3f"), _f(mx, ".2f"),
-                       _f(period_ms, ".0f"), str(over)))
+        c.rows.append((o.case.case_id, str(solve.size), fmt_number(p50, ".3f"), fmt_number(p99, ".3f"), fmt_number(mx, ".2f"),
+                       fmt_number(period_ms, ".0f"), str(over)))
         c.data.append({"case": o.case.case_id, "calls": int(solve.size), "median_ms": p50, "p99_ms": p99,
                        "max_ms": mx, "period_ms": period_ms, "calls_over_period": over})
     c.verdict = HOLDS if all_over == 0 else (PARTLY if all_p99_ok else NOT_HELD)
@@ -310,7 +315,7 @@ def claim_calm_accuracy(outcomes: Mapping[str, CaseOutcome]) -> Claim:
               "for reference and do not enter the verdict.",
               header=("mission", "weights", "settled RMS [m]", "settled max [m]", "segments flown"),
               figure="calm_missions.png")
-    runs = [o for o in _group(outcomes, CALM, "nmpc")]
+    runs = _group(outcomes, CALM, "nmpc")
     why = _missing(runs)
     if why:
         c.evidence = why
@@ -322,7 +327,7 @@ def claim_calm_accuracy(outcomes: Mapping[str, CaseOutcome]) -> Claim:
         m = o.metrics
         c.rows.append((o.scenario.name, o.scenario.guidance.nmpc.weights_preset
                        + ("" if not o.case.overrides else " (reference)"),
-                       _f(m["xtrack_rms_settled_m"]), _f(m["xtrack_max_settled_m"]), str(m["segments_completed"])))
+                       fmt_number(m["xtrack_rms_settled_m"]), fmt_number(m["xtrack_max_settled_m"]), str(m["segments_completed"])))
         c.data.append({"case": o.case.case_id, "in_verdict": not o.case.overrides,
                        "rms_settled_m": m["xtrack_rms_settled_m"], "max_settled_m": m["xtrack_max_settled_m"]})
     if not judged:
@@ -334,7 +339,7 @@ def claim_calm_accuracy(outcomes: Mapping[str, CaseOutcome]) -> Claim:
         c.verdict = PARTLY
     else:
         c.verdict = NOT_HELD
-    c.evidence = (f"settled RMS {', '.join(_f(x) for x in rms)} m, settled max {', '.join(_f(x) for x in mx)} m "
+    c.evidence = (f"settled RMS {', '.join(fmt_number(x) for x in rms)} m, settled max {', '.join(fmt_number(x) for x in mx)} m "
                   f"({', '.join(o.scenario.name for o in judged)})")
     return c
 
@@ -359,7 +364,7 @@ def claim_l1_similar(outcomes: Mapping[str, CaseOutcome]) -> Claim:
         a, b = float(nmpc[name].metrics["xtrack_rms_settled_m"]), float(l1[name].metrics["xtrack_rms_settled_m"])
         similar = b <= SIMILAR_ABS_M or b <= SIMILAR_FACTOR * a
         ok.append(similar)
-        c.rows.append((name, _f(a), _f(b), "yes" if similar else "no"))
+        c.rows.append((name, fmt_number(a), fmt_number(b), "yes" if similar else "no"))
         c.data.append({"mission": name, "nmpc_rms_settled_m": a, "l1_rms_settled_m": b, "similar": similar})
     c.verdict = _count_verdict(ok)
     c.evidence = f"similar on {sum(ok)} of {len(ok)} missions"
@@ -379,8 +384,8 @@ def claim_roll_model(sysid: SysidResult | None, failure: str | None = None) -> C
         c.evidence = failure or "identification not run"
         return c
     fit = sysid.roll_model
-    c.rows.append((_f(fit.b0, ".3f"), _f(fit.a1, ".3f"), _f(fit.a0, ".3f"), _f(fit.omega_n_rps),
-                   _f(fit.zeta), f"{fit.fit_val_percent:.1f} %", f"{sysid.check_fit_percent:.1f} %"))
+    c.rows.append((fmt_number(fit.b0, ".3f"), fmt_number(fit.a1, ".3f"), fmt_number(fit.a0, ".3f"), fmt_number(fit.omega_n_rps),
+                   fmt_number(fit.zeta), f"{fit.fit_val_percent:.1f} %", f"{sysid.check_fit_percent:.1f} %"))
     c.data.append({"b0": fit.b0, "a1": fit.a1, "a0": fit.a0, "omega_n_rps": fit.omega_n_rps, "zeta": fit.zeta,
                    "fit_validation_percent": fit.fit_val_percent, "fit_check_percent": sysid.check_fit_percent})
     c.verdict = HOLDS if fit.fit_val_percent >= ROLL_FIT_PERCENT else NOT_HELD
@@ -404,8 +409,8 @@ def comparison_strong_wind(outcomes: Mapping[str, CaseOutcome]) -> Claim:
     by = {o.case.controller: o for o in runs}
     for name, o in by.items():
         m = o.metrics
-        c.rows.append((name, _f(m["xtrack_rms_settled_m"]), _f(m["xtrack_max_settled_m"]),
-                       _f(m["bank_ref_max_abs_deg"], ".1f")))
+        c.rows.append((name, fmt_number(m["xtrack_rms_settled_m"]), fmt_number(m["xtrack_max_settled_m"]),
+                       fmt_number(m["bank_ref_max_abs_deg"], ".1f")))
         c.data.append({"controller": name, "rms_settled_m": m["xtrack_rms_settled_m"],
                        "max_settled_m": m["xtrack_max_settled_m"]})
     if "nmpc" in by and "l1" in by:

@@ -21,7 +21,7 @@ from harness import PROJECT_ROOT
 from harness.outputs import write_json
 from harness.plots import plot_comparison, plot_map_panels, plot_series_panels
 from harness.reproduce.cases import CALM, SIMULATION, STRONG_WIND, CaseOutcome
-from harness.reproduce.claims import Claim
+from harness.reproduce.claims import Claim, fmt_number
 from harness.runlog import RunResult
 
 log = logging.getLogger(__name__)
@@ -61,7 +61,9 @@ def git_commit() -> str | None:
                            capture_output=True, text=True, timeout=10, check=False)
     except (OSError, subprocess.SubprocessError):
         return None
-    return p.stdout.strip() or None if p.returncode == 0 else None
+    if p.returncode != 0:
+        return None
+    return p.stdout.strip() or None
 
 
 def versions() -> dict[str, str]:
@@ -75,8 +77,9 @@ def versions() -> dict[str, str]:
 
 
 # --------------------------------------------------------------------------- figures
-def _runs(outcomes: Sequence[CaseOutcome], key: str = "label") -> dict[str, RunResult]:
-    return {getattr(o.case, key): o.result for o in outcomes}
+def _runs(outcomes: Sequence[CaseOutcome]) -> dict[str, RunResult]:
+    """Legend label -> run, for the comparison figures."""
+    return {o.case.label: o.result for o in outcomes}
 
 
 def write_figures(outcomes: Mapping[str, CaseOutcome], fig_dir: Path) -> dict[str, Path]:
@@ -88,7 +91,7 @@ def write_figures(outcomes: Mapping[str, CaseOutcome], fig_dir: Path) -> dict[st
     for o in sim:
         by_preset.setdefault(o.scenario.guidance.nmpc.weights_preset, []).append(o)
     if by_preset:
-        preset, runs = next(iter(by_preset.items()))  # the paper's weights come first in the suite
+        runs = next(iter(by_preset.values()))  # the paper's weights come first in the suite
         drawn["simulation_horizon.png"] = plot_comparison(_runs(runs), fig_dir / "simulation_horizon.png")
         panels: dict[str, dict[str, RunResult]] = {}
         for o in sim:
@@ -117,14 +120,6 @@ def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join(" --- " for _ in header) + "|"]
     lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
     return lines
-
-
-def _fmt(x: Any, fmt: str = ".2f") -> str:
-    if isinstance(x, bool) or x is None:
-        return str(x)
-    if isinstance(x, (int, float)):
-        return "n/a" if isinstance(x, float) and not math.isfinite(x) else format(x, fmt)
-    return str(x)
 
 
 def report_markdown(claims: Sequence[Claim], outcomes: Mapping[str, CaseOutcome], *, out_dir: Path,
@@ -161,8 +156,8 @@ def report_markdown(claims: Sequence[Claim], outcomes: Mapping[str, CaseOutcome]
         status = "completed" if o.completed else f"FAILED: {o.result.failure}"
         rows.append((o.case.case_id, o.scenario.name, o.scenario.plant, o.case.controller,
                      " ".join(f"`{x}`" for x in o.case.overrides) or "-", status,
-                     _fmt(m.get("xtrack_rms_settled_m")), _fmt(m.get("xtrack_max_settled_m")),
-                     _fmt(m.get("realtime_factor"), ".0f"), f"[{rel}]({rel}/)"))
+                     fmt_number(m.get("xtrack_rms_settled_m")), fmt_number(m.get("xtrack_max_settled_m")),
+                     fmt_number(m.get("realtime_factor"), ".0f"), f"[{rel}]({rel}/)"))
     lines += _md_table(("case", "scenario", "plant", "controller", "overrides", "status", "settled RMS [m]",
                         "settled max [m]", "real-time factor", "run directory"), rows)
     rrd_note = ("and `run.rrd` (open with `rerun <dir>/run.rrd`)" if header.get("rrd", True)

@@ -12,7 +12,6 @@ runs; each is loaded from ``scenarios/paper/`` with its overrides, flown by
 from __future__ import annotations
 
 import logging
-import sys
 import time
 from collections.abc import Sequence
 from datetime import datetime, timezone
@@ -63,16 +62,6 @@ def _identify(out_dir: Path, force: bool, rrd: bool):
     return result, sysid_dir, None
 
 
-def _progress(enabled: bool | None, total: int):
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc="reproduce", unit="run", leave=False)
-
-
 def verdict_table(claims: Sequence[Claim]) -> str:
     """Plain-text verdict table for the terminal."""
     width = max(len(c.title) for c in claims)
@@ -85,13 +74,13 @@ def run_reproduction(out: str | Path | None = None, *, quick: bool = False, forc
     """Fly the suite and write the report. Exit status 0 when every run (and the
     identification) completed, 1 otherwise; the report is written either way, with the
     claims that lost a run marked ``not evaluated``."""
-    from harness.runner import warnings_once
+    from harness.runner import progress_bar, warnings_once
 
     out_dir = prepare_out_dir(out or default_reproduce_dir(), force, artifacts=REPORT_ARTIFACTS)
     started = datetime.now(timezone.utc)
     t0 = time.perf_counter()
     cases = paper_cases(quick)
-    bar = _progress(progress, len(cases) + 1)
+    bar = progress_bar(progress, len(cases) + 1, "reproduce", unit="run")
     outcomes: dict[str, CaseOutcome] = {}
     try:
         with warnings_once():  # the suite flies the same scenarios many times
