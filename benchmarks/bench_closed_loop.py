@@ -3,15 +3,18 @@
 Flies a shipped scenario (default: the paper's strong-wind loiter, 50 s) through the
 same path as ``harness run``: :func:`harness.runner.simulate` on the JSBSim plant (with
 the in-loop logging into the run log), then the run directory's writers into a temporary
-directory, each timed: the rerun ``.rrd`` (:func:`harness.recording.record_run`), the
-CSV + metrics JSON + resolved scenario, and the matplotlib PNG. Each set-up is repeated
+directory, timed in two parts: the rerun ``.rrd`` (:func:`harness.recording.record_run`),
+then the rest of the run directory (:func:`harness.outputs.write_run_dir` without the
+``.rrd``: resolved scenario, CSV, metrics JSON and the matplotlib PNG, which is nearly
+all of that part's time). Each set-up is repeated
 ``--repeats`` times; the table gives median and worst real-time factors of
 
 - ``loop + rrd``: simulation with logging and the rerun recording (the SPEC figure),
 - ``whole run``: everything ``harness run`` writes, PNG included (a fixed ~0.1-0.3 s
   per run that weighs heavily on short runs),
 
-the median wall time of the PNG, and each set-up's median loop + rrd time as a ratio to
+the median wall time of the rest of the run directory, and each set-up's median
+loop + rrd time as a ratio to
 the L1 run measured in the same invocation.
 
     python benchmarks/bench_closed_loop.py [--scenario loiter_strong_wind] [--repeats 3] [--json]
@@ -31,12 +34,10 @@ import time
 from pathlib import Path
 
 from harness.cli import resolve_scenario_path
-from harness.metrics import compute_metrics
-from harness.outputs import write_json, write_timeseries_csv
-from harness.plots import plot_summary
+from harness.outputs import write_run_dir
 from harness.recording import record_run
 from harness.runner import RunOptions, simulate
-from harness.scenario import dump_scenario, load_scenario
+from harness.scenario import load_scenario
 
 TARGETS_X = {"nmpc": 50.0, "l1": 200.0}
 SETUPS: tuple[tuple[str, str, list[str]], ...] = (
@@ -50,7 +51,7 @@ SETUPS: tuple[tuple[str, str, list[str]], ...] = (
 def run_setup(scenario: Path, controller: str, overrides: list[str], repeats: int) -> dict:
     """Time ``repeats`` complete runs of one set-up (a first short run builds and is not timed)."""
     scn = load_scenario(scenario, overrides)
-    loop_s, whole_s, png_s = [], [], []
+    loop_s, whole_s, rest_s = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         simulate(scn, controller, options=RunOptions(progress=False, duration_s=1.0))  # build, cache
         for i in range(repeats):
@@ -60,25 +61,20 @@ def run_setup(scenario: Path, controller: str, overrides: list[str], repeats: in
             result = simulate(scn, controller, options=RunOptions(progress=False))
             record_run(result, out / "run.rrd")
             t1 = time.perf_counter()
-            dump_scenario(scn, out / "scenario.yaml")
-            write_timeseries_csv(result, out / "timeseries.csv")
-            metrics = compute_metrics(result)
-            write_json(metrics, out / "metrics.json")
+            write_run_dir(result, scn, out, rrd=False)
             t2 = time.perf_counter()
-            plot_summary(result, metrics, out / "summary.png")
-            t3 = time.perf_counter()
             if not result.completed:
                 raise RuntimeError(f"{controller} run did not complete: {result.failure}")
             loop_s.append(t1 - t0)
-            whole_s.append(t3 - t0)
-            png_s.append(t3 - t2)
+            whole_s.append(t2 - t0)
+            rest_s.append(t2 - t1)
     duration = scn.duration_s
     return {
         "controller": controller, "overrides": overrides, "repeats": repeats, "sim_duration_s": duration,
         "loop_rrd_rtf_median": duration / statistics.median(loop_s),
         "loop_rrd_rtf_worst": duration / max(loop_s),
         "whole_rtf_median": duration / statistics.median(whole_s), "whole_rtf_worst": duration / max(whole_s),
-        "png_median_s": statistics.median(png_s), "loop_rrd_median_s": statistics.median(loop_s),
+        "rest_median_s": statistics.median(rest_s), "loop_rrd_median_s": statistics.median(loop_s),
     }
 
 
@@ -98,7 +94,7 @@ def main() -> None:
         print(json.dumps({"scenario": str(path), "targets_x": TARGETS_X, "results": rows}, indent=2))
         return
     head = (f"{'set-up':<18} {'loop+rrd RTF med':>16} {'worst':>6} {'whole run RTF med':>17} {'worst':>6} "
-            f"{'PNG s':>6} {'loop / L1':>9} {'target':>7}")
+            f"{'rest s':>6} {'loop / L1':>9} {'target':>7}")
     print(f"{path.stem}, {next(iter(rows.values()))['sim_duration_s']:.0f} s simulated, "
           f"{args.repeats} runs per set-up")
     print(head)
@@ -106,7 +102,7 @@ def main() -> None:
     for label, r in rows.items():
         target = TARGETS_X[r["controller"]]
         print(f"{label:<18} {r['loop_rrd_rtf_median']:>15.0f}x {r['loop_rrd_rtf_worst']:>5.0f}x "
-              f"{r['whole_rtf_median']:>16.0f}x {r['whole_rtf_worst']:>5.0f}x {r['png_median_s']:>6.2f} "
+              f"{r['whole_rtf_median']:>16.0f}x {r['whole_rtf_worst']:>5.0f}x {r['rest_median_s']:>6.2f} "
               f"{r['wall_ratio_to_l1']:>9.2f} >={target:>4.0f}x")
 
 
