@@ -233,6 +233,128 @@ Mission = Annotated[
 ]
 
 
+# --------------------------------------------------------------------------- sensors and estimation
+class GnssSensor(_Model):
+    """Simulated GNSS receiver: position and velocity fixes, delivered ``latency_s`` late.
+
+    Position error = white noise (``pos_sigma_m`` per axis) + a slowly varying first-order
+    Gauss-Markov part (stationary standard deviation ``pos_drift_sigma_m`` per axis, time
+    constant ``pos_drift_tau_s``); velocity error = white noise ``vel_sigma_mps`` per axis.
+    """
+
+    rate_hz: Annotated[float, Field(gt=0, le=120)] = 5.0
+    pos_sigma_m: NonNegFloat = 0.5
+    vel_sigma_mps: NonNegFloat = 0.15
+    pos_drift_sigma_m: NonNegFloat = 0.21
+    pos_drift_tau_s: PosFloat = 1100.0
+    latency_s: Annotated[float, Field(ge=0, le=2.0)] = 0.1
+
+
+class AirspeedSensor(_Model):
+    """Simulated airspeed sensor: ``measured = scale * true airspeed + white noise``."""
+
+    sigma_mps: NonNegFloat = 0.3
+    scale: Annotated[float, Field(gt=0.5, lt=1.5)] = 1.0
+
+
+class AttitudeSensor(_Model):
+    """Attitude seen by guidance: white noise on roll/pitch (``sigma_deg``), yaw
+    (``heading_sigma_deg``) and the Euler roll rate (``rate_sigma_dps``)."""
+
+    sigma_deg: NonNegFloat = 0.3
+    heading_sigma_deg: NonNegFloat = 1.0
+    rate_sigma_dps: NonNegFloat = 0.5
+
+
+class ImuSensor(_Model):
+    """Accelerometer as the navigation filter uses it: white noise on the mean NED
+    acceleration over one guidance interval (m/s^2 per axis)."""
+
+    accel_sigma_mps2: NonNegFloat = 0.35
+
+
+#: Sensor presets (``sensors.preset``); per-sensor keys override single entries. Sources
+#: of the ``typical`` numbers are in docs/sensors-and-estimation.md.
+SENSOR_PRESETS: dict[str, dict[str, dict[str, float]]] = {
+    "ideal": {
+        "gnss": dict(rate_hz=20.0, pos_sigma_m=0.0, vel_sigma_mps=0.0, pos_drift_sigma_m=0.0,
+                     pos_drift_tau_s=1100.0, latency_s=0.0),
+        "airspeed": dict(sigma_mps=0.0, scale=1.0),
+        "attitude": dict(sigma_deg=0.0, heading_sigma_deg=0.0, rate_sigma_dps=0.0),
+        "imu": dict(accel_sigma_mps2=0.0),
+    },
+    "typical": {
+        "gnss": dict(rate_hz=5.0, pos_sigma_m=0.5, vel_sigma_mps=0.15, pos_drift_sigma_m=0.21,
+                     pos_drift_tau_s=1100.0, latency_s=0.1),
+        "airspeed": dict(sigma_mps=0.3, scale=1.0),
+        "attitude": dict(sigma_deg=0.3, heading_sigma_deg=1.0, rate_sigma_dps=0.5),
+        "imu": dict(accel_sigma_mps2=0.35),
+    },
+}
+DEFAULT_SENSOR_PRESET = "typical"
+
+
+class SensorSettings(_Model):
+    """Simulated sensors (used under ``knowledge: estimated``).
+
+    The sensors start from ``preset`` (``ideal``: no noise, no delay; ``typical``:
+    PX4-class numbers); keys given under ``gnss``/``airspeed``/``attitude``/``imu``
+    override single entries. The resolved scenario records every number.
+    """
+
+    preset: Literal["ideal", "typical"] = DEFAULT_SENSOR_PRESET
+    gnss: GnssSensor = Field(default_factory=lambda: GnssSensor(**SENSOR_PRESETS[DEFAULT_SENSOR_PRESET]["gnss"]))
+    airspeed: AirspeedSensor = Field(
+        default_factory=lambda: AirspeedSensor(**SENSOR_PRESETS[DEFAULT_SENSOR_PRESET]["airspeed"]))
+    attitude: AttitudeSensor = Field(
+        default_factory=lambda: AttitudeSensor(**SENSOR_PRESETS[DEFAULT_SENSOR_PRESET]["attitude"]))
+    imu: ImuSensor = Field(default_factory=lambda: ImuSensor(**SENSOR_PRESETS[DEFAULT_SENSOR_PRESET]["imu"]))
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_preset(cls, data: Any) -> Any:
+        """Fill every sensor from the preset, then apply the keys the file gives."""
+        if not isinstance(data, dict):
+            return data
+        preset = data.get("preset", DEFAULT_SENSOR_PRESET)
+        base = SENSOR_PRESETS.get(preset) if isinstance(preset, str) else None
+        if base is None:
+            return data  # field validation reports the bad preset
+        out = dict(data)
+        for key, values in base.items():
+            given = data.get(key)
+            if given is None or isinstance(given, dict):
+                out[key] = {**values, **(given or {})}
+        return out
+
+
+class NavigationSettings(_Model):
+    """Navigation filter tuning (position/velocity Kalman filter fed by IMU and GNSS)."""
+
+    accel_noise_mps2: PosFloat = 0.5
+
+
+class WindEstimatorSettings(_Model):
+    """Wind EKF tuning: states ``[w_n, w_e, airspeed scale]`` (PX4 airspeed selector form)."""
+
+    wind_nsd_mps2: PosFloat = 0.1
+    scale_nsd: PosFloat = 1e-4
+    airspeed_noise_mps: PosFloat = 1.0
+    sideslip_noise_rad: PosFloat = 0.1
+
+
+class EstimationSettings(_Model):
+    """State and wind estimation, and the injected wind error for robustness studies.
+
+    ``wind_error_ne_mps`` is added to the wind that guidance receives, under either
+    knowledge mode (m/s, NED, blowing toward).
+    """
+
+    wind_error_ne_mps: Vec2 = (0.0, 0.0)
+    navigation: NavigationSettings = Field(default_factory=NavigationSettings)
+    wind: WindEstimatorSettings = Field(default_factory=WindEstimatorSettings)
+
+
 # --------------------------------------------------------------------------- guidance
 class L1Settings(_Model):
     """PX4 L1 guidance parameters."""
@@ -304,6 +426,7 @@ class NmpcSettings(_Model):
     codegen: bool = False
     switch_distance_m: PosFloat = 35.0
     integrator_substeps: Annotated[int, Field(ge=1, le=20)] = 1
+    offset_free: bool = True
 
     @model_validator(mode="before")
     @classmethod
@@ -346,6 +469,7 @@ class GuidanceSettings(_Model):
     controller: Literal["nmpc", "l1", "npfg", "scripted"] = "nmpc"
     rate_hz: Annotated[float, Field(gt=0, le=120)] = 20.0
     bank_limit_deg: Annotated[float, Field(gt=0, lt=80)] = 35.0
+    latency_ms: Union[Annotated[float, Field(ge=0, le=1000)], Literal["measured"]] = 0.0
     nmpc: NmpcSettings = Field(default_factory=NmpcSettings)
     l1: L1Settings = Field(default_factory=L1Settings)
     scripted: ScriptedSettings = Field(default_factory=ScriptedSettings)
@@ -376,10 +500,15 @@ class Scenario(_Model):
     wind: Wind = Field(default_factory=Wind)
     mission: Optional[Mission] = None
     guidance: GuidanceSettings = Field(default_factory=GuidanceSettings)
+    knowledge: Optional[Literal["truth", "estimated"]] = None
+    sensors: SensorSettings = Field(default_factory=SensorSettings)
+    estimation: EstimationSettings = Field(default_factory=EstimationSettings)
     metrics: MetricsSettings = Field(default_factory=MetricsSettings)
 
     @model_validator(mode="after")
     def _consistent(self) -> "Scenario":
+        if self.knowledge is None:  # what an aircraft could know, except in the paper's study
+            self.knowledge = "estimated" if self.plant == "jsbsim" else "truth"
         if not (AIRCRAFT_ROOT / self.aircraft).is_dir():
             raise _FieldError("aircraft", f"no aircraft folder {AIRCRAFT_ROOT / self.aircraft}")
         if self.mission is None and self.guidance.controller != "scripted":
