@@ -9,6 +9,7 @@ read ``n/a`` and are not ranked.
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime
@@ -48,6 +49,10 @@ KEY_METRICS: tuple[KeyMetric, ...] = (
     KeyMetric("xtrack_rms_settled_m", "cross-track rms, settled [m]", "min"),
     KeyMetric("xtrack_max_settled_m", "cross-track max, settled [m]", "min"),
     KeyMetric("course_err_rms_deg", "course error rms [deg]", "min"),
+    KeyMetric("est_xtrack_rms_settled_m", "cross-track rms as guidance knew it, settled [m]", None),
+    KeyMetric("est_pos_err_rms_m", "position estimate error rms [m]", None),
+    KeyMetric("est_wind_err_rms_mps", "wind given to guidance, error rms [m/s]", None),
+    KeyMetric("latency_ms_max", "command latency max [ms]", None, ".1f"),
     KeyMetric("bank_ref_max_abs_deg", "bank ref max abs [deg]", None, ".1f"),
     KeyMetric("bank_ref_limit_violations", "bank ref limit violations", "min", "d"),
     KeyMetric("bank_ref_step_mean_deg", "bank ref mean step [deg]", "min", ".3f"),
@@ -111,7 +116,8 @@ def comparison_markdown(by_controller: Mapping[str, Mapping[str, Any]]) -> str:
              f"settled window t >= {first.get('settle_s', 0.0):g} s. Best value in **bold**.", "",
              "| metric | " + " | ".join(ctrls) + " |",
              "| --- | " + " | ".join("---:" for _ in ctrls) + " |",
-             "| status | " + " | ".join(_status(by_controller[c]).replace("|", "\\|") for c in ctrls) + " |"]
+             "| status | " + " | ".join(_status(by_controller[c]).replace("|", "\\|") for c in ctrls) + " |",
+             "| guidance knew | " + " | ".join(knowledge_text(by_controller[c]) for c in ctrls) + " |"]
     for km in KEY_METRICS:
         cells = []
         for c in ctrls:
@@ -125,7 +131,8 @@ def comparison_text(by_controller: Mapping[str, Mapping[str, Any]]) -> str:
     """Fixed-width text table for the terminal (best value followed by ``*``)."""
     ctrls = list(by_controller)
     best = best_controllers(by_controller)
-    rows = [["metric", *ctrls], ["status", *(_status(by_controller[c]) for c in ctrls)]]
+    rows = [["metric", *ctrls], ["status", *(_status(by_controller[c]) for c in ctrls)],
+            ["guidance knew", *(knowledge_text(by_controller[c]) for c in ctrls)]]
     for km in KEY_METRICS:
         rows.append([km.label, *(_cell(by_controller[c], km) + ("*" if c in best.get(km.key, ()) else " ")
                                  for c in ctrls)])
@@ -136,6 +143,17 @@ def comparison_text(by_controller: Mapping[str, Mapping[str, Any]]) -> str:
         if j == 0:
             out.append("  ".join("-" * w for w in widths))
     return "\n".join(out) + "\n(* best)\n"
+
+
+def knowledge_text(metrics: Mapping[str, Any]) -> str:
+    """Short label of what guidance knew: ``estimated (typical)``, ``truth``, plus a wind error."""
+    k = str(metrics.get("knowledge", "truth"))
+    if k == "estimated":
+        k = f"estimated ({metrics.get('sensors', '?')})"
+    err = metrics.get("wind_error_ne_mps") or [0.0, 0.0]
+    if any(err):
+        k += f", wind error {math.hypot(*err):.1f} m/s"
+    return k
 
 
 def format_summary(metrics: Mapping[str, Any]) -> str:
@@ -150,6 +168,8 @@ def format_summary(metrics: Mapping[str, Any]) -> str:
                  f"{metrics.get('solver_failures', 0)} failures")
     return "\n".join([
         f"{metrics.get('scenario')} / {metrics.get('controller')} / {metrics.get('plant')}: {_status(metrics)}",
+        f"  guidance knew: {knowledge_text(metrics)}; position error rms {num('est_pos_err_rms_m')} m, "
+        f"wind error rms {num('est_wind_err_rms_mps')} m/s, latency max {num('latency_ms_max', '.1f')} ms",
         f"  simulated {num('sim_duration_s', '.1f')} s in {num('wall_time_s', '.2f')} s wall "
         f"({num('realtime_factor', '.0f')}x real time), {metrics.get('segments_completed', 0)} segments completed",
         f"  cross-track rms {num('xtrack_rms_m')} m, max {num('xtrack_max_m')} m; settled "

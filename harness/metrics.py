@@ -113,6 +113,14 @@ def compute_metrics(result: RunResult) -> dict[str, Any]:
         "bank_rms_deg": _scale(_rms(c["bank_rad"]), deg),
         "alt_err_rms_m": _rms(alt_err),
         "airspeed_err_rms_mps": _rms(tas_err),
+        # what guidance knew: its position and wind against the truth, and the cross-track
+        # error of the position it was given (the part a guidance law can act on)
+        "est_pos_err_rms_m": _rms(np.hypot(c["est_north_m"] - c["north_m"], c["est_east_m"] - c["east_m"])),
+        "est_wind_err_rms_mps": _rms(np.hypot(c["est_wind_n_mps"] - c["wind_n_mps"],
+                                              c["est_wind_e_mps"] - c["wind_e_mps"])),
+        "est_xtrack_rms_settled_m": _rms(c["est_xtrack_m"][settled]),
+        "latency_ms_mean": _mean(c["latency_ms"]),
+        "latency_ms_max": _max_abs(c["latency_ms"]),
     }
     no_data = [k for k, v in stats.items() if v is None]
 
@@ -125,6 +133,10 @@ def compute_metrics(result: RunResult) -> dict[str, Any]:
         "scenario": str(result.scenario_name),
         "controller": str(result.controller),
         "plant": str(result.plant),
+        "knowledge": str(result.knowledge),
+        "sensors": str(result.extras.get("sensors", "none")),
+        "latency_setting_ms": result.extras.get("latency_setting_ms", 0.0),
+        "wind_error_ne_mps": [float(v) for v in result.extras.get("wind_error_ne_mps", (0.0, 0.0))],
         "completed": bool(result.completed),
         "failure": None if result.failure is None else str(result.failure),
         "sim_duration_s": sim_duration_s,

@@ -14,7 +14,11 @@ right. Entities (under an optional ``prefix``, e.g. ``nmpc/world/path``):
 - ``world/aircraft``: the aircraft position (latest at the cursor)
 - ``world/wind``: arrow at the aircraft, wind velocity times :data:`WIND_ARROW_S` (metres)
 - ``world/nmpc/horizon``: the predicted path of each NMPC solve (when horizons exist)
-- ``errors/xtrack_m``, ``errors/course_err_rad``, ``bank/bank_rad``, ``bank/bank_ref_rad``,
+- ``world/estimate``: the position guidance was given (what it knew), one point per step
+- ``world/wind_estimate``: arrow of the wind guidance was given, beside the true ``world/wind``
+- ``info/knowledge``: a text naming what guidance knew (truth or estimated, sensors, latency)
+- ``errors/xtrack_m``, ``errors/est_xtrack_m`` (cross-track of the position guidance was
+  given), ``estimate/pos_err_m``, ``estimate/wind_err_mps``, ``errors/course_err_rad``, ``bank/bank_rad``, ``bank/bank_ref_rad``,
   ``bank/limit_pos_rad``, ``bank/limit_neg_rad``, ``energy/airspeed_mps``, ``energy/alt_m``,
   ``energy/airspeed_setpoint_mps``, ``energy/alt_setpoint_m``, ``solver/solve_ms``: scalars
 """
@@ -55,6 +59,7 @@ _URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
 #: of the scalar time series; bank_ref is drawn lighter than bank in the same view.
 SCALAR_SERIES: tuple[tuple[str, str, str, float], ...] = (
     ("errors/xtrack_m", "xtrack_m", "cross-track [m]", 0.0),
+    ("errors/est_xtrack_m", "est_xtrack_m", "cross-track, as guidance knew it [m]", 0.55),
     ("errors/course_err_rad", "course_err_rad", "course error [rad]", 0.0),
     ("bank/bank_rad", "bank_rad", "bank [rad]", 0.0),
     ("bank/bank_ref_rad", "bank_ref_rad", "bank ref [rad]", 0.55),
@@ -130,6 +135,8 @@ def log_run(rec: rr.RecordingStream, result: RunResult, *, prefix: str = "", col
     rec.send_columns(entity(prefix, "world/wind"), indexes=[sim_time(t[okw])],
                      columns=rr.Arrows3D.columns(origins=pos[okw], vectors=wind[okw]))
 
+    _log_knowledge(rec, result, prefix, rgb, t, pos, wind, okw)
+
     if result.horizons_ne:
         h_t = np.asarray(result.horizons_t_s, dtype=float)
         h_alt = np.interp(h_t, t[ok], pos[ok, 2]) if ok.any() else np.full(h_t.shape, alt_sp)
@@ -151,6 +158,40 @@ def log_run(rec: rr.RecordingStream, result: RunResult, *, prefix: str = "", col
         if key in result.setpoints:
             _send_scalar(rec, entity(prefix, path), span, np.full(2, float(result.setpoints[key])),
                          f"{label}setpoint", [90, 90, 90])
+
+
+def _log_knowledge(rec: rr.RecordingStream, result: RunResult, prefix: str, rgb: list[int], t: np.ndarray,
+                   pos: np.ndarray, wind: np.ndarray, okw: np.ndarray) -> None:
+    """What guidance knew beside the truth: estimated track, wind arrow, their errors, a label."""
+    c = result.columns
+    est = _enu(c["est_north_m"], c["est_east_m"], c["alt_m"])
+    ok = np.all(np.isfinite(est), axis=1)
+    light = [round(v + 0.6 * (255 - v)) for v in rgb]
+    rec.log(entity(prefix, "world/estimate"),
+            rr.Points3D.from_fields(colors=light, radii=rr.Radius.ui_points(1.0)), static=True)
+    rec.send_columns(entity(prefix, "world/estimate"), indexes=[sim_time(t[ok])],
+                     columns=rr.Points3D.columns(positions=est[ok]))
+    west = np.column_stack([c["est_wind_e_mps"], c["est_wind_n_mps"], np.zeros(len(t))]) * WIND_ARROW_S
+    okw = okw & np.all(np.isfinite(west), axis=1)
+    rec.log(entity(prefix, "world/wind_estimate"), rr.Arrows3D.from_fields(colors=[240, 160, 30]), static=True)
+    rec.send_columns(entity(prefix, "world/wind_estimate"), indexes=[sim_time(t[okw])],
+                     columns=rr.Arrows3D.columns(origins=pos[okw], vectors=west[okw]))
+    label = f"{prefix} " if prefix else ""
+    pos_err = np.hypot(c["est_north_m"] - c["north_m"], c["est_east_m"] - c["east_m"])
+    wind_err = np.hypot(c["est_wind_n_mps"] - c["wind_n_mps"], c["est_wind_e_mps"] - c["wind_e_mps"])
+    _send_scalar(rec, entity(prefix, "estimate/pos_err_m"), t, pos_err, f"{label}position error [m]", rgb)
+    _send_scalar(rec, entity(prefix, "estimate/wind_err_mps"), t, wind_err, f"{label}wind error [m/s]",
+                 [round(v + 0.55 * (255 - v)) for v in rgb])
+    rec.log(entity(prefix, "info/knowledge"), rr.TextDocument(knowledge_label(result)), static=True)
+
+
+def knowledge_label(result: RunResult) -> str:
+    """One line naming what guidance knew in a run (for recordings, plots and tables)."""
+    latency = result.extras.get("latency_setting_ms", 0.0)
+    text = {"truth": "true state and true wind (idealised)",
+            "estimated": f"estimated state and wind from {result.extras.get('sensors', 'simulated')} sensors"}
+    return f"{result.controller}: guidance knew the {text.get(result.knowledge, result.knowledge)}; " \
+           f"command latency {latency} ms"
 
 
 def _send_scalar(rec: rr.RecordingStream, path: str, t: np.ndarray, values: np.ndarray,
@@ -205,7 +246,8 @@ def build_blueprint(runs: Mapping[str, RunResult]) -> rrb.Blueprint:
     ``runs`` maps entity prefix (``""`` for a single run) -> result."""
     p = list(runs)
     series = rrb.Vertical(
-        _series_view("cross-track [m]", ["errors/xtrack_m"], p),
+        _series_view("cross-track: truth, as guidance knew it [m]", ["errors/xtrack_m", "errors/est_xtrack_m"], p),
+        _series_view("estimate errors [m, m/s]", ["estimate/**"], p),
         _series_view("course error [rad]", ["errors/course_err_rad"], p),
         _series_view("bank, bank ref, limits [rad]", ["bank/**"], p),
         _series_view("airspeed [m/s]", ["energy/airspeed_mps", "energy/airspeed_setpoint_mps"], p),

@@ -20,6 +20,8 @@ COLUMNS: tuple[str, ...] = (
     "heading_air_rad", "course_rad", "bank_rad", "bank_rate_rps", "bank_ref_rad",
     "pitch_rad", "throttle", "wind_n_mps", "wind_e_mps", "wind_d_mps", "segment",
     "xtrack_m", "course_err_rad", "solve_ms",
+    "est_north_m", "est_east_m", "est_wind_n_mps", "est_wind_e_mps",
+    "est_xtrack_m", "latency_ms", "bank_ref_applied_rad",
 )
 
 
@@ -71,6 +73,7 @@ class RunResult:
     settle_s : start of the "settled" window for ``*_settled_*`` metrics
     setpoints : ``{"airspeed_mps": ..., "alt_m": ...}``
     bank_limit_rad : the scenario's bank limit
+    knowledge : what guidance was given: ``"truth"`` or ``"estimated"``
     extras : anything else worth keeping (free form)
     """
 
@@ -89,6 +92,7 @@ class RunResult:
     settle_s: float = 20.0
     setpoints: dict[str, float] = field(default_factory=dict)
     bank_limit_rad: float = math.radians(35.0)
+    knowledge: str = "truth"
     extras: dict[str, Any] = field(default_factory=dict)
 
     @property

@@ -22,6 +22,7 @@ import numpy as np
 from controllers.autopilot import Autopilot, load_gains
 from controllers.guidance.base import Guidance, GuidanceInput
 from controllers.registry import make_guidance
+from harness.estimation.knowledge import Knowledge
 from harness.mission.builder import MissionPath, path_for_scenario
 from harness.mission.tracker import MissionTracker
 from harness.runlog import RunLog, RunResult
@@ -45,6 +46,47 @@ class RunOptions:
 
     progress: bool | None = None  # None: only on an interactive terminal
     duration_s: float | None = None
+
+
+class CommandDelay:
+    """The bank reference's way from guidance to the autopilot (``guidance.latency_ms``).
+
+    A reference computed at plant step ``k`` reaches the autopilot at step ``k + n`` with
+    ``n = ceil(latency / plant step)``; until then the previous one is held. A fixed latency
+    is a number of milliseconds; ``"measured"`` uses each call's own solve time.
+
+    Parameters
+    ----------
+    latency_ms : fixed delay in ms, or ``"measured"``
+    plant_dt_s : plant step, s
+    """
+
+    def __init__(self, latency_ms: float | str, plant_dt_s: float) -> None:
+        self.measured = latency_ms == "measured"
+        self._fixed_ms = 0.0 if self.measured else float(latency_ms)
+        self._dt_s = plant_dt_s
+        self._pending: list[tuple[int, float]] = []
+        self.applied = 0.0
+
+    def steps_for(self, solve_ms: float) -> int:
+        """Plant steps of delay for a call that took ``solve_ms`` (only used when measured)."""
+        ms = solve_ms if self.measured else self._fixed_ms
+        if not math.isfinite(ms) or ms <= 0.0:
+            return 0
+        return max(0, math.ceil(ms / (1e3 * self._dt_s) - 1e-9))
+
+    def push(self, k: int, bank_ref: float, solve_ms: float) -> float:
+        """Queue a reference computed at step ``k``; returns its delay in ms (whole plant steps)."""
+        n = self.steps_for(solve_ms)
+        self._pending.append((k + n, bank_ref))
+        return n * self._dt_s * 1e3
+
+    def at(self, k: int) -> float:
+        """The reference the autopilot uses during plant step ``k``."""
+        pending = self._pending
+        while pending and pending[0][0] <= k:
+            self.applied = pending.pop(0)[1]
+        return self.applied
 
 
 class _OnceFilter(logging.Filter):
@@ -139,6 +181,8 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     wind = WindField(scn.wind)
     plant, ap, state = _make_plant(scn, wind)
     guid = guidance if guidance is not None else make_guidance(name, scn)
+    knowledge = Knowledge(scn)
+    delay = CommandDelay(scn.guidance.latency_ms, PLANT_DT_S)
 
     decim = max(1, int(round(1.0 / (scn.guidance.rate_hz * PLANT_DT_S))))
     n_steps = int(round(duration_s / PLANT_DT_S))
@@ -164,17 +208,21 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                 if bad:
                     failure = f"plant diverged at t={t_s:.2f} s: {bad}"
                     break
+                seen = knowledge.observe(state)
+                est = seen.state
                 active = nxt = None
                 upcoming: tuple = ()
-                seg_idx, e_t, e_chi = math.nan, math.nan, math.nan
+                seg_idx, e_t, e_chi, est_e_t = math.nan, math.nan, math.nan, math.nan
                 if tracker is not None:
-                    tracker.update(state.position_ne, state.ground_velocity_ne)
+                    # the aircraft's navigator switches segments on what it knows; the
+                    # errors logged and scored are the truth against that segment
+                    tracker.update(est.position_ne, est.ground_velocity_ne)
                     active, upcoming = tracker.active, tracker.upcoming(UPCOMING_SEGMENTS)
                     nxt = upcoming[0] if upcoming else None
                     err = tracker.errors(state.position_ne, state.course_rad)
                     seg_idx, e_t, e_chi = tracker.index, err.xtrack_m, err.course_err_rad
-                inp = GuidanceInput(t_s, state, np.array([state.wind_n_mps, state.wind_e_mps, state.wind_d_mps]),
-                                    active, nxt, upcoming)
+                    est_e_t = tracker.errors(est.position_ne, est.course_rad).xtrack_m
+                inp = GuidanceInput(t_s, est, seen.wind_ned_mps, active, nxt, upcoming)
                 if first:
                     guid.reset(inp)
                     first = False
@@ -188,6 +236,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                 if not math.isfinite(bank_ref):
                     failure = f"guidance {name} returned a non-finite bank reference at t={t_s:.2f} s"
                     break
+                latency_ms = delay.push(k, bank_ref, out.solve_ms)
                 if out.failed:
                     solver_failures += 1
                 if out.predicted_ne is not None:
@@ -196,7 +245,9 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                                state.groundspeed_mps, state.heading_air_rad, state.course_rad,
                                state.bank_rad, state.bank_rate_rps, bank_ref, state.pitch_rad,
                                state.throttle, state.wind_n_mps, state.wind_e_mps, state.wind_d_mps,
-                               seg_idx, e_t, e_chi, out.solve_ms))
+                               seg_idx, e_t, e_chi, out.solve_ms,
+                               est.north_m, est.east_m, seen.wind_ned_mps[0], seen.wind_ned_mps[1],
+                               est_e_t, latency_ms, delay.at(k)))
                 if bar is not None and k % (decim * 20) == 0:
                     bar.n = round(t_s, 1)
                     bar.refresh()
@@ -206,12 +257,13 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
             if k == n_steps:
                 break
             w = wind(t_s + PLANT_DT_S)
+            applied = delay.at(k)
             if ap is not None:
                 plant.set_wind(w)
-                c = ap.step(bank_ref, v_sp, h_sp, *plant.measurements())
+                c = ap.step(applied, v_sp, h_sp, *plant.measurements())
                 plant.apply(c.aileron, c.elevator, c.rudder, c.throttle)
             else:
-                plant.step(bank_ref, w)
+                plant.step(applied, w)
             k += 1
     finally:
         gc.unfreeze()
@@ -228,7 +280,11 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
         settle_s=scn.metrics.settle_s,
         setpoints={"airspeed_mps": v_sp, "alt_m": h_sp},
         bank_limit_rad=scn.guidance.bank_limit_rad,
-        extras={"loop": bool(path.loop) if path is not None else False,
+        knowledge=knowledge.mode,
+        extras={"sensors": scn.sensors.preset if knowledge.mode == "estimated" else "none",
+                "latency_setting_ms": scn.guidance.latency_ms,
+                "wind_error_ne_mps": tuple(scn.estimation.wind_error_ne_mps),
+                "loop": bool(path.loop) if path is not None else False,
                 "mission_finished": bool(tracker.finished) if tracker is not None else False},
     )
 

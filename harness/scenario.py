@@ -258,12 +258,19 @@ class AirspeedSensor(_Model):
 
 
 class AttitudeSensor(_Model):
-    """Attitude seen by guidance: white noise on roll/pitch (``sigma_deg``), yaw
-    (``heading_sigma_deg``) and the Euler roll rate (``rate_sigma_dps``)."""
+    """Attitude seen by guidance: the autopilot's attitude estimate with its errors.
+
+    Roll/pitch errors (``sigma_deg``) and the yaw error (``heading_sigma_deg``) are
+    first-order Gauss-Markov processes with time constant ``error_tau_s`` (an estimate
+    that integrates gyros is smooth; its error wanders slowly), stationary standard
+    deviations as given; ``error_tau_s: 0`` makes them white. The Euler roll rate carries
+    white noise ``rate_sigma_dps``.
+    """
 
     sigma_deg: NonNegFloat = 0.3
     heading_sigma_deg: NonNegFloat = 1.0
     rate_sigma_dps: NonNegFloat = 0.5
+    error_tau_s: NonNegFloat = 10.0
 
 
 class ImuSensor(_Model):
@@ -280,14 +287,14 @@ SENSOR_PRESETS: dict[str, dict[str, dict[str, float]]] = {
         "gnss": dict(rate_hz=20.0, pos_sigma_m=0.0, vel_sigma_mps=0.0, pos_drift_sigma_m=0.0,
                      pos_drift_tau_s=1100.0, latency_s=0.0),
         "airspeed": dict(sigma_mps=0.0, scale=1.0),
-        "attitude": dict(sigma_deg=0.0, heading_sigma_deg=0.0, rate_sigma_dps=0.0),
+        "attitude": dict(sigma_deg=0.0, heading_sigma_deg=0.0, rate_sigma_dps=0.0, error_tau_s=10.0),
         "imu": dict(accel_sigma_mps2=0.0),
     },
     "typical": {
         "gnss": dict(rate_hz=5.0, pos_sigma_m=0.5, vel_sigma_mps=0.15, pos_drift_sigma_m=0.21,
                      pos_drift_tau_s=1100.0, latency_s=0.1),
         "airspeed": dict(sigma_mps=0.3, scale=1.0),
-        "attitude": dict(sigma_deg=0.3, heading_sigma_deg=1.0, rate_sigma_dps=0.5),
+        "attitude": dict(sigma_deg=0.3, heading_sigma_deg=1.0, rate_sigma_dps=0.5, error_tau_s=10.0),
         "imu": dict(accel_sigma_mps2=0.35),
     },
 }
@@ -337,10 +344,10 @@ class NavigationSettings(_Model):
 class WindEstimatorSettings(_Model):
     """Wind EKF tuning: states ``[w_n, w_e, airspeed scale]`` (PX4 airspeed selector form)."""
 
-    wind_nsd_mps2: PosFloat = 0.1
+    wind_nsd_mps2: PosFloat = 0.5
     scale_nsd: PosFloat = 1e-4
     airspeed_noise_mps: PosFloat = 1.0
-    sideslip_noise_rad: PosFloat = 0.1
+    sideslip_noise_rad: PosFloat = 0.15
 
 
 class EstimationSettings(_Model):
@@ -414,6 +421,11 @@ class NmpcSettings(_Model):
     ``weights`` starts from ``weights_preset`` (default ``acado_sim``, the original
     implementation's weights); keys given under ``weights`` override single entries. The
     resolved scenario records every weight.
+
+    ``offset_free`` (default on) adds a ground-velocity disturbance estimate to the wind
+    the model predicts with (low-pass of measured minus modelled ground velocity, time
+    constant ``disturbance_tau_s``), so a wrong wind leaves no steady cross-track offset;
+    ``false`` is the paper's formulation exactly.
     """
 
     horizon: Annotated[int, Field(ge=5, le=400)] = 40
@@ -427,6 +439,7 @@ class NmpcSettings(_Model):
     switch_distance_m: PosFloat = 35.0
     integrator_substeps: Annotated[int, Field(ge=1, le=20)] = 1
     offset_free: bool = True
+    disturbance_tau_s: PosFloat = 1.0
 
     @model_validator(mode="before")
     @classmethod

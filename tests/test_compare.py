@@ -72,7 +72,8 @@ def test_markdown_table_marks_best(compare_dir: tuple[Path, dict]) -> None:
     solve = next(line for line in md.splitlines() if line.startswith("| solve time mean"))
     assert solve.endswith("| n/a |")
     table = [line for line in md.splitlines() if line.startswith("| ")]
-    assert len(table) == len(KEY_METRICS) + 3  # header, rule, status
+    assert len(table) == len(KEY_METRICS) + 4  # header, rule, status, guidance knew
+    assert "| guidance knew | truth | truth |" in md
 
 
 def test_rrd_has_both_prefixes(compare_dir: tuple[Path, dict]) -> None:

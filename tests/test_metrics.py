@@ -27,6 +27,10 @@ AIRSPEED_MPS = 14.0
 ALT_SP_M = 100.0
 
 
+EST_POS_ERR_M = 0.3
+EST_WIND_ERR_MPS = 0.5
+
+
 def circle_run(*, duration_s: float = 40.0, rate_hz: float = 20.0, settle_s: float = 20.0,
                offset_before_m: float = 5.0, offset_after_m: float = 2.0, course_err_rad: float = 0.1,
                bank_wiggle_rad: float = 0.02, alt_wiggle_m: float = 1.5, airspeed_bias_mps: float = 0.4,
@@ -57,6 +61,12 @@ def circle_run(*, duration_s: float = 40.0, rate_hz: float = 20.0, settle_s: flo
         "xtrack_m": np.array([e.xtrack_m for e in errs]),
         "course_err_rad": np.array([e.course_err_rad for e in errs]),
         "solve_ms": np.where(k == 7, 2.0, 0.3) if controller == "nmpc" else np.full(t.size, math.nan),
+        # guidance was given a position 0.3 m north of the truth and a wind 0.5 m/s north of it
+        "est_north_m": north + EST_POS_ERR_M, "est_east_m": east,
+        "est_wind_n_mps": np.full(t.size, EST_WIND_ERR_MPS), "est_wind_e_mps": np.full(t.size, -3.0),
+        "est_xtrack_m": np.array([path[0].errors(np.array([n + EST_POS_ERR_M, e]), c).xtrack_m
+                                  for n, e, c in zip(north, east, course)]),
+        "latency_ms": np.full(t.size, 25.0),
     })
     h_t, h_ne = [], []
     if horizons:
@@ -172,3 +182,13 @@ def test_missing_setpoint_is_a_clear_error() -> None:
     res.setpoints = {"airspeed_mps": 14.0}
     with pytest.raises(ValueError, match="alt_m"):
         compute_metrics(res)
+
+
+def test_what_guidance_knew_is_scored_against_the_truth() -> None:
+    m = compute_metrics(circle_run())
+    assert m["knowledge"] == "truth"
+    assert m["est_pos_err_rms_m"] == pytest.approx(EST_POS_ERR_M)
+    assert m["est_wind_err_rms_mps"] == pytest.approx(EST_WIND_ERR_MPS)
+    assert m["latency_ms_mean"] == m["latency_ms_max"] == 25.0
+    # the position guidance was given is 0.3 m further from the centre on the north side only
+    assert m["est_xtrack_rms_settled_m"] != pytest.approx(m["xtrack_rms_settled_m"])

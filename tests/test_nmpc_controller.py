@@ -194,3 +194,25 @@ def test_strong_wind_loiter(strong_wind_loiter, capsys) -> None:
         steps = {dev: np.abs(np.diff(strong_wind_loiter[(n, dev)].bank_ref_rad)).max()
                  for dev in (True, False)}
         assert steps[True] < steps[False]
+
+
+@pytest.mark.parametrize("error", [(0.0, 2.5), (-2.0, 1.0)])
+def test_offset_free_prediction_removes_the_offset_of_a_wrong_wind(error) -> None:
+    """Kinematic plant, windy circle, the wind guidance is told is off by a constant."""
+    from harness.metrics import compute_metrics
+    from harness.runner import RunOptions, simulate
+    from harness.scenario import load_scenario, resolve_scenario_path
+
+    def settled_rms(offset_free: bool) -> float:
+        scn = load_scenario(resolve_scenario_path("circle_calm"), [
+            "plant=kinematic", "wind.steady.east_mps=-6", "guidance.controller=nmpc",
+            f"estimation.wind_error_ne_mps=[{error[0]},{error[1]}]",
+            f"guidance.nmpc.offset_free={str(offset_free).lower()}"])
+        return compute_metrics(simulate(scn, options=RunOptions(progress=False)))["xtrack_rms_settled_m"]
+
+    scn_true = load_scenario(resolve_scenario_path("circle_calm"), [
+        "plant=kinematic", "wind.steady.east_mps=-6", "guidance.controller=nmpc"])
+    with_truth = compute_metrics(simulate(scn_true, options=RunOptions(progress=False)))["xtrack_rms_settled_m"]
+    paper, offset_free = settled_rms(False), settled_rms(True)
+    assert paper > 3.0 * with_truth + 1.0     # the paper's formulation settles off the path
+    assert offset_free < with_truth + 0.05    # the offset-free one as well as with the true wind

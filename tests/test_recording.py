@@ -136,7 +136,7 @@ def test_recording_identity_and_blueprint(run_rrd: Path) -> None:
     classes = [c[0] for c in classes]
     names = [n[0] for n in column(views, "ViewBlueprint:display_name")]
     assert classes.count("3D") == 1 and "map (top-down, north up)" in names
-    for view in ("cross-track [m]", "course error [rad]", "bank, bank ref, limits [rad]", "airspeed [m/s]",
+    for view in ("cross-track: truth, as guidance knew it [m]", "estimate errors [m, m/s]", "course error [rad]", "bank, bank ref, limits [rad]", "airspeed [m/s]",
                  "altitude [m]", "solve time [ms]"):
         assert classes[names.index(view)] == "TimeSeries", view
     queries = " ".join(str(q) for q in column([c for c in chunks if c.entity_path.endswith("/ViewContents")],
@@ -281,3 +281,17 @@ def test_unreachable_server_is_skipped_and_the_file_is_complete(tmp_path: Path, 
     assert temporal_rows(read_rrd(local)["errors/xtrack_m"]) == len(nmpc_run.columns["t_s"])
     p = subprocess.run([rerun_executable(), "rrd", "verify", str(local)], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stdout + p.stderr
+
+
+def test_what_guidance_knew_is_recorded_beside_the_truth(run_rrd: Path, nmpc_run: RunResult) -> None:
+    ents = read_rrd(run_rrd)
+    n = len(nmpc_run.columns["t_s"])
+    for e in ("world/estimate", "world/wind_estimate", "errors/est_xtrack_m", "estimate/pos_err_m",
+              "estimate/wind_err_mps"):
+        assert temporal_rows(ents[e]) == n, e
+    est = np.array([p[0] for p in column(ents["world/estimate"]["temporal"], "Points3D:positions")])
+    np.testing.assert_allclose(est[:, 1], nmpc_run.columns["est_north_m"], rtol=1e-6)
+    np.testing.assert_allclose(column(ents["estimate/pos_err_m"]["temporal"], "Scalars:scalars"),
+                               [[0.3]] * n, rtol=1e-9)
+    (text,) = column(ents["info/knowledge"]["static"], "TextDocument:text")
+    assert "true state and true wind" in text[0]

@@ -9,7 +9,7 @@ import pytest
 
 from harness.cli import main, resolve_scenario_path
 from harness.outputs import read_timeseries_csv
-from harness.runner import RunOptions, simulate
+from harness.runner import PLANT_DT_S, RunOptions, simulate
 from harness.scenario import load_scenario
 
 from support import CHECKER
@@ -64,3 +64,50 @@ def test_warnings_once_lets_each_message_through_once(caplog):
             runner_log.warning("other news")
         runner_log.warning("same %s", "news")  # outside: logged again
     assert [r.getMessage() for r in caplog.records] == ["same news", "other news", "same news"]
+
+
+def test_command_delay_holds_the_previous_reference_for_the_latency():
+    from harness.runner import PLANT_DT_S, CommandDelay
+
+    d = CommandDelay(25.0, PLANT_DT_S)  # 25 ms = 3 plant steps of 1/120 s
+    assert d.steps_for(0.0) == 3
+    assert d.push(0, 0.1, 0.0) == pytest.approx(25.0)
+    assert [d.at(k) for k in range(5)] == [0.0, 0.0, 0.0, 0.1, 0.1]
+    m = CommandDelay("measured", PLANT_DT_S)
+    assert (m.steps_for(0.3), m.steps_for(8.4), m.steps_for(0.0)) == (1, 2, 0)
+    assert CommandDelay(0.0, PLANT_DT_S).steps_for(5.0) == 0
+
+
+def test_latency_delays_the_applied_bank_reference_and_is_recorded():
+    # 50 ms = 6 plant steps = one guidance period at 20 Hz: the autopilot flies the previous reference
+    res = _run("circle_calm", "plant=kinematic", "guidance.controller=nmpc", "duration_s=10",
+               "guidance.latency_ms=50")
+    c = res.columns
+    np.testing.assert_array_equal(c["bank_ref_applied_rad"][1:], c["bank_ref_rad"][:-1])
+    assert np.all(c["latency_ms"] == pytest.approx(50.0))
+    res = _run("circle_calm", "plant=kinematic", "guidance.controller=nmpc", "duration_s=5",
+               "guidance.latency_ms=measured")
+    c = res.columns
+    steps = np.ceil(c["solve_ms"] / (1e3 * PLANT_DT_S) - 1e-9)
+    np.testing.assert_allclose(c["latency_ms"], steps * 1e3 * PLANT_DT_S)
+    assert np.all(c["latency_ms"] > 0.0)
+
+
+def _without_wall_clock(csv_text: str) -> list[list[str]]:
+    """CSV rows without ``solve_ms``, the one column that is wall-clock time, not simulation."""
+    rows = [line.split(",") for line in csv_text.splitlines()]
+    i = rows[0].index("solve_ms")
+    return [r[:i] + r[i + 1:] for r in rows]
+
+
+def test_estimated_knowledge_is_deterministic_per_seed(tmp_path):
+    """Same seed, same CSV bit for bit but for the solve time (typical sensors, turbulence);
+    another seed differs."""
+    texts = []
+    for i, seed in enumerate((7, 7, 8)):
+        out = tmp_path / f"r{i}"
+        assert main(["run", "gusty_turbulent_line", "--controller", "nmpc", "--out", str(out), "--no-rrd",
+                     "--duration", "12", "--seed", str(seed)]) == 0
+        texts.append(_without_wall_clock((out / "timeseries.csv").read_text()))
+    assert len(texts[0]) == 241 and texts[0] == texts[1]
+    assert texts[0] != texts[2]

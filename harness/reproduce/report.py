@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from harness import PROJECT_ROOT
+from harness.compare import knowledge_text
 from harness.outputs import write_json
 from harness.plots import plot_comparison, plot_map_panels, plot_series_panels
 from harness.reproduce.cases import CALM, SIMULATION, STRONG_WIND, CaseOutcome
@@ -44,11 +45,15 @@ SETUP_DIFFERENCES: tuple[str, ...] = (
     "(+-250 deg/s); only the bank reference is bounded, as a hard constraint.",
     "Flight tests: replaced by the JSBSim Techpod with a Pixhawk-like inner loop in calm air; the paper's "
     "flight missions' geometry is not published, so loiter, box and Dubins missions of similar size stand in.",
+    "What guidance knows: the simulation study gives the NMPC the true state and wind, as the paper did; the "
+    "JSBSim cases give every controller estimates from simulated PX4-class sensors (navigation filter and "
+    "wind EKF), as a flight would, and the NMPC predicts with its offset-free disturbance estimate, which the "
+    "paper's formulation (kept for the simulation study) does not have.",
 )
 
 #: Metrics copied per case into ``report.json`` and the case table.
 CASE_METRICS: tuple[str, ...] = (
-    "completed", "failure", "xtrack_rms_settled_m", "xtrack_max_settled_m", "bank_ref_max_abs_deg",
+    "completed", "failure", "knowledge", "sensors", "xtrack_rms_settled_m", "xtrack_max_settled_m", "bank_ref_max_abs_deg",
     "bank_ref_limit_violations", "bank_ref_step_mean_deg", "solver_failures", "segments_completed",
     "realtime_factor", "solve_ms",
 )
@@ -133,7 +138,10 @@ def report_markdown(claims: Sequence[Claim], outcomes: Mapping[str, CaseOutcome]
               f"{' --quick' if header['mode'] == 'quick' else ''}`.", ""]
     lines += ["The simulation study flies the NMPC's own model as the plant with the paper's identified roll "
               "model and printed weights, as the paper did. The calm missions fly the JSBSim Techpod with the "
-              "Pixhawk-like inner loop: they stand in for the paper's flight tests, they are not flights.", ""]
+              "Pixhawk-like inner loop: they stand in for the paper's flight tests, they are not flights. "
+              "In the simulation study guidance knows the true state and wind (as in the paper); on the "
+              "JSBSim Techpod it knows what simulated sensors and estimators give it (column "
+              "*guidance knew* of the case table; docs/sensors-and-estimation.md).", ""]
     lines += ["## Verdicts", ""]
     lines += _md_table(("", "claim", "verdict", "evidence"),
                        [(c.claim_id, c.title, f"**{c.verdict}**", c.evidence) for c in claims])
@@ -154,11 +162,12 @@ def report_markdown(claims: Sequence[Claim], outcomes: Mapping[str, CaseOutcome]
         m = o.metrics
         rel = o.run_dir.relative_to(out_dir)
         status = "completed" if o.completed else f"FAILED: {o.result.failure}"
-        rows.append((o.case.case_id, o.scenario.name, o.scenario.plant, o.case.controller,
+        rows.append((o.case.case_id, o.scenario.name, o.scenario.plant, knowledge_text(m), o.case.controller,
                      " ".join(f"`{x}`" for x in o.case.overrides) or "-", status,
                      fmt_number(m.get("xtrack_rms_settled_m")), fmt_number(m.get("xtrack_max_settled_m")),
                      fmt_number(m.get("realtime_factor"), ".0f"), f"[{rel}]({rel}/)"))
-    lines += _md_table(("case", "scenario", "plant", "controller", "overrides", "status", "settled RMS [m]",
+    lines += _md_table(("case", "scenario", "plant", "guidance knew", "controller", "overrides", "status",
+                        "settled RMS [m]",
                         "settled max [m]", "real-time factor", "run directory"), rows)
     rrd_note = ("and `run.rrd` (open with `rerun <dir>/run.rrd`)" if header.get("rrd", True)
                 else "(no rerun recordings: `--no-rrd`)")

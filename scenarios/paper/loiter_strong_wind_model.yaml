@@ -21,5 +21,5 @@ guidance:
   controller: nmpc
   rate_hz: 20
   bank_limit_deg: 35
-  nmpc: {horizon: 40, dt_s: 0.1, deviation_penalty: true, weights_preset: paper_table}
+  nmpc: {horizon: 40, dt_s: 0.1, deviation_penalty: true, weights_preset: paper_table, offset_free: false}
 metrics: {settle_s: 20}

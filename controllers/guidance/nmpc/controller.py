@@ -19,6 +19,19 @@ Each call of :meth:`NmpcGuidance.step`:
    previous plan instead (``failed=True``), keeps it as the plan, and re-initialises the
    guess by a rollout on the next call. The output is always finite and within the bank
    limit.
+
+Offset-free prediction (``offset_free: true``, the default). The paper's model predicts
+the ground velocity ``V [cos xi, sin xi] + w`` with the wind ``w`` it is told. When that
+wind is wrong by a constant, the predicted ground track is wrong by the same constant and
+the cross-track error settles where its cost balances the model error: a steady offset.
+The controller therefore estimates an input disturbance from what it measures at every
+call, ``r = v_g - (V [cos xi, sin xi] + w)`` (measured minus modelled ground velocity,
+NE, m/s), low-passes it with time constant ``disturbance_tau_s`` into ``d``, and predicts
+with ``w + d``. With the true wind ``d`` stays near zero; with a wrong one it converges to
+the error (the classic offset-free MPC construction with a constant-disturbance model), so
+the prediction matches the measured motion and the steady offset vanishes. ``d`` also
+absorbs what the model leaves out at the current state (sideslip, an airspeed-scale
+error). It is reported as ``extras["disturbance_ne_mps"]``.
 """
 
 from __future__ import annotations
@@ -81,6 +94,8 @@ class NmpcGuidance(Guidance):
         self._t_plan = math.nan
         self._needs_init = True
         self._segments: tuple[Segment | None, Segment | None] | None = None
+        self._dist = np.zeros(2)        # ground-velocity disturbance estimate d, NE, m/s
+        self._wind_model = np.zeros(2)  # wind the model predicts with (w + d), NE, m/s
 
     @classmethod
     def from_scenario(cls, scn: Scenario) -> "NmpcGuidance":
@@ -105,19 +120,34 @@ class NmpcGuidance(Guidance):
         x0[3], x0[4], x0[5] = st.heading_air_rad, st.bank_rate_rps, 0.0
         return bool(np.all(np.isfinite(x0)))
 
+    def _update_disturbance(self, inp: GuidanceInput, gain: float) -> None:
+        """Move ``self._dist`` by ``gain`` (0..1) toward measured minus modelled ground velocity."""
+        st = inp.state
+        v = max(float(st.airspeed_mps), 1.0)
+        r_n = st.vn_mps - (v * math.cos(st.heading_air_rad) + inp.wind_ned_mps[0])
+        r_e = st.ve_mps - (v * math.sin(st.heading_air_rad) + inp.wind_ned_mps[1])
+        if not (math.isfinite(r_n) and math.isfinite(r_e)):
+            return
+        self._dist[0] += gain * (r_n - self._dist[0])
+        self._dist[1] += gain * (r_e - self._dist[1])
+
     def _fill_model_params(self, inp: GuidanceInput) -> bool:
         if inp.active is None:
             return False
         s, rm = self.settings, self.roll_model
+        wind = self._wind_model
+        wind[0], wind[1] = inp.wind_ned_mps[0], inp.wind_ned_mps[1]
+        if s.offset_free:
+            wind += self._dist
         spacing_m = max(inp.state.groundspeed_mps, inp.state.airspeed_mps) * s.dt_s
         segs = (inp.active, resolvable_next_segment(inp, spacing_m))
         if segs != self._segments:
-            model_params(inp.state.airspeed_mps, inp.wind_ned_mps, rm.b0, rm.a1, rm.a0,
+            model_params(inp.state.airspeed_mps, wind, rm.b0, rm.a1, rm.a0,
                          s.course_field_gain, s.switch_distance_m, segs[0], segs[1],
                          out=self._p_model)
             self._segments = segs
         else:  # only airspeed and wind change between calls
-            update_model_params(self._p_model, inp.state.airspeed_mps, inp.wind_ned_mps)
+            update_model_params(self._p_model, inp.state.airspeed_mps, wind)
         return bool(np.all(np.isfinite(self._p_model)))
 
     def _initial_plan(self, u_traj: np.ndarray) -> None:
@@ -131,6 +161,9 @@ class NmpcGuidance(Guidance):
         """Initialise the horizon with a wings-level rollout (``mu_r = 0``) from ``inp``."""
         self._segments = None
         self._t_plan = inp.t_s
+        self._dist[:] = 0.0
+        if self.settings.offset_free:  # start from the first measurement
+            self._update_disturbance(inp, 1.0)
         if self._fill_x0(inp) and self._fill_model_params(inp):
             self._initial_plan(np.zeros(self.ocp.horizon))
             self._needs_init = False
@@ -148,6 +181,9 @@ class NmpcGuidance(Guidance):
         shift = max(inp.t_s - self._t_plan, 0.0) / self.ocp.dt_s
         if not math.isfinite(shift):
             shift = 0.0
+        if self.settings.offset_free:  # first-order low-pass over the time since the last call
+            dt_s = shift * self.ocp.dt_s
+            self._update_disturbance(inp, dt_s / (self.settings.disturbance_tau_s + dt_s))
         # previous plan, time-aligned to now: plan-change reference and warm start
         u_aligned = align_plan(self._U, shift)
         inputs_ok = self._fill_x0(inp) and self._fill_model_params(inp)
@@ -195,6 +231,7 @@ class NmpcGuidance(Guidance):
                 "qp_iterations": result.iterations if result is not None else 0,
                 "predicted_e_t": e_t,
                 "plan_bank_ref_rad": self._U.copy(),
+                "disturbance_ne_mps": self._dist.copy(),
             },
         )
 

@@ -1,0 +1,99 @@
+"""What guidance is given at each call: the truth, or an estimate from simulated sensors.
+
+The run loop owns one :class:`Knowledge` per run and asks it, at every guidance call, for
+the aircraft state and the wind that guidance receives (docs/sensors-and-estimation.md):
+
+- ``knowledge: truth``: the plant's true state and the true air-mass velocity at the
+  aircraft (turbulence included), as the paper's simulation study ran it;
+- ``knowledge: estimated``: the :class:`~harness.sensors.suite.SensorSuite` samples the
+  true state, the :class:`~harness.estimation.navigation.NavigationFilter` turns the GNSS
+  and IMU samples into position and ground velocity, and the
+  :class:`~harness.estimation.wind.WindEstimator` gives the wind and the airspeed scale.
+
+In both modes ``estimation.wind_error_ne_mps`` is added to the wind guidance receives.
+Guidance never imports this module; it only receives the :class:`Observation`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from harness.frames import wrap_pi
+from harness.plant.state import AircraftState
+from harness.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What guidance receives at one call.
+
+    Attributes
+    ----------
+    state : the state guidance is given (SI, NED). Under ``estimated`` the fields
+        ``north_m, east_m, alt_m, vn/ve/vd_mps, groundspeed_mps, course_rad`` come from
+        the navigation filter, ``airspeed_mps`` is the measured airspeed divided by the
+        estimated scale, ``bank_rad, pitch_rad, yaw_rad, bank_rate_rps`` are the attitude
+        measurements, ``heading_air_rad`` is the measured yaw (the zero-sideslip
+        assumption every fixed-wing guidance makes) and ``wind_*_mps`` the wind below.
+        ``alpha_rad`` and ``beta_rad`` are NaN (not measured); body rates, throttle and
+        lateral acceleration are the plant's (gyros and accelerometers are good).
+    wind_ned_mps : wind guidance is given, NED, blowing toward, m/s (injected error included)
+    """
+
+    state: AircraftState
+    wind_ned_mps: np.ndarray
+
+
+class Knowledge:
+    """Turns the true state into what guidance is given (see the module docstring).
+
+    Parameters
+    ----------
+    scn : validated scenario; uses ``knowledge``, ``sensors``, ``estimation`` and ``seed``
+    """
+
+    def __init__(self, scn: Scenario) -> None:
+        self.mode: str = scn.knowledge or "truth"
+        self._wind_error = np.array([*scn.estimation.wind_error_ne_mps, 0.0], dtype=float)
+        self.airspeed_scale: float = 1.0
+        if self.mode == "estimated":
+            from harness.estimation.navigation import NavigationFilter
+            from harness.estimation.wind import WindEstimator
+            from harness.sensors.suite import SensorSuite
+
+            self._sensors = SensorSuite(scn.sensors, scn.seed)
+            self._nav = NavigationFilter(scn.estimation.navigation, scn.sensors.gnss)
+            self._wind = WindEstimator(scn.estimation.wind)
+
+    def observe(self, state: AircraftState) -> Observation:
+        """The state and wind guidance is given for the true ``state`` (call once per guidance step)."""
+        if self.mode == "truth":
+            wind = np.array([state.wind_n_mps, state.wind_e_mps, state.wind_d_mps]) + self._wind_error
+            if self._wind_error.any():
+                state = dataclasses.replace(state, wind_n_mps=float(wind[0]), wind_e_mps=float(wind[1]))
+            return Observation(state, wind)
+        sample = self._sensors.sample(state)
+        nav = self._nav.update(sample)
+        vn, ve, vd = (float(v) for v in nav.vel_ned_mps)
+        west = self._wind.update(sample.dt_s, nav.vel_ned_mps, sample.airspeed_mps,
+                                 sample.roll_rad, sample.pitch_rad, sample.yaw_rad)
+        self.airspeed_scale = float(west.airspeed_scale)
+        wind = np.array([west.wind_ne_mps[0], west.wind_ne_mps[1], 0.0]) + self._wind_error
+        scale = self.airspeed_scale if self.airspeed_scale > 0.0 else 1.0
+        est = dataclasses.replace(
+            state,
+            north_m=float(nav.pos_ned_m[0]), east_m=float(nav.pos_ned_m[1]), alt_m=-float(nav.pos_ned_m[2]),
+            vn_mps=vn, ve_mps=ve, vd_mps=vd, groundspeed_mps=math.hypot(vn, ve),
+            course_rad=wrap_pi(math.atan2(ve, vn)),
+            airspeed_mps=float(sample.airspeed_mps) / scale,
+            heading_air_rad=wrap_pi(sample.yaw_rad), yaw_rad=wrap_pi(sample.yaw_rad),
+            bank_rad=float(sample.roll_rad), pitch_rad=float(sample.pitch_rad),
+            bank_rate_rps=float(sample.roll_rate_rps),
+            alpha_rad=math.nan, beta_rad=math.nan, climb_rate_mps=-vd,
+            wind_n_mps=float(wind[0]), wind_e_mps=float(wind[1]), wind_d_mps=0.0,
+        )
+        return Observation(est, wind)

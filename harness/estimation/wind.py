@@ -1,0 +1,242 @@
+"""Wind estimator: the airspeed selector's 3-state EKF of PX4 (``src/lib/wind_estimator``).
+
+States ``x = [w_n, w_e, k]``: the horizontal wind (m/s, NED, blowing toward; no vertical
+wind is assumed) and the airspeed scale ``k`` (measured / true airspeed). Two
+measurements are fused at every call:
+
+- the measured airspeed, predicted as ``k * |v_g - w|`` with the 3-D air-relative
+  velocity ``v_g - w = (v_n - w_n, v_e - w_e, v_d)`` (m/s);
+- a zero-sideslip pseudo-measurement: the air-relative velocity rotated into the body
+  frame (roll, pitch, yaw as ZYX Euler angles) has no body-y component; the filter fuses
+  ``beta = v_y / v_x = 0`` (the small-angle sideslip).
+
+The wind and the scale are random walks (process noise ``wind_nsd_mps2`` in
+m/s^2/sqrt(Hz), ``scale_nsd`` in 1/sqrt(Hz)); the measurement noises are
+``airspeed_noise_mps`` (m/s) and ``sideslip_noise_rad`` (rad). Airspeed alone cannot tell
+wind from a scale error on a straight line; the sideslip measurement observes the wind
+across the body axis, and turns rotate the geometry so that the scale becomes observable.
+
+As in PX4, every innovation passes a gate (:data:`AIRSPEED_GATE_SD`,
+:data:`SIDESLIP_GATE_SD` standard deviations) so that a single bad sample is ignored, and a
+measurement rejected without a break for :data:`REINIT_AFTER_S` (a real change of the wind
+larger than the filter believes possible) re-initialises the wind from the wind triangle,
+keeping the scale estimate. The filter starts from the wind triangle of its first call:
+``w = v_g - (V_meas / k) * (horizontal body-x direction)``, ``k = 1``.
+
+Where this differs from PX4: both measurements are fused at every call (the guidance
+rate) instead of at most 10 Hz, with the noises tuned for that; the sideslip gate is
+3 standard deviations (PX4: 1, with a larger sideslip noise); and the scale is corrected
+only while banked (:data:`SCALE_LEARN_MIN_BANK_RAD`), since on a straight line
+turbulence would otherwise walk it along the scale/along-track-wind ambiguity. A real
+sideslip (an imperfectly coordinated turn) and turbulence bias the scale by a few tenths
+to a few percent. See docs/sensors-and-estimation.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from harness.scenario import WindEstimatorSettings
+
+#: Gate of the airspeed innovation (standard deviations of its predicted spread).
+AIRSPEED_GATE_SD: float = 3.0
+#: Gate of the sideslip innovation (standard deviations).
+SIDESLIP_GATE_SD: float = 3.0
+#: A measurement rejected without a break for this long re-initialises the wind (s).
+REINIT_AFTER_S: float = 1.0
+#: Initial uncertainty of the wind triangle: ground velocity (m/s), heading and sideslip (rad).
+INIT_GROUND_VEL_SIGMA_MPS: float = 0.3
+INIT_HEADING_SIGMA_RAD: float = math.radians(5.0)
+INIT_SIDESLIP_SIGMA_RAD: float = math.radians(5.0)
+#: Initial 1-sigma of the airspeed scale.
+INIT_SCALE_SIGMA: float = 0.03
+#: Covariance limits (PX4's sanity checks): wind variance (m^2/s^2), scale variance.
+MAX_WIND_VAR: float = 25.0
+MAX_SCALE_VAR: float = 0.1
+#: Range the airspeed scale estimate is kept in.
+SCALE_LIMITS: tuple[float, float] = (0.5, 1.5)
+#: Below this body-x air-relative speed (m/s) the sideslip is not fused.
+MIN_BODY_X_SPEED_MPS: float = 1.0
+#: The scale is corrected only while banked at least this much (rad): on a straight line
+#: a scale error and the along-track wind cannot be told apart, and turbulence would walk
+#: the scale along that ambiguity. Below it the scale is a "consider" state (its
+#: uncertainty is kept in the covariance, its value left alone).
+SCALE_LEARN_MIN_BANK_RAD: float = math.radians(10.0)
+
+
+@dataclass(frozen=True, eq=False)
+class WindEstimate:
+    """Wind estimator output.
+
+    Attributes
+    ----------
+    wind_ne_mps : horizontal wind ``(w_n, w_e)`` (m/s, NED, blowing toward)
+    airspeed_scale : estimated airspeed scale, measured / true airspeed
+    wind_sigma_ne_mps : 1-sigma of ``(w_n, w_e)`` (m/s)
+    """
+
+    wind_ne_mps: np.ndarray
+    airspeed_scale: float
+    wind_sigma_ne_mps: np.ndarray
+
+
+class WindEstimator:
+    """Wind and airspeed-scale EKF (see the module docstring).
+
+    Parameters
+    ----------
+    settings : process and measurement noise of the filter
+    """
+
+    def __init__(self, settings: WindEstimatorSettings) -> None:
+        self.settings = settings
+        self._qw = settings.wind_nsd_mps2 ** 2
+        self._qk = settings.scale_nsd ** 2
+        self._r_tas = settings.airspeed_noise_mps ** 2
+        self._r_beta = settings.sideslip_noise_rad ** 2
+        self._x: list[float] | None = None
+        self._p: list[list[float]] = [[0.0] * 3 for _ in range(3)]
+        self._tas_rejected_s = 0.0
+        self._beta_rejected_s = 0.0
+        #: Number of re-initialisations after persistent rejection (diagnostics).
+        self.resets: int = 0
+        #: Last innovations (airspeed m/s, sideslip rad) and whether they were fused.
+        self.last_innovations: tuple[float, float] = (0.0, 0.0)
+        self.last_fused: tuple[bool, bool] = (False, False)
+
+    @property
+    def initialised(self) -> bool:
+        """True after the first call."""
+        return self._x is not None
+
+    # ------------------------------------------------------------------ internals
+    def _initialise(self, vel: tuple[float, float, float], airspeed: float, yaw: float,
+                    scale: float, scale_var: float) -> None:
+        """Wind triangle with zero sideslip, and its covariance (linearised)."""
+        vn, ve, vd = vel
+        tas = airspeed / scale
+        v_h = math.sqrt(max(tas * tas - vd * vd, 0.0))
+        c, s = math.cos(yaw), math.sin(yaw)
+        self._x = [vn - v_h * c, ve - v_h * s, scale]
+        lat = v_h * v_h * (INIT_HEADING_SIGMA_RAD ** 2 + INIT_SIDESLIP_SIGMA_RAD ** 2)
+        dw_dk = tas / scale  # d(wind)/dk along (c, s): w = v - (V_meas / k) d
+        lon = self._r_tas / (scale * scale) + dw_dk * dw_dk * scale_var
+        gv = INIT_GROUND_VEL_SIGMA_MPS ** 2
+        p = self._p
+        p[0][0] = gv + lon * c * c + lat * s * s
+        p[1][1] = gv + lon * s * s + lat * c * c
+        p[0][1] = p[1][0] = (lon - lat) * c * s
+        p[0][2] = p[2][0] = dw_dk * scale_var * c
+        p[1][2] = p[2][1] = dw_dk * scale_var * s
+        p[2][2] = scale_var
+        self._tas_rejected_s = self._beta_rejected_s = 0.0
+
+    def _fuse(self, h: tuple[float, float, float], innov: float, r: float, gate: float,
+              learn_scale: bool) -> bool:
+        """Scalar EKF update with Jacobian ``h``; False (and no change) if gated out.
+
+        With ``learn_scale`` False the scale's gain is zeroed (Schmidt "consider" update:
+        Joseph form, valid for that sub-optimal gain).
+        """
+        p = self._p
+        ph = [p[i][0] * h[0] + p[i][1] * h[1] + p[i][2] * h[2] for i in range(3)]
+        s = h[0] * ph[0] + h[1] * ph[1] + h[2] * ph[2] + r
+        if not s > 0.0 or innov * innov > gate * gate * s:
+            return False
+        x = self._x
+        if learn_scale:
+            for i in range(3):
+                k = ph[i] / s
+                x[i] += k * innov
+                row = p[i]
+                for j in range(3):
+                    row[j] -= k * ph[j]
+            return True
+        # K = (ph0, ph1, 0) / s;  P <- P - K ph' - ph K' + K K' s  (Joseph form with this K)
+        k0, k1 = ph[0] / s, ph[1] / s
+        x[0] += k0 * innov
+        x[1] += k1 * innov
+        kv = (k0, k1, 0.0)
+        for i in range(3):
+            row = p[i]
+            for j in range(3):
+                row[j] += -kv[i] * ph[j] - ph[i] * kv[j] + kv[i] * kv[j] * s
+        return True
+
+    def _sanity(self) -> None:
+        """PX4's limits: bounded variances, scale in range, finite state."""
+        p, x = self._p, self._x
+        for i, lim in ((0, MAX_WIND_VAR), (1, MAX_WIND_VAR), (2, MAX_SCALE_VAR)):
+            p[i][i] = min(p[i][i], lim)
+        x[2] = min(max(x[2], SCALE_LIMITS[0]), SCALE_LIMITS[1])
+
+    def _estimate(self) -> WindEstimate:
+        x, p = self._x, self._p
+        return WindEstimate(np.array([x[0], x[1]]), float(x[2]),
+                            np.array([math.sqrt(max(p[0][0], 0.0)), math.sqrt(max(p[1][1], 0.0))]))
+
+    # ------------------------------------------------------------------ public
+    def update(self, dt_s: float, vel_ned_mps: np.ndarray, airspeed_meas_mps: float,
+               roll_rad: float, pitch_rad: float, yaw_rad: float) -> WindEstimate:
+        """Propagate over ``dt_s`` and fuse one airspeed and one zero-sideslip measurement.
+
+        Parameters
+        ----------
+        dt_s : time since the previous call (s)
+        vel_ned_mps : ground velocity ``(v_n, v_e, v_d)`` (m/s, NED), e.g. the navigation
+            filter's estimate
+        airspeed_meas_mps : measured airspeed (m/s, before any scale correction)
+        roll_rad, pitch_rad, yaw_rad : attitude, ZYX Euler angles (rad; yaw clockwise from
+            north)
+
+        Returns
+        -------
+        WindEstimate
+            wind (NED, blowing toward) and airspeed scale after this call
+        """
+        vn, ve, vd = float(vel_ned_mps[0]), float(vel_ned_mps[1]), float(vel_ned_mps[2])
+        if self._x is None:
+            self._initialise((vn, ve, vd), airspeed_meas_mps, yaw_rad, 1.0, INIT_SCALE_SIGMA ** 2)
+            return self._estimate()
+        p, x = self._p, self._x
+        p[0][0] += self._qw * dt_s
+        p[1][1] += self._qw * dt_s
+        p[2][2] += self._qk * dt_s
+        # airspeed: k |v - w|
+        rn, re = vn - x[0], ve - x[1]
+        a = math.sqrt(rn * rn + re * re + vd * vd)
+        tas_innov, beta_innov = 0.0, 0.0
+        learn = abs(roll_rad) >= SCALE_LEARN_MIN_BANK_RAD
+        tas_ok = beta_ok = False
+        if a > 1e-6:
+            k = x[2]
+            tas_innov = airspeed_meas_mps - k * a
+            tas_ok = self._fuse((-k * rn / a, -k * re / a, a), tas_innov, self._r_tas, AIRSPEED_GATE_SD,
+                                learn)
+        # sideslip: body-y / body-x of the air-relative velocity
+        cr, sr = math.cos(roll_rad), math.sin(roll_rad)
+        cp, sp = math.cos(pitch_rad), math.sin(pitch_rad)
+        cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
+        r00, r10, r20 = cp * cy, cp * sy, -sp
+        r01, r11, r21 = sr * sp * cy - cr * sy, sr * sp * sy + cr * cy, sr * cp
+        rn, re = vn - x[0], ve - x[1]
+        bx = r00 * rn + r10 * re + r20 * vd
+        by = r01 * rn + r11 * re + r21 * vd
+        if bx > MIN_BODY_X_SPEED_MPS:
+            beta = by / bx
+            inv = 1.0 / bx
+            h = ((-r01 + beta * r00) * inv, (-r11 + beta * r10) * inv, 0.0)
+            beta_innov = -beta
+            beta_ok = self._fuse(h, beta_innov, self._r_beta, SIDESLIP_GATE_SD, learn)
+        self._tas_rejected_s = 0.0 if tas_ok else self._tas_rejected_s + dt_s
+        self._beta_rejected_s = 0.0 if beta_ok else self._beta_rejected_s + dt_s
+        self.last_innovations = (tas_innov, beta_innov)
+        self.last_fused = (tas_ok, beta_ok)
+        if max(self._tas_rejected_s, self._beta_rejected_s) > REINIT_AFTER_S:
+            self._initialise((vn, ve, vd), airspeed_meas_mps, yaw_rad, x[2], p[2][2])
+            self.resets += 1
+        self._sanity()
+        return self._estimate()
