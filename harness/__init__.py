@@ -5,11 +5,10 @@ The package owns everything around the controllers: the scenario schema, the pla
 outputs, rerun logging, roll identification and the paper reproduction.
 """
 
-from pathlib import Path
-
 __version__ = "0.1.0"
 
-#: Repository root (the package is installed editable, see README).
-PROJECT_ROOT: Path = Path(__file__).resolve().parent.parent
-AIRCRAFT_ROOT: Path = PROJECT_ROOT / "aircraft"
-SCENARIO_ROOT: Path = PROJECT_ROOT / "scenarios"
+# The shipped aircraft and scenario folders (package data of a wheel, or the checkout's
+# top-level folders): see harness/resources.py.
+from harness.resources import AIRCRAFT_ROOT, PROJECT_ROOT, SCENARIO_ROOT  # noqa: E402
+
+__all__ = ["AIRCRAFT_ROOT", "PROJECT_ROOT", "SCENARIO_ROOT", "__version__"]

@@ -1,4 +1,4 @@
-"""Command line: ``harness run | compare | sysid | reproduce | list`` (SPEC section 6).
+"""Command line: ``harness run | compare | sysid | reproduce | list`` (README "Command line").
 
 Exit status 0 on success, 2 on bad input (one message naming file and field, nothing
 written), 1 on a failed run (partial outputs written, the reason in ``metrics.json``).
@@ -12,15 +12,11 @@ import sys
 from pathlib import Path
 
 from harness import SCENARIO_ROOT
+from harness.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, BadInput  # noqa: F401 (re-exported)
 from harness.scenario import resolve_scenario_path  # re-exported: older callers import it from here
 
 log = logging.getLogger("harness")
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
-
-
-class BadInput(Exception):
-    """Bad command-line input: reported with exit status 2."""
 
 
 def _add_scenario_args(p: argparse.ArgumentParser) -> None:

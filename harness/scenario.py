@@ -1,9 +1,11 @@
-"""Scenario files (SPEC section 4): schema, loading, ``--set`` overrides, validation.
+"""Scenario files (``docs/scenario-format.md``): schema, loading, ``--set`` overrides, validation.
 
 A scenario is YAML read with a safe loader and validated by pydantic models that reject
 unknown keys. Angles may be given in degrees in the file (``*_deg`` keys); the models
 keep the file's keys (so the resolved scenario reloads) and expose ``*_rad`` properties.
 Every error is raised as :class:`ScenarioError` naming the file and the field path.
+A field's description is the docstring under it (``use_attribute_docstrings``); the
+generated ``docs/scenario-format.md`` and the JSON Schema of ``harness schema`` show it.
 """
 
 from __future__ import annotations
@@ -16,8 +18,9 @@ from typing import Annotated, Any, Literal, Optional, Union
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from harness import AIRCRAFT_ROOT, SCENARIO_ROOT
+from harness import SCENARIO_ROOT
 from harness.frames import min_turn_radius_m, wind_from_speed_dir
+from harness.resources import aircraft_dir, aircraft_problem, anchor_aircraft_path, is_aircraft_name
 
 
 class ScenarioError(ValueError):
@@ -32,7 +35,7 @@ class ScenarioError(ValueError):
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=False)
+    model_config = ConfigDict(extra="forbid", validate_assignment=False, use_attribute_docstrings=True)
 
 
 Vec2 = tuple[float, float]
@@ -368,7 +371,7 @@ class Scenario(_Model):
     description: str = ""
     duration_s: PosFloat
     seed: Annotated[int, Field(ge=0)] = 0
-    aircraft: Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]+$")] = "techpod"
+    aircraft: Annotated[str, Field(min_length=1)] = "techpod"
     plant: Literal["jsbsim", "kinematic"] = "jsbsim"
     roll_model: Optional[RollModel] = None
     initial: Initial = Field(default_factory=Initial)
@@ -378,10 +381,17 @@ class Scenario(_Model):
     guidance: GuidanceSettings = Field(default_factory=GuidanceSettings)
     metrics: MetricsSettings = Field(default_factory=MetricsSettings)
 
+    @field_validator("aircraft")
+    @classmethod
+    def _aircraft_absolute(cls, v: str) -> str:
+        """A path to an aircraft folder is recorded absolute (the resolved file reloads anywhere)."""
+        return v if is_aircraft_name(v) else str(aircraft_dir(v))
+
     @model_validator(mode="after")
     def _consistent(self) -> "Scenario":
-        if not (AIRCRAFT_ROOT / self.aircraft).is_dir():
-            raise _FieldError("aircraft", f"no aircraft folder {AIRCRAFT_ROOT / self.aircraft}")
+        problem = aircraft_problem(self.aircraft, needs_jsbsim=self.plant == "jsbsim")
+        if problem:
+            raise _FieldError("aircraft", problem)
         if self.mission is None and self.guidance.controller != "scripted":
             raise _FieldError("mission", "a mission is required unless guidance.controller is scripted")
         self._check_turn_radii()
@@ -452,8 +462,8 @@ def _strip_none(obj: Any) -> Any:
 
 
 def load_aircraft_roll_model(aircraft: str) -> RollModel:
-    """Read ``aircraft/<aircraft>/roll_model.yaml`` (keys ``b0, a1, a0`` at top level)."""
-    path = AIRCRAFT_ROOT / aircraft / "roll_model.yaml"
+    """Read ``<aircraft folder>/roll_model.yaml`` (keys ``b0, a1, a0`` at top level)."""
+    path = aircraft_dir(aircraft) / "roll_model.yaml"
     if not path.is_file():
         return RollModel()
     with path.open() as f:
@@ -559,6 +569,7 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
         doc = {}
     if not isinstance(doc, dict):
         raise ScenarioError(source, "", "a scenario must be a YAML mapping")
+    anchor_aircraft_path(doc, path.resolve().parent)
     if overrides:
         try:
             apply_overrides(doc, overrides)

@@ -11,7 +11,7 @@ from pathlib import Path
 import yaml
 from pydantic import BaseModel, ConfigDict, Field
 
-from harness import AIRCRAFT_ROOT
+from harness.resources import aircraft_dir
 
 
 class _Gains(BaseModel):
@@ -81,8 +81,12 @@ class AutopilotGains(_Gains):
 
 
 def load_gains(aircraft: str = "techpod", path: Path | None = None) -> AutopilotGains:
-    """Read and validate ``aircraft/<aircraft>/autopilot.yaml`` (or ``path``)."""
-    path = Path(path) if path is not None else AIRCRAFT_ROOT / aircraft / "autopilot.yaml"
+    """Read and validate ``<aircraft folder>/autopilot.yaml`` (or ``path``).
+
+    ``aircraft`` is a shipped aircraft name or a path to an aircraft folder
+    (:func:`harness.resources.aircraft_dir`).
+    """
+    path = Path(path) if path is not None else aircraft_dir(aircraft) / "autopilot.yaml"
     with path.open() as f:
         doc = yaml.safe_load(f)
     return AutopilotGains.model_validate(doc)

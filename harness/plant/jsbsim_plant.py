@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import jsbsim
 
-from harness import AIRCRAFT_ROOT
+from harness.resources import aircraft_dir
 from harness.frames import FT_PER_M as FPS_PER_MPS
 from harness.frames import G_MPS2, KTS_PER_MPS, M_PER_FT, wrap_pi
 from harness.plant.state import AircraftState
@@ -90,15 +90,17 @@ class JSBSimPlant:
 
     Parameters
     ----------
-    aircraft : folder name under ``aircraft/`` holding ``<aircraft>.xml`` and ``Engines/``
+    aircraft : a shipped aircraft name or a path to an aircraft folder ``NAME/`` holding
+        ``NAME.xml`` and ``Engines/`` (see :func:`harness.resources.aircraft_dir`)
     dt_s : integration step, s
-    aircraft_root : folder containing the aircraft folders (default: the project's)
+    aircraft_root : folder containing the aircraft folders (default: the shipped ones);
+        given, ``aircraft`` is a folder name under it
     """
 
     def __init__(self, aircraft: str = "techpod", dt_s: float = 1.0 / 120.0,
                  aircraft_root: Path | None = None) -> None:
-        root = Path(aircraft_root or AIRCRAFT_ROOT)
-        folder = root / aircraft
+        folder = Path(aircraft_root) / aircraft if aircraft_root is not None else aircraft_dir(aircraft)
+        root, aircraft = folder.parent, folder.name
         xml = folder / f"{aircraft}.xml"
         if not xml.is_file():
             raise PlantError(f"no JSBSim model at {xml}")

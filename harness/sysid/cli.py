@@ -8,8 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
-from harness import AIRCRAFT_ROOT
+from harness.errors import BadInput
 from harness.inner_loop import fly_bank_schedule
+from harness.resources import aircraft_dir, aircraft_problem
 from harness.sysid.experiment import SysidResult, SysidSettings, identify
 from harness.sysid.report import write_report
 
@@ -48,10 +49,9 @@ def run_sysid(aircraft: str = "techpod", airspeed_mps: float = 14.0, out: Path |
     """CLI body: identify, write the report, optionally install the model. Returns the exit code."""
     from harness.outputs import prepare_out_dir, utc_stamp
 
-    if not (AIRCRAFT_ROOT / aircraft / f"{aircraft}.xml").is_file():
-        from harness.cli import BadInput
-
-        raise BadInput(f"--aircraft {aircraft!r}: no JSBSim model at {AIRCRAFT_ROOT / aircraft}")
+    problem = aircraft_problem(aircraft, needs_jsbsim=True)
+    if problem:
+        raise BadInput(f"--aircraft {aircraft!r}: {problem}")
     out_dir = prepare_out_dir(out or Path("runs") / f"sysid-{aircraft}-{utc_stamp()}", force=force,
                               artifacts=("roll_model.yaml", "sysid.md", "sysid.png", "sysid.rrd"))
     result = identify_jsbsim(aircraft, airspeed_mps)
@@ -64,7 +64,7 @@ def run_sysid(aircraft: str = "techpod", airspeed_mps: float = 14.0, out: Path |
         print(f"warning: {w}")
     print(f"report: {out_dir / 'sysid.md'}")
     if write:
-        target = AIRCRAFT_ROOT / aircraft / "roll_model.yaml"
+        target = aircraft_dir(aircraft) / "roll_model.yaml"
         shutil.copyfile(out_dir / "roll_model.yaml", target)
         print(f"installed {target}")
     return 0

@@ -1,0 +1,97 @@
+"""Where the shipped aircraft and scenarios are, and how a scenario names an aircraft.
+
+The repository keeps ``aircraft/`` and ``scenarios/`` at its top level. A wheel (``pip
+install .``, a git URL, a built wheel) ships copies of both inside the package as
+``harness/_data/aircraft`` and ``harness/_data/scenarios`` (``setup.py`` copies them when it
+builds); they are found through :mod:`importlib.resources`. An editable install or a
+checkout on ``PYTHONPATH`` has no ``_data`` folder and reads the checkout's own folders, so
+an edited scenario or a re-identified roll model takes effect at once.
+
+A scenario's ``aircraft`` key is either the name of a shipped aircraft (a folder of the
+aircraft root, ``techpod``) or a path to an aircraft folder of the user's own: a folder
+``NAME/`` holding ``NAME.xml`` (JSBSim), ``Engines/``, ``autopilot.yaml`` and optionally
+``roll_model.yaml`` (see ``docs/scenario-format.md``).
+"""
+
+from __future__ import annotations
+
+import re
+from importlib import resources
+from pathlib import Path
+
+#: A shipped aircraft is named by its folder; anything else is read as a path.
+AIRCRAFT_NAME_RE = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def _package_data() -> Path | None:
+    """``harness/_data`` of an installed wheel, or None in a checkout."""
+    data = resources.files("harness") / "_data"
+    if data.is_dir() and (data / "aircraft").is_dir():
+        return Path(str(data))
+    return None
+
+
+#: Root of the checkout when the package runs from one (editable install, PYTHONPATH);
+#: in an installed wheel it is the ``site-packages`` folder and holds no project files.
+PROJECT_ROOT: Path = Path(__file__).resolve().parent.parent
+
+#: Folder of the shipped aircraft and scenarios: the wheel's package data, else the checkout.
+DATA_ROOT: Path = _package_data() or PROJECT_ROOT
+AIRCRAFT_ROOT: Path = DATA_ROOT / "aircraft"
+SCENARIO_ROOT: Path = DATA_ROOT / "scenarios"
+
+
+def is_aircraft_name(aircraft: str) -> bool:
+    """True when ``aircraft`` names a shipped aircraft folder rather than giving a path."""
+    return bool(AIRCRAFT_NAME_RE.fullmatch(aircraft))
+
+
+def aircraft_dir(aircraft: str) -> Path:
+    """The aircraft folder a scenario's ``aircraft`` value means.
+
+    Parameters
+    ----------
+    aircraft : a shipped aircraft name (``techpod``: ``AIRCRAFT_ROOT / techpod``) or a path
+        to an aircraft folder (absolute, or relative to the current directory; scenario
+        files anchor relative paths at their own folder, see :func:`anchor_aircraft_path`).
+
+    Returns
+    -------
+    Path
+        The folder (not checked to exist).
+    """
+    if is_aircraft_name(aircraft):
+        return AIRCRAFT_ROOT / aircraft
+    return Path(aircraft).expanduser().resolve()
+
+
+def aircraft_problem(aircraft: str, needs_jsbsim: bool) -> str | None:
+    """Why ``aircraft`` cannot be flown (None when it can).
+
+    A folder must exist; the JSBSim plant also needs ``<folder>/<folder name>.xml`` and the
+    autopilot's ``autopilot.yaml``.
+    """
+    folder = aircraft_dir(aircraft)
+    if not folder.is_dir():
+        return f"no aircraft folder {folder}"
+    if needs_jsbsim:
+        for need in (folder / f"{folder.name}.xml", folder / "autopilot.yaml"):
+            if not need.is_file():
+                return f"aircraft folder {folder} has no {need.name}"
+    return None
+
+
+def anchor_aircraft_path(doc: dict, base_dir: Path) -> dict:
+    """Make a relative aircraft path of a raw scenario mapping absolute, from ``base_dir``.
+
+    A scenario file's ``aircraft: ../my_plane`` means the folder beside the file, wherever
+    the command runs; the resolved ``scenario.yaml`` then records the absolute path.
+    Names of shipped aircraft and absolute paths are left alone. Returns ``doc`` (changed
+    in place).
+    """
+    value = doc.get("aircraft")
+    if isinstance(value, str) and value and not is_aircraft_name(value):
+        p = Path(value).expanduser()
+        if not p.is_absolute():
+            doc["aircraft"] = str((base_dir / p).resolve())
+    return doc
