@@ -92,6 +92,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
 
     sub.add_parser("list", help="list the shipped scenarios")
+
+    p = sub.add_parser("schema", help="print the scenario file's JSON Schema (for an editor's YAML language server)",
+                       description="Print the JSON Schema of scenario files, generated from the validating "
+                                   "models; e.g. harness schema > scenario.schema.json. --markdown prints "
+                                   "the reference of docs/scenario-format.md instead.")
+    p.add_argument("--markdown", action="store_true", help="print the Markdown reference instead")
     return parser
 
 
@@ -173,6 +179,12 @@ def _cmd_list(args) -> int:  # noqa: ARG001
     return EXIT_OK
 
 
+def _cmd_schema(args) -> int:
+    from harness.schema_doc import print_schema
+
+    return print_schema(markdown=args.markdown)
+
+
 def _check_controller(name: str) -> None:
     from controllers.registry import available
 
@@ -181,7 +193,7 @@ def _check_controller(name: str) -> None:
 
 
 COMMANDS = {"run": _cmd_run, "compare": _cmd_compare, "sysid": _cmd_sysid,
-            "reproduce": _cmd_reproduce, "list": _cmd_list}
+            "reproduce": _cmd_reproduce, "list": _cmd_list, "schema": _cmd_schema}
 
 
 def main(argv: list[str] | None = None) -> int:

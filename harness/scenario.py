@@ -48,8 +48,11 @@ class RollModel(_Model):
     """Closed-loop roll model ``mu_ddot = b0 mu_r - a1 mu_dot - a0 mu`` (1/s^2, 1/s, 1/s^2)."""
 
     b0: PosFloat = 13.48
+    """Input gain on the bank reference, 1/s^2."""
     a1: PosFloat = 6.577
+    """Damping coefficient on the roll rate, 1/s."""
     a0: PosFloat = 13.97
+    """Stiffness coefficient on the bank angle, 1/s^2."""
 
     @property
     def omega_n_rps(self) -> float:
@@ -68,11 +71,17 @@ class Initial(_Model):
     """Initial condition: position (NED, altitude up), airspeed, air-relative heading, bank."""
 
     north_m: float = 0.0
+    """Start position north of home, m (local NED)."""
     east_m: float = 0.0
+    """Start position east of home, m (local NED)."""
     alt_m: float = 100.0
+    """Start altitude above home, m (positive up)."""
     airspeed_mps: PosFloat = 14.0
+    """Start true airspeed, m/s (the plant is trimmed there in level or banked flight)."""
     heading_deg: float = 0.0
+    """Start air-relative heading, deg clockwise from north."""
     bank_deg: Annotated[float, Field(ge=-60, le=60)] = 0.0
+    """Start bank angle, deg (positive right wing down)."""
 
     @property
     def heading_rad(self) -> float:
@@ -87,7 +96,9 @@ class Setpoints(_Model):
     """Airspeed and altitude held by TECS."""
 
     airspeed_mps: Annotated[float, Field(gt=5, le=40)] = 14.0
+    """True airspeed held by TECS, m/s; also the airspeed the guidance laws plan with."""
     alt_m: float = 100.0
+    """Altitude above home held by TECS, m (positive up)."""
 
 
 # --------------------------------------------------------------------------- wind
@@ -95,10 +106,16 @@ class SteadyWind(_Model):
     """Steady wind, either as NED vector (blowing toward) or ``speed_mps`` + ``from_deg``."""
 
     north_mps: Optional[float] = None
+    """Air-mass velocity toward north, m/s (not set: 0)."""
     east_mps: Optional[float] = None
+    """Air-mass velocity toward east, m/s (not set: 0)."""
     down_mps: Optional[float] = None
+    """Air-mass velocity downward, m/s (not set: 0); usable with either form."""
     speed_mps: Optional[NonNegFloat] = None
+    """Wind speed, m/s; with `from_deg`, instead of `north_mps`/`east_mps`."""
     from_deg: Optional[float] = None
+    """Direction the wind blows FROM, deg clockwise from north (meteorological: 90 is an east wind, blowing
+    toward the west)."""
 
     @model_validator(mode="after")
     def _one_form(self) -> "SteadyWind":
@@ -123,32 +140,51 @@ class Turbulence(_Model):
     """JSBSim turbulence: MIL-spec Dryden or Tustin, with a severity."""
 
     model: Literal["dryden", "tustin"] = "dryden"
+    """JSBSim turbulence model: MIL-spec Dryden or Tustin (JSBSim plant only; the kinematic plant
+    ignores it)."""
     severity: Literal["light", "moderate", "severe"] = "light"
+    """MIL-spec severity; sets the wind at 20 ft that scales the turbulence (light 7.7, moderate 15.4,
+    severe 23.1 m/s)."""
     wind_at_20ft_mps: Optional[NonNegFloat] = None
+    """Overrides the severity's wind at 20 ft above ground, m/s."""
 
 
 class Gust(_Model):
     """1-cosine gust: wind rises to the vector and back over ``duration_s``."""
 
     start_s: NonNegFloat
+    """Time the gust begins, s of simulated time."""
     duration_s: PosFloat
+    """Length of the 1-cosine rise and fall, s."""
     north_mps: float = 0.0
+    """Peak gust velocity toward north, m/s (added to the steady wind)."""
     east_mps: float = 0.0
+    """Peak gust velocity toward east, m/s."""
     down_mps: float = 0.0
+    """Peak gust velocity downward, m/s."""
 
 
 class WindChange(_Model):
     """A scheduled change of the steady wind at ``at_s``."""
 
     at_s: NonNegFloat
+    """Time the new steady wind takes over (a step), s; entries in increasing order."""
     steady: SteadyWind
+    """The steady wind from `at_s` on (same forms as `wind.steady`)."""
 
 
 class Wind(_Model):
+    """The wind field: steady wind, optional turbulence, 1-cosine gusts and scheduled changes,
+    summed. Wind is the air-mass velocity (NED, the direction it blows toward)."""
+
     steady: SteadyWind = Field(default_factory=lambda: SteadyWind(north_mps=0.0, east_mps=0.0, down_mps=0.0))
+    """Steady wind at the start (default: still air)."""
     turbulence: Optional[Turbulence] = None
+    """Seeded JSBSim turbulence on top of the steady wind (not set: none)."""
     gusts: list[Gust] = Field(default_factory=list)
+    """1-cosine gusts added on top of the steady wind."""
     schedule: list[WindChange] = Field(default_factory=list)
+    """Step changes of the steady wind during the run."""
 
     @field_validator("schedule")
     @classmethod
@@ -165,8 +201,11 @@ Direction = Literal["cw", "ccw"]
 
 class LineMission(_Model):
     type: Literal["line"]
+    """A straight line from `start_m` to `end_m`; the mission is complete once the aircraft passes `end_m`."""
     start_m: Vec2
+    """Start point `[north, east]`, m."""
     end_m: Vec2
+    """End point `[north, east]`, m (distinct from `start_m`)."""
 
     @model_validator(mode="after")
     def _length(self) -> "LineMission":
@@ -177,17 +216,29 @@ class LineMission(_Model):
 
 class CircleMission(_Model):
     type: Literal["circle"]
+    """An endless loiter (never complete; the run lasts `duration_s`)."""
     center_m: Vec2 = (0.0, 0.0)
+    """Centre `[north, east]`, m."""
     radius_m: PosFloat
+    """Radius, m; at least the still-air minimum turn radius V^2/(g tan(bank_limit)) at the airspeed
+    setpoint."""
     direction: Direction = "cw"
+    """Sense of the loiter seen from above, north up: `cw` clockwise (right turns), `ccw` counter-
+    clockwise."""
 
 
 class BoxMission(_Model):
     type: Literal["box"]
+    """A rounded rectangle flown in a loop: four legs joined by quarter turns; the first leg flies north
+    (clockwise boxes start on the west side, counter-clockwise ones on the east side)."""
     center_m: Vec2 = (0.0, 0.0)
+    """Centre `[north, east]`, m."""
     size_m: tuple[PosFloat, PosFloat]
+    """Outer size `[length north-south, width east-west]`, m."""
     turn_radius_m: PosFloat
+    """Corner radius, m; at most half the shorter side and at least the minimum turn radius."""
     direction: Direction = "cw"
+    """Sense of the loop seen from above: `cw` or `ccw`."""
 
     @model_validator(mode="after")
     def _fits(self) -> "BoxMission":
@@ -198,9 +249,15 @@ class BoxMission(_Model):
 
 class DubinsMission(_Model):
     type: Literal["dubins"]
+    """The shortest Dubins path (turn-straight-turn words) through a sequence of waypoint poses."""
     waypoints: list[tuple[float, float, float]] = Field(min_length=2)
+    """Poses `[north_m, east_m, heading_deg]`; heading clockwise from north; consecutive positions
+    distinct."""
     turn_radius_m: Optional[PosFloat] = None
+    """Radius of every turn, m (not set: 1.5 x the still-air minimum turn radius at the airspeed setpoint
+    and bank limit)."""
     loop: bool = False
+    """Close the path back to the first waypoint and fly it again."""
 
     @model_validator(mode="after")
     def _distinct(self) -> "DubinsMission":
@@ -217,17 +274,28 @@ LineItem = LineMission
 
 class ArcItem(_Model):
     type: Literal["arc"]
+    """A circular arc."""
     center_m: Vec2
+    """Centre `[north, east]`, m."""
     radius_m: PosFloat
+    """Radius, m (at least the minimum turn radius)."""
     direction: Direction = "cw"
+    """Sense seen from above: `cw` or `ccw`."""
     start_deg: float = 0.0
+    """Bearing of the arc's start point seen from its centre, deg clockwise from north."""
     sweep_deg: PosFloat
+    """Angle swept from the start point in `direction`, deg."""
 
 
 class SegmentsMission(_Model):
     type: Literal["segments"]
+    """An explicit sequence of lines and arcs, flown in order (joints further apart than 1 m or 10 deg are
+    logged as a warning)."""
     items: list[Annotated[Union[LineItem, ArcItem], Field(discriminator="type")]] = Field(min_length=1)
+    """The segments: `{type: line, start_m, end_m}` or `{type: arc, center_m, radius_m, direction,
+    start_deg, sweep_deg}`."""
     loop: bool = False
+    """Fly the sequence again after the last item (else the mission is complete after it)."""
 
 
 Mission = Annotated[
@@ -241,7 +309,9 @@ class L1Settings(_Model):
     """PX4 L1 guidance parameters."""
 
     period_s: PosFloat = 20.0
+    """L1 period, s (PX4 `FW_L1_PERIOD`): larger is smoother and slower to converge."""
     damping: Annotated[float, Field(gt=0, le=2)] = 0.75
+    """L1 damping ratio (PX4 `FW_L1_DAMPING`)."""
 
 
 NMPC_WEIGHT_PRESETS: dict[str, dict[str, float]] = {
@@ -275,15 +345,26 @@ class NmpcWeights(_Model):
     """
 
     e_t: NonNegFloat = _DEFAULT_WEIGHTS["e_t"]
+    """Stage weight on the cross-track error e_t (m)."""
     e_chi: NonNegFloat = _DEFAULT_WEIGHTS["e_chi"]
+    """Stage weight on the course error e_chi (rad)."""
     mu: NonNegFloat = _DEFAULT_WEIGHTS["mu"]
+    """Stage weight on the bank angle mu (rad)."""
     q_mu: NonNegFloat = _DEFAULT_WEIGHTS["q_mu"]
+    """Stage weight on the bank rate (rad/s)."""
     mu_r: NonNegFloat = _DEFAULT_WEIGHTS["mu_r"]
+    """Stage weight on the bank reference mu_r (rad)."""
     plan_change: NonNegFloat = _DEFAULT_WEIGHTS["plan_change"]
+    """Weight W of the plan-change penalty W (i/N - 1)^2 on the difference between this solve's and the
+    previous solve's bank reference at stage i (used when `deviation_penalty` is true)."""
     e_t_terminal: NonNegFloat = _DEFAULT_WEIGHTS["e_t_terminal"]
+    """Terminal weight on e_t."""
     e_chi_terminal: NonNegFloat = _DEFAULT_WEIGHTS["e_chi_terminal"]
+    """Terminal weight on e_chi."""
     mu_terminal: NonNegFloat = _DEFAULT_WEIGHTS["mu_terminal"]
+    """Terminal weight on mu."""
     q_mu_terminal: NonNegFloat = _DEFAULT_WEIGHTS["q_mu_terminal"]
+    """Terminal weight on the bank rate."""
 
 
 WeightsPreset = Literal["acado_sim", "paper_table", "paper_flight"]
@@ -298,15 +379,29 @@ class NmpcSettings(_Model):
     """
 
     horizon: Annotated[int, Field(ge=5, le=400)] = 40
+    """Number of shooting intervals N."""
     dt_s: Annotated[float, Field(gt=0, le=1.0)] = 0.1
+    """Shooting interval, s (the horizon spans N dt_s)."""
     deviation_penalty: bool = True
+    """Penalise changes of the planned bank references between consecutive solves (the paper's plan-change
+    penalty, weight `weights.plan_change`)."""
     course_field_gain: NonNegFloat = 0.0
+    """k_chi of the desired course chi_d = path tangent - atan(k_chi e_t), 1/m (0: the paper's formulation,
+    course along the path tangent)."""
     weights_preset: WeightsPreset = DEFAULT_WEIGHTS_PRESET
+    """Named weight set the `weights` start from (README, NMPC weights)."""
     weights: NmpcWeights = Field(default_factory=NmpcWeights)
+    """Single weights overriding the preset's."""
     solver: Literal["rti", "converged"] = "rti"
+    """`rti`: one Gauss-Newton real-time iteration per call (HPIPM QP); `converged`: IPOPT to convergence
+    (a reference, slow)."""
     codegen: bool = False
+    """Compile the RTI's CasADi functions to C (cached; falls back to interpreted functions without a C
+    compiler)."""
     switch_distance_m: PosFloat = 35.0
+    """Distance to a segment's end within which the in-horizon switch to the next segment may happen, m."""
     integrator_substeps: Annotated[int, Field(ge=1, le=20)] = 1
+    """RK4 substeps per shooting interval."""
 
     @model_validator(mode="before")
     @classmethod
@@ -326,32 +421,50 @@ class ScriptStep(_Model):
     """Bank reference held from ``at_s`` on."""
 
     at_s: NonNegFloat
+    """Time the value starts to hold, s."""
     bank_deg: float
+    """Bank reference held from `at_s` on, deg (clamped to the bank limit)."""
 
 
 class ScriptManeuver(_Model):
     """A shaped input added on top of the steps: 2-1-1 (+A for 2u, -A for u, +A for u) or doublet."""
 
     type: Literal["2-1-1", "doublet", "pulse"] = "2-1-1"
+    """Shape: `2-1-1` (+A for 2 units, -A for 1, +A for 1), `doublet` (+A, -A), `pulse` (+A for 1 unit)."""
     start_s: NonNegFloat
+    """Time the manoeuvre starts, s."""
     amplitude_deg: float
+    """Amplitude A, deg of bank reference."""
     unit_s: PosFloat = 1.0
+    """Length of one unit of the shape, s."""
 
 
 class ScriptedSettings(_Model):
     """Bank-reference schedule played by the ``scripted`` controller."""
 
     steps: list[ScriptStep] = Field(default_factory=list)
+    """Held bank-reference values (0 before the first)."""
     maneuvers: list[ScriptManeuver] = Field(default_factory=list)
+    """Shaped inputs added on top of the steps."""
 
 
 class GuidanceSettings(_Model):
+    """The outer loop: which guidance law commands the bank reference, how often, within which bound."""
+
     controller: Literal["nmpc", "l1", "npfg", "scripted"] = "nmpc"
+    """Guidance law (`--controller` overrides): `nmpc` (the lateral NMPC), `l1` (PX4 L1), `scripted` (the
+    bank schedule of `guidance.scripted`); `npfg` is reserved and not available yet."""
     rate_hz: Annotated[float, Field(gt=0, le=120)] = 20.0
+    """Guidance rate, Hz; guidance runs every round(120 / rate_hz) plant steps of 1/120 s (20 Hz:
+    every 6) and its bank reference is held in between."""
     bank_limit_deg: Annotated[float, Field(gt=0, lt=80)] = 35.0
+    """Bound on the bank reference, deg (a hard constraint of the NMPC, a clamp for the others)."""
     nmpc: NmpcSettings = Field(default_factory=NmpcSettings)
+    """Settings of the `nmpc` controller."""
     l1: L1Settings = Field(default_factory=L1Settings)
+    """Settings of the `l1` controller."""
     scripted: ScriptedSettings = Field(default_factory=ScriptedSettings)
+    """Settings of the `scripted` controller."""
 
     @property
     def bank_limit_rad(self) -> float:
@@ -359,7 +472,10 @@ class GuidanceSettings(_Model):
 
 
 class MetricsSettings(_Model):
+    """How ``metrics.json`` is computed (``docs/run-directory.md``)."""
+
     settle_s: NonNegFloat = 20.0
+    """Start of the settled window, s: the `*_settled_*` metrics count rows with t_s >= settle_s."""
 
 
 # --------------------------------------------------------------------------- scenario
@@ -368,18 +484,36 @@ class Scenario(_Model):
     (``mission`` may be omitted for the ``scripted`` controller)."""
 
     name: Annotated[str, Field(pattern=r"^[a-z0-9_-]+$")]
+    """Scenario name, used in run-directory names."""
     description: str = ""
+    """Free text (`harness list` shows its first line)."""
     duration_s: PosFloat
+    """Simulated time to fly, s (a line mission may end earlier, when complete)."""
     seed: Annotated[int, Field(ge=0)] = 0
+    """Seed of the turbulence and every other random draw."""
     aircraft: Annotated[str, Field(min_length=1)] = "techpod"
+    """A shipped aircraft (`techpod`) or a path to an aircraft folder of one's own: a folder `NAME/`
+    holding `NAME.xml` (JSBSim model), `Engines/`, `autopilot.yaml` (inner-loop gains) and optionally
+    `roll_model.yaml`; a relative path is taken from the scenario file's folder (from the current
+    directory in `--set`)."""
     plant: Literal["jsbsim", "kinematic"] = "jsbsim"
+    """`jsbsim`: the JSBSim 6-DoF aircraft with the autopilot; `kinematic`: the NMPC's own model
+    (kinematics + `roll_model`) as the plant, the paper's simulation study."""
     roll_model: Optional[RollModel] = None
+    """Closed-loop roll model mu_r -> mu: the kinematic plant flies it, the NMPC predicts with it (not set:
+    the aircraft's identified `roll_model.yaml`, else the paper's model)."""
     initial: Initial = Field(default_factory=Initial)
+    """Initial state."""
     setpoints: Setpoints = Field(default_factory=Setpoints)
+    """Airspeed and altitude setpoints."""
     wind: Wind = Field(default_factory=Wind)
+    """The wind field."""
     mission: Optional[Mission] = None
+    """The path to follow (exactly one type; may be omitted for the `scripted` controller)."""
     guidance: GuidanceSettings = Field(default_factory=GuidanceSettings)
+    """The guidance law and its settings."""
     metrics: MetricsSettings = Field(default_factory=MetricsSettings)
+    """Metric settings."""
 
     @field_validator("aircraft")
     @classmethod
