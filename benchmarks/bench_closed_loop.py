@@ -9,7 +9,7 @@ then the rest of the run directory (:func:`harness.outputs.write_run_dir` withou
 all of that part's time). Each set-up is repeated
 ``--repeats`` times; the table gives median and worst real-time factors of
 
-- ``loop + rrd``: simulation with logging and the rerun recording (the SPEC figure),
+- ``loop + rrd``: simulation with logging and the rerun recording (the figure the target is about),
 - ``whole run``: everything ``harness run`` writes, PNG included (a fixed ~0.1-0.3 s
   per run that weighs heavily on short runs),
 
@@ -19,7 +19,7 @@ the L1 run measured in the same invocation.
 
     python benchmarks/bench_closed_loop.py [--scenario loiter_strong_wind] [--repeats 3] [--json]
 
-SPEC section 9 targets (whole closed loop with logging): NMPC >= 50x real time,
+Targets (whole closed loop with logging): NMPC >= 50x real time,
 L1 >= 200x.
 """
 

@@ -9,7 +9,7 @@ to a temporary ``.rrd`` several times. Reported (median / max wall time over rep
   batched design avoids)
 - ``csv + metrics + png``: the rest of the run directory, for context
 
-and the share of the SPEC section 9 wall-time budget of the same 120 s run (50x real time
+and the share of the wall-time budget of the same 120 s run (50x real time
 with NMPC: 2.4 s; 200x with L1: 0.6 s) that ``record_run`` takes.
 
 Usage: ``python benchmarks/bench_logging.py [--repeats 7] [--per-step-repeats 3] [--json FILE]``

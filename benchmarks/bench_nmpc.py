@@ -1,11 +1,11 @@
-"""Benchmark: NMPC per-call time in closed loop (issue 5, SPEC section 9).
+"""Benchmark: NMPC per-call time in closed loop (issue 5; targets in the README, Benchmarks).
 
 Flies the paper's strong-wind loiter (R = 60 m cw, V = 14 m/s, wind east -10 m/s,
 start 100 m north, 50 s, guidance at 20 Hz = 1000 calls) against the kinematic plant,
 ``--repeats`` missions per set-up, for each horizon with and without generated C.
 
 Reported per set-up: median and p99 over all calls of the whole ``NmpcGuidance.step``
-(``step``, the SPEC figure) and of the solver call alone (``solver``); the per-mission
+(``step``, the figure the target is about) and of the solver call alone (``solver``); the per-mission
 maximum (median over the missions and the worst one); mean QP iterations; build time
 (with code generation the first build compiles unless cached).
 
@@ -15,11 +15,11 @@ CPU time alike, also under SCHED_FIFO. To read the NMPC maxima against that, eac
 call is followed by a *control*: a fixed pure-Python work unit calibrated to the same
 median duration as the NMPC call, so both see the same machine for the same time. For
 both the table gives the median, p99, p99.9, maximum and the share of calls over the
-SPEC's 2 ms; the NMPC maximum also per mission (median over missions).
+the 2 ms target; the NMPC maximum also per mission (median over missions).
 
     python benchmarks/bench_nmpc.py [--horizons 40,80] [--repeats 5] [--no-codegen] [--json]
 
-SPEC targets: N = 40 median <= 0.5 ms, max <= 2 ms; N = 80 median <= 1 ms.
+Targets: N = 40 median <= 0.5 ms, max <= 2 ms; N = 80 median <= 1 ms.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from harness.scenario import NmpcSettings, RollModel
 
 TARGETS_MS = {40: {"median": 0.5, "max": 2.0}, 80: {"median": 1.0}}
 LIMIT_MS = 2.0
-"""SPEC section 9 per-call maximum (N = 40)."""
+"""Target per-call maximum (N = 40)."""
 
 
 def work_unit_ms(iterations: int) -> float:

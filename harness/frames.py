@@ -1,4 +1,4 @@
-"""Units, constants and angle conventions shared by the whole project (SPEC section 3).
+"""Units, constants and angle conventions shared by the whole project (``docs/conventions.md``).
 
 Local frame NED with origin at the scenario's home point; altitude positive up.
 Headings and courses are clockwise from north; bank positive = right wing down.
@@ -30,7 +30,7 @@ def wrap_pi_array(angle_rad: np.ndarray) -> np.ndarray:
 
 
 def cross2(a_n: float, a_e: float, b_n: float, b_e: float) -> float:
-    """2-D cross product ``a x b = a_n b_e - a_e b_n`` (SPEC section 3)."""
+    """2-D cross product ``a x b = a_n b_e - a_e b_n`` (``docs/conventions.md``)."""
     return a_n * b_e - a_e * b_n
 
 

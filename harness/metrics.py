@@ -1,4 +1,4 @@
-"""Run metrics of SPEC section 7, computed from a finished :class:`~harness.runlog.RunResult`.
+"""Run metrics (``docs/metrics.md``), computed from a finished :class:`~harness.runlog.RunResult`.
 
 Everything is derived from ``result.columns`` (the rows of ``timeseries.csv``) and a few
 scalars of the result, with plain numpy, so recomputing from the CSV gives the same numbers.
@@ -77,7 +77,7 @@ def _setpoint(result: RunResult, key: str) -> float:
 
 
 def compute_metrics(result: RunResult) -> dict[str, Any]:
-    """SPEC section 7 metrics of one run (JSON-ready: Python ``int``/``float``/``bool``/``str``/``None``).
+    """The metrics of one run (``docs/metrics.md``) (JSON-ready: Python ``int``/``float``/``bool``/``str``/``None``).
 
     Parameters
     ----------
@@ -87,7 +87,7 @@ def compute_metrics(result: RunResult) -> dict[str, Any]:
     Returns
     -------
     dict
-        Every key of SPEC section 7 plus extras: ``rows``, ``settle_s``, ``settled_rows``,
+        Every key of ``docs/metrics.md``, among them ``rows``, ``settle_s``, ``settled_rows``,
         ``bank_limit_deg``, ``bank_ref_rms_deg``, ``bank_rms_deg``, ``course_err_rms_settled_deg``,
         ``horizons``, ``no_data`` (keys whose statistic had no samples and reads 0.0).
         Cross-track errors are unsigned magnitudes (rms, max of ``|e_t|``) in metres.

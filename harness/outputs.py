@@ -1,4 +1,4 @@
-"""The run directory of SPEC section 7: ``scenario.yaml``, ``timeseries.csv``, ``metrics.json``,
+"""The run directory (``docs/run-directory.md``): ``scenario.yaml``, ``timeseries.csv``, ``metrics.json``,
 ``summary.png`` and ``run.rrd``.
 
 ``prepare_out_dir`` refuses an existing non-empty directory unless forced; ``write_run_dir``
@@ -87,7 +87,7 @@ def prepare_out_dir(path: str | Path, force: bool = False, *,
 
 
 def write_timeseries_csv(result: RunResult, path: str | Path) -> Path:
-    """Write the SPEC section 7 columns (header = :data:`COLUMNS`), one row per guidance step.
+    """Write the ``timeseries.csv`` columns (header = :data:`COLUMNS`), one row per guidance step.
 
     Floats use the shortest repr that round-trips exactly; NaN is written as ``nan``."""
     n = len(result.columns["t_s"])

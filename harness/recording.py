@@ -1,4 +1,4 @@
-"""rerun recording of a run (SPEC section 8), batched with ``send_columns``.
+"""rerun recording of a run (``docs/run-directory.md``), batched with ``send_columns``.
 
 One :class:`rerun.RecordingStream` per run (or per comparison), application id
 :data:`APP_ID`, timeline :data:`TIMELINE` (a duration, seconds of simulated time). The

@@ -1,4 +1,4 @@
-"""In-memory record of one run: the SPEC section 7 time series plus what rerun needs.
+"""In-memory record of one run: the ``timeseries.csv`` rows (``docs/run-directory.md``) plus what rerun needs.
 
 The run loop appends one row per guidance step; outputs (CSV, metrics, PNG, rerun) are
 computed from a finished :class:`RunResult`, so they are the same for every controller.
@@ -14,7 +14,7 @@ import numpy as np
 
 from harness.mission.geometry import Segment
 
-#: SPEC section 7 column order of ``timeseries.csv``.
+#: Column order of ``timeseries.csv`` (``docs/run-directory.md``).
 COLUMNS: tuple[str, ...] = (
     "t_s", "north_m", "east_m", "alt_m", "airspeed_mps", "groundspeed_mps",
     "heading_air_rad", "course_rad", "bank_rad", "bank_rate_rps", "bank_ref_rad",
@@ -60,7 +60,7 @@ class RunResult:
     Attributes
     ----------
     scenario_name, controller, plant : identification
-    columns : SPEC section 7 columns, name -> array (one row per guidance step)
+    columns : the ``timeseries.csv`` columns, name -> array (one row per guidance step)
     path : the mission's segments (for maps and the rerun ``world/path``), may be empty
     horizons_t_s, horizons_ne : NMPC predicted trajectories, one per solve
     completed : True when the run reached its duration or finished its mission

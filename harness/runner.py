@@ -1,9 +1,9 @@
-"""The run loop: one scenario, one controller, one plant (SPEC section 5).
+"""The run loop: one scenario, one controller, one plant (``docs/architecture.md``).
 
 Plant step 1/120 s; the autopilot runs every plant step (JSBSim plant); guidance runs
 at ``rate_hz`` and its bank reference is held between calls. The mission tracker,
 owned here, decides the active segment for every controller and for the metrics.
-One row of the SPEC section 7 time series is logged per guidance step.
+One row of ``timeseries.csv`` (``docs/run-directory.md``) is logged per guidance step.
 """
 
 from __future__ import annotations

@@ -1,10 +1,119 @@
 """Shared test helpers (imported by the test modules; pytest's default import mode puts
-``tests/`` on the path)."""
+``tests/`` on the path): the run-directory contract of ``docs/run-directory.md`` and
+``docs/metrics.md``, read from those files so that the tests hold the code to its docs."""
 
 from __future__ import annotations
 
+import csv
+import json
+import math
+import re
 from pathlib import Path
 
-#: ``shared/tools/check_run_dir.py``: the SPEC section 7 checker, in the ``shared/`` folder
-#: that sits beside the repository (as on developer machines and in CI).
-CHECKER: Path = Path(__file__).resolve().parents[2] / "shared" / "tools" / "check_run_dir.py"
+import yaml
+
+from harness.runlog import COLUMNS
+
+DOCS: Path = Path(__file__).resolve().parent.parent / "docs"
+RUN_DIRECTORY_DOC: Path = DOCS / "run-directory.md"
+METRICS_DOC: Path = DOCS / "metrics.md"
+
+_JSON_TYPES = {"string": (str,), "boolean": (bool,), "number": (int, float), "integer": (int,),
+               "object": (dict,), "null": (type(None),), "list of strings": (list,)}
+
+
+def _section(text: str, heading: str) -> str:
+    """The body of the ``## heading`` section of a Markdown text."""
+    m = re.search(rf"^## {re.escape(heading)}\n(.*?)(?=^## |\Z)", text, flags=re.M | re.S)
+    assert m, f"no section '## {heading}'"
+    return m.group(1)
+
+
+def documented_columns() -> list[str]:
+    """The ``timeseries.csv`` columns of ``docs/run-directory.md``, in their documented order."""
+    body = _section(RUN_DIRECTORY_DOC.read_text(), "`timeseries.csv`")
+    rows = re.findall(r"^\| (\d+) \| `(\w+)` \|", body, flags=re.M)
+    assert [int(n) for n, _ in rows] == list(range(1, len(rows) + 1)), "column numbers out of order"
+    return [name for _, name in rows]
+
+
+def documented_metrics() -> dict[str, tuple[type, ...]]:
+    """``metrics.json`` key (nested ones dotted) -> allowed JSON types, from ``docs/metrics.md``."""
+    body = _section(METRICS_DOC.read_text(), "Keys")
+    out: dict[str, tuple[type, ...]] = {}
+    for key, typ in re.findall(r"^\| `([\w.]+)` \| ([^|]+?) \|", body, flags=re.M):
+        out[key] = tuple(t for part in typ.split(" or ") for t in _JSON_TYPES[part.strip()])
+    return out
+
+
+def flatten(doc: dict, prefix: str = "") -> dict:
+    """Nested mapping -> ``{"a": {...}, "a.b": v, ...}`` (the object itself stays listed)."""
+    out = {}
+    for k, v in doc.items():
+        key = f"{prefix}{k}"
+        out[key] = v
+        if isinstance(v, dict):
+            out.update(flatten(v, key + "."))
+    return out
+
+
+def check_run_dir(run_dir: str | Path, want_rrd: bool = True) -> list[str]:
+    """Problems of a run directory against the documented contract (empty when it holds).
+
+    Files present; ``timeseries.csv`` header equal to the code's :data:`COLUMNS` (which
+    ``tests/test_docs.py`` holds to the documented list), numeric rows of that width with
+    ``t_s`` strictly increasing; ``metrics.json`` strict JSON with every documented key of
+    its documented type; ``scenario.yaml`` a safe-loading mapping with the resolved keys.
+    """
+    run_dir = Path(run_dir)
+    problems = []
+    for name in ("scenario.yaml", "timeseries.csv", "metrics.json", "summary.png") + (("run.rrd",) if want_rrd else ()):
+        if not (run_dir / name).is_file():
+            problems.append(f"missing {name}")
+    ts = run_dir / "timeseries.csv"
+    if ts.is_file():
+        with ts.open(newline="") as f:
+            reader = csv.reader(f)
+            header = next(reader, [])
+            if header != list(COLUMNS):
+                problems.append(f"timeseries.csv header {header} != {list(COLUMNS)}")
+            last_t, rows = -math.inf, 0
+            for i, row in enumerate(reader, start=2):
+                rows += 1
+                try:
+                    vals = [float(v) for v in row]
+                except ValueError:
+                    problems.append(f"timeseries.csv line {i}: non-numeric value")
+                    break
+                if len(vals) != len(header):
+                    problems.append(f"timeseries.csv line {i}: {len(vals)} fields")
+                    break
+                if not vals[0] > last_t:
+                    problems.append(f"timeseries.csv line {i}: t_s not increasing")
+                    break
+                last_t = vals[0]
+            if rows == 0:
+                problems.append("timeseries.csv has no rows")
+    mj = run_dir / "metrics.json"
+    if mj.is_file():
+        try:
+            metrics = flatten(json.loads(mj.read_text(), parse_constant=_refuse_constant))
+        except ValueError as e:
+            problems.append(f"metrics.json is not strict JSON: {e}")
+            metrics = {}
+        for key, types in documented_metrics().items():
+            if key not in metrics:
+                problems.append(f"metrics.json lacks {key}")
+            elif not isinstance(metrics[key], types) or (bool not in types and isinstance(metrics[key], bool)):
+                problems.append(f"metrics.json {key} has type {type(metrics[key]).__name__}")
+    sy = run_dir / "scenario.yaml"
+    if sy.is_file():
+        doc = yaml.safe_load(sy.read_text())
+        for key in ("name", "duration_s", "plant", "initial", "setpoints", "wind", "guidance"):
+            if key not in (doc or {}):
+                problems.append(f"scenario.yaml (resolved) lacks {key}")
+    return problems
+
+
+def _refuse_constant(name: str):
+    raise ValueError(f"non-standard JSON constant {name}")

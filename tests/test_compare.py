@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -27,7 +25,7 @@ from harness.metrics import compute_metrics
 from harness.outputs import OutputExistsError
 from harness.scenario import validate_scenario
 
-from support import CHECKER
+from support import check_run_dir
 
 
 @pytest.fixture(scope="module")
@@ -119,10 +117,7 @@ def test_run_comparison_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture
     for c in ("nmpc", "l1"):
         assert doc["metrics"][c]["controller"] == c
         assert yaml.safe_load((out / c / "scenario.yaml").read_text())["guidance"]["controller"] == c
-        if CHECKER.is_file():
-            p = subprocess.run([sys.executable, str(CHECKER), str(out / c), "--no-rrd"], capture_output=True,
-                               text=True, timeout=60)
-            assert p.returncode == 0, p.stdout
+        assert check_run_dir(out / c, want_rrd=False) == []
     assert not (out / "compare.rrd").exists()
     with pytest.raises(OutputExistsError):
         run_comparison(scn, ["l1"], out)

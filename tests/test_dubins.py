@@ -2,7 +2,7 @@
 
 The reference is the textbook closed form (Shkel & Lumelsky 2001, as in A. Walker's
 ``dubins.c``) written for x-y axes with counter-clockwise angles. Feeding it
-``(n, e, heading)`` mirrors the plane, so its ``L`` is our ``R`` (REFERENCE section I).
+``(n, e, heading)`` mirrors the plane, so its ``L`` is our ``R`` (headings turn the other way).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Conventions of SPEC section 3."""
+"""Conventions of ``docs/conventions.md``."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Path errors of lines and arcs (SPEC section 3): signs, wrap, closest point, tangent."""
+"""Path errors of lines and arcs (``docs/conventions.md``): signs, wrap, closest point, tangent."""
 
 from __future__ import annotations
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -30,8 +31,16 @@ def test_reset_fills_state() -> None:
     assert s.groundspeed_mps == pytest.approx(math.hypot(vn, ve))
     assert s.course_rad == pytest.approx(math.atan2(ve, vn))
     assert (s.wind_n_mps, s.wind_e_mps, s.wind_d_mps) == (1.0, -10.0, 0.5)
-    assert s.pitch_rad == 0.0 and s.vd_mps == 0.0 and s.throttle == 0.0
-    assert s.is_finite()  # the run loop's divergence check
+    assert s.pitch_rad == 0.0 and s.vd_mps == 0.0
+    assert math.isnan(s.throttle)  # no engine model: "not modelled", not a number to plot
+    assert s.is_finite()  # the run loop's divergence check ignores the unmodelled throttle
+
+
+def test_divergence_check_still_sees_every_modelled_field() -> None:
+    s = KinematicPlant().reset(0.0, 0.0, 100.0, 14.0, 0.0)
+    assert not dataclasses.replace(s, bank_rad=math.nan).is_finite()
+    assert not dataclasses.replace(s, throttle=math.inf).is_finite()
+    assert dataclasses.replace(s, throttle=0.3).is_finite()
 
 
 def test_keyword_roll_model_matches_from_roll_model() -> None:

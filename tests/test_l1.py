@@ -158,7 +158,7 @@ def _fly(path: MissionPath, n0: float, e0: float, xi0: float, duration_s: float,
          bank_tau_s: float = 0.3) -> tuple[np.ndarray, np.ndarray, MissionTracker]:
     """Kinematic aircraft: n' = V cos xi + w_n, e' = V sin xi + w_e, xi' = g tan(mu) / V,
     first-order bank lag ``bank_tau_s``; Euler steps of ``dt_s``; the mission tracker and
-    L1 at 1 / (dt * guidance_every) Hz. Returns times and cross-track errors (SPEC sign)
+    L1 at 1 / (dt * guidance_every) Hz. Returns times and cross-track errors (``docs/conventions.md`` sign)
     at the guidance calls, and the tracker."""
     l1 = L1Guidance(BANK_LIMIT)
     tracker = MissionTracker(path)

@@ -1,4 +1,4 @@
-"""Metrics of SPEC section 7 on synthetic runs with known answers.
+"""Metrics (``docs/metrics.md``) on synthetic runs with known answers.
 
 :func:`circle_run` (also imported by the other output tests) flies a clockwise loiter with a
 known radial offset: ``offset_before_m`` outside the circle before ``settle_s`` and

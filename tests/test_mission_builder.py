@@ -1,4 +1,4 @@
-"""Mission models -> segment paths (SPEC section 4 mission types)."""
+"""Mission models -> segment paths (the mission types of ``docs/scenario-format.md``)."""
 
 from __future__ import annotations
 

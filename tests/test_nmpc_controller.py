@@ -1,6 +1,6 @@
 """NmpcGuidance: interface, fallback, in-horizon switching, and kinematic closed loops.
 
-The strong-wind loiter is the paper's simulation case (REFERENCE section A): circle
+The strong-wind loiter is the paper's simulation case: circle
 R = 60 m at the origin, clockwise, start 100 m north heading north, V = 14 m/s, wind
 east -10 m/s, bank limit 35 deg, guidance every 0.05 s, 50 s, settled from t = 20 s.
 """

@@ -1,12 +1,10 @@
-"""Run directory of SPEC section 7: files, CSV round trip, metrics recomputed from the CSV,
+"""Run directory (``docs/run-directory.md``): files, CSV round trip, metrics recomputed from the CSV,
 the contract checker, refusing an existing directory."""
 
 from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -27,7 +25,7 @@ from harness.outputs import (
 from harness.runlog import COLUMNS, RunResult
 from harness.scenario import Scenario, load_scenario, validate_scenario
 
-from support import CHECKER
+from support import check_run_dir
 
 
 def circle_scenario() -> Scenario:
@@ -50,12 +48,9 @@ def test_run_dir_has_every_file(run_dir: tuple[Path, RunResult, dict]) -> None:
     assert (out / "summary.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.mark.skipif(not CHECKER.is_file(), reason="shared contract checker not present")
-def test_contract_checker_accepts_the_run_dir(run_dir: tuple[Path, RunResult, dict]) -> None:
+def test_contract_check_accepts_the_run_dir(run_dir: tuple[Path, RunResult, dict]) -> None:
     out, _, _ = run_dir
-    p = subprocess.run([sys.executable, str(CHECKER), str(out)], capture_output=True, text=True, timeout=60)
-    assert p.returncode == 0, p.stdout + p.stderr
-    assert p.stdout.strip() == "ok"
+    assert check_run_dir(out) == []
 
 
 def test_csv_header_and_values_round_trip_exactly(run_dir: tuple[Path, RunResult, dict]) -> None:
@@ -138,7 +133,4 @@ def test_no_rrd_and_failed_run_still_pass_the_checker(tmp_path: Path) -> None:
     metrics = write_run_dir(res, circle_scenario(), tmp_path / "failed", rrd=False)
     assert not (tmp_path / "failed" / "run.rrd").exists()
     assert metrics["completed"] is False and "xtrack_rms_settled_m" in metrics["no_data"]
-    if CHECKER.is_file():
-        p = subprocess.run([sys.executable, str(CHECKER), str(tmp_path / "failed"), "--no-rrd"],
-                           capture_output=True, text=True, timeout=60)
-        assert p.returncode == 0, p.stdout
+    assert check_run_dir(tmp_path / "failed", want_rrd=False) == []

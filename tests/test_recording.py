@@ -1,4 +1,4 @@
-"""rerun recording (SPEC section 8): entities and rows read back from the ``.rrd``, the CLI
+"""rerun recording (``docs/run-directory.md``): entities and rows read back from the ``.rrd``, the CLI
 verifier, the blueprint, compare prefixes, and live streaming to a loopback receiver.
 
 No viewer is ever started: the live tests run ``rerun --save FILE`` (a headless gRPC

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +22,7 @@ from harness.reproduce.claims import (
 )
 from harness.runlog import COLUMNS, RunResult
 from harness.scenario import load_scenario, resolve_scenario_path, validate_scenario
-from support import CHECKER
+from support import check_run_dir
 
 BASE = {"name": "t", "duration_s": 10, "mission": {"type": "circle", "radius_m": 60}}
 
@@ -146,11 +144,9 @@ def test_quick_suite_writes_the_report(quick_report: Path) -> None:
     for cid, case in report["cases"].items():
         assert case["metrics"]["completed"] is True, cid
         assert (quick_report / case["run_dir"] / "run.rrd").is_file()
-    if CHECKER.is_file():  # every case directory is a normal run directory (SPEC section 7)
-        for cid in ("sim-paper_table-n80-no-penalty", "calm_dubins-l1"):
-            p = subprocess.run([sys.executable, str(CHECKER), str(quick_report / "cases" / cid)],
-                               capture_output=True, text=True, timeout=120, check=False)
-            assert p.returncode == 0, p.stdout + p.stderr
+    # every case directory is a normal run directory (docs/run-directory.md)
+    for cid in ("sim-paper_table-n80-no-penalty", "calm_dubins-l1"):
+        assert check_run_dir(quick_report / "cases" / cid) == []
 
 
 def test_quick_suite_numbers_come_from_the_run_directories(quick_report: Path) -> None:

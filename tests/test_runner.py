@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 import numpy as np
 import pytest
 
@@ -12,7 +10,7 @@ from harness.outputs import read_timeseries_csv
 from harness.runner import RunOptions, simulate
 from harness.scenario import load_scenario
 
-from support import CHECKER
+from support import check_run_dir
 
 
 def _run(name: str, *overrides: str):
@@ -35,9 +33,7 @@ def test_same_seed_same_trajectory_other_seed_other_trajectory(controller):
 def test_real_run_directory_passes_the_contract_checker(tmp_path):
     out = tmp_path / "run"
     assert main(["run", "dubins_5wp", "--controller", "nmpc", "--out", str(out), "--duration", "30"]) == 0
-    if CHECKER.is_file():
-        r = subprocess.run([sys.executable, str(CHECKER), str(out)], capture_output=True, text=True)
-        assert r.returncode == 0, r.stdout
+    assert check_run_dir(out) == []
     cols = read_timeseries_csv(out / "timeseries.csv")
     assert len(cols["t_s"]) == 601  # 20 Hz for 30 s, both ends
     assert np.all(np.diff(cols["t_s"]) > 0)
@@ -46,7 +42,7 @@ def test_real_run_directory_passes_the_contract_checker(tmp_path):
 def test_kinematic_plant_flies_the_roll_model_without_autopilot():
     res = _run("loiter_strong_wind", "plant=kinematic", "guidance.controller=nmpc")
     assert res.completed and res.plant == "kinematic"
-    assert np.all(np.isnan(res.columns["throttle"]) | (res.columns["throttle"] == 0.0))
+    assert np.all(np.isnan(res.columns["throttle"]))  # no engine model (docs/run-directory.md)
     # no wind estimation error, no roll-model mismatch: exactly the air-relative speed set
     assert np.allclose(res.columns["airspeed_mps"], 14.0)
 

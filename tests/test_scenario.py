@@ -1,4 +1,4 @@
-"""Scenario schema (SPEC section 4): defaults, wind forms, overrides, round trip, feasibility."""
+"""Scenario schema (``docs/scenario-format.md``): defaults, wind forms, overrides, round trip, feasibility."""
 
 from __future__ import annotations
 

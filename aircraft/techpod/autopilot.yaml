@@ -1,5 +1,5 @@
 # Inner-loop gains for the JSBSim Techpod (controllers/autopilot). PX4 structure
-# (REFERENCE D, D2); values tuned for this model, see aircraft/techpod/README.md.
+# (TECS, fw_att_control, fw_rate_control); values tuned for this model, see aircraft/techpod/README.md.
 trim_airspeed_mps: 14.0
 stall_airspeed_mps: 9.0
 bank_rate_limit_dps: 240.0

@@ -85,7 +85,7 @@
   </propulsion>
 
   <flight_control name="techpod_fcs">
-    <!-- normalised commands + trim, 0.05 s first-order actuators, REFERENCE E limits -->
+    <!-- normalised commands + trim, 0.05 s first-order actuators, ETH sysid config limits -->
     <channel name="Roll">
       <summer name="fcs/roll-sum">
         <input>fcs/aileron-cmd-norm</input>

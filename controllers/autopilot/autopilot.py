@@ -1,4 +1,4 @@
-"""The inner loop that stands in for the Pixhawk (REFERENCE D, D2), run every plant step.
+"""The inner loop that stands in for the Pixhawk (PX4 structure: TECS, ``fw_att_control``, ``fw_rate_control``), run every plant step.
 
 Roll angle -> roll rate -> aileron, pitch angle -> pitch rate -> elevator, TECS for
 airspeed and altitude (throttle and the pitch setpoint), and turn coordination on the

@@ -1,7 +1,7 @@
 """Autopilot gains as data: read from ``aircraft/<aircraft>/autopilot.yaml``.
 
 Names follow PX4's parameters (``FW_R_TC`` -> ``roll.time_constant_s`` ...); the values
-are tuned for our JSBSim Techpod, not copied from PX4 (REFERENCE D, D2).
+are tuned for our JSBSim Techpod, not copied from PX4 (PX4 ``src/lib/tecs``, ``fw_att_control``, ``fw_rate_control``).
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ class YawGains(_Gains):
 
 
 class TecsGains(_Gains):
-    """Total-energy control (PX4 TECS form, REFERENCE D)."""
+    """Total-energy control (PX4 TECS form, ``src/lib/tecs/TECS.cpp``)."""
 
     alt_time_constant_s: float = Field(gt=0)
     speed_time_constant_s: float = Field(gt=0)

@@ -10,7 +10,7 @@ from controllers.autopilot.gains import RateLoopGains
 class RateLoop:
     """``u = sp FF s + (sp - rate) P s^2 + I``, ``I += (sp - rate) dt s^2 I_gain``.
 
-    ``s = V_trim / max(V, V_stall)`` is the airspeed scaler (REFERENCE D2). The
+    ``s = V_trim / max(V, V_stall)`` is the airspeed scaler (PX4 ``fw_rate_control``). The
     integrator is clamped to ``+-i_max`` and frozen in the direction of a saturated
     output. Output in [-1, 1] (normalised surface, positive = positive body moment).
     """

@@ -1,4 +1,4 @@
-"""Total Energy Control System for airspeed and altitude (PX4 TECS form, REFERENCE D).
+"""Total Energy Control System for airspeed and altitude (PX4 TECS form, ``src/lib/tecs/TECS.cpp``).
 
 Specific energy rates: potential ``SPE_dot = g h_dot``, kinetic ``SKE_dot = V V_dot``.
 The total rate ``STE_dot = SPE_dot + SKE_dot`` drives throttle; the balance rate

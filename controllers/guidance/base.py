@@ -1,4 +1,4 @@
-"""The guidance interface shared by every outer-loop controller (SPEC section 5).
+"""The guidance interface shared by every outer-loop controller (``docs/architecture.md``).
 
 The harness calls :meth:`Guidance.step` at ``rate_hz``; the returned bank reference is
 held until the next call. The mission tracker (owned by the harness) hands the

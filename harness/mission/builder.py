@@ -1,4 +1,4 @@
-"""Turn a scenario's mission (SPEC section 4) into a path of Line/Arc segments.
+"""Turn a scenario's mission (``docs/scenario-format.md``) into a path of Line/Arc segments.
 
 Frame: local north-east plane, points ``[north_m, east_m]``, headings clockwise from
 north, arc direction +1 clockwise / -1 counter-clockwise seen from above.

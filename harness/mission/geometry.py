@@ -1,4 +1,4 @@
-"""Path segments (lines and arcs) and the path errors of SPEC section 3.
+"""Path segments (lines and arcs) and the path errors of ``docs/conventions.md``.
 
 Frame: local north-east plane, points as ``[north_m, east_m]``. Bearings and courses are
 clockwise from north. Arc direction ``+1`` is clockwise seen from above (north up),

@@ -1,4 +1,4 @@
-"""The mission tracker: which segment of a path is active (SPEC section 5).
+"""The mission tracker: which segment of a path is active (``docs/architecture.md``).
 
 Owned by the harness and the same for every controller and for the metrics. Switching is
 geometric: a line is finished once the aircraft's along-track position passes its end;

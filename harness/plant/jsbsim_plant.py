@@ -1,4 +1,4 @@
-"""The JSBSim 6-DoF plant: owns one ``FGFDMExec`` per run (SPEC section 5, REFERENCE F).
+"""The JSBSim 6-DoF plant: owns one ``FGFDMExec`` per run (``docs/architecture.md``).
 
 Inputs are normalised surface commands and the wind field's air-mass velocity each
 step; outputs are typed states in SI units and the local NED frame whose origin is the
@@ -176,7 +176,7 @@ class JSBSimPlant:
         if not fdm.run_ic():
             raise PlantError("JSBSim run_ic failed")
         spin_steps = int(round(2.0 / self.dt_s))
-        for i in range(spin_steps):  # spin the propeller up (REFERENCE F2)
+        for i in range(spin_steps):  # spin the propeller up: from 0 rpm (torque P / omega) the trim blows up
             fdm["fcs/throttle-cmd-norm"] = min(0.3, 0.002 + 0.3 * i / (0.5 * spin_steps))
             fdm.run()
         rpm = fdm["propulsion/engine/propeller-rpm"]

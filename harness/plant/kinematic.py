@@ -9,7 +9,7 @@ constant altitude::
 
 ``mu_r`` (``bank_ref_rad``) and the wind are held over a step; one step is
 ``substeps`` classical RK4 steps over ``dt_s`` (default 1/120 s, the JSBSim plant step).
-Frames and signs: SPEC section 3 (NED, headings clockwise from north, bank positive
+Frames and signs: ``docs/conventions.md`` (NED, headings clockwise from north, bank positive
 right). The bank reference is not limited here: limiting is the guidance's job.
 """
 
@@ -125,8 +125,9 @@ class KinematicPlant:
         Constant altitude (``vd = 0``, pitch 0, climb 0), zero sideslip (body yaw = ``xi``),
         body rates of a coordinated level turn (``p = q_mu``, ``q = xi_dot sin(mu)``,
         ``r = xi_dot cos(mu)``), ``lateral_accel_mps2 = V xi_dot`` (horizontal acceleration
-        normal to the air velocity, positive right), throttle 0 (no engine model; 0 rather
-        than NaN so that ``AircraftState.is_finite`` keeps meaning "not diverged").
+        normal to the air velocity, positive right), throttle NaN (no engine model: the
+        airspeed is held constant; ``timeseries.csv`` shows ``nan``, see
+        ``docs/run-directory.md``).
         """
         n, e, mu, xi, q_mu = self._x
         wn, we, wd = self._wind
@@ -138,7 +139,7 @@ class KinematicPlant:
             groundspeed_mps=math.hypot(vn, ve), vn_mps=vn, ve_mps=ve, vd_mps=0.0,
             heading_air_rad=wrap_pi(xi), course_rad=wrap_pi(math.atan2(ve, vn)), bank_rad=mu,
             bank_rate_rps=q_mu, p_rps=q_mu, q_rps=xi_dot * math.sin(mu), r_rps=xi_dot * math.cos(mu),
-            pitch_rad=0.0, yaw_rad=wrap_pi(xi), alpha_rad=0.0, beta_rad=0.0, throttle=0.0,
+            pitch_rad=0.0, yaw_rad=wrap_pi(xi), alpha_rad=0.0, beta_rad=0.0, throttle=math.nan,
             wind_n_mps=wn, wind_e_mps=we, wind_d_mps=wd, climb_rate_mps=0.0,
             lateral_accel_mps2=v * xi_dot,
         )

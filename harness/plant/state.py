@@ -4,19 +4,25 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
+
+#: Fields a plant may leave NaN when it does not model them (the kinematic plant's throttle).
+NOT_MODELLED: frozenset[str] = frozenset({"throttle"})
 
 
 @dataclass(frozen=True)
 class AircraftState:
-    """Aircraft state in SI units and the local NED frame of SPEC section 3.
+    """Aircraft state in SI units and the local NED frame of ``docs/conventions.md``.
 
     Angles in radians; headings clockwise from north in [-pi, pi); bank positive right
     wing down. ``heading_air_rad`` (xi) is the direction of the air-relative velocity,
     ``course_rad`` (chi) the direction of the ground velocity. ``bank_rate_rps`` is the
     Euler bank rate (the roll model's ``q_mu``), ``p/q/r`` are body rates.
     ``wind_*_mps`` is the true air-mass velocity at the aircraft (blowing toward),
-    turbulence included.
+    turbulence included. ``throttle`` is the throttle command in [0, 1], NaN on a plant
+    without an engine model (the kinematic plant): "not modelled", not a divergence.
     """
 
     t_s: float
@@ -62,5 +68,11 @@ class AircraftState:
         return np.array([self.wind_n_mps, self.wind_e_mps])
 
     def is_finite(self) -> bool:
-        """True when every numeric field is finite (used to detect divergence)."""
-        return bool(np.all(np.isfinite([getattr(self, f) for f in self.__dataclass_fields__])))
+        """True when every numeric field is finite (used to detect divergence).
+
+        ``throttle`` may be NaN (:data:`NOT_MODELLED` fields), never infinite.
+        """
+        values = [getattr(self, f) for f in self.__dataclass_fields__ if f not in NOT_MODELLED]
+        if not np.all(np.isfinite(values)):
+            return False
+        return all(not math.isinf(getattr(self, f)) for f in NOT_MODELLED)

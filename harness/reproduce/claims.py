@@ -6,8 +6,8 @@ the set-ups it covers, or only in the weaker form stated in its rule), ``does no
 hold``, ``not evaluated`` (a run it needs is missing or failed). Each claim carries its
 rule in words, so the report says how it was decided.
 
-Sources: Stastny et al. 2017 as summarised in the seed document and REFERENCE section A
-(simulation study, flight results, timing on the ODROID-U3).
+Sources: Stastny et al. 2017 (simulation study, flight results, timing on the ODROID-U3)
+and the original ACADO implementation (tstastny/ACADOscripts, ``nmptc_dubins_2D_coursefield_O2``).
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ SIMILAR_FACTOR: float = 1.5
 SIMILAR_ABS_M: float = FLIGHT_ACCURACY_M
 #: Validation fit at or above which the 2nd-order roll model "describes" the response, %.
 ROLL_FIT_PERCENT: float = 80.0
-#: The paper's identified roll model (REFERENCE section A).
+#: The paper's identified roll model (as in the original implementation).
 PAPER_ROLL_OMEGA_N_RPS: float = 3.74
 PAPER_ROLL_ZETA: float = 0.88
 #: The paper's largest NMPC node time on the ODROID-U3, ms.

@@ -1,4 +1,4 @@
-"""Closed-loop roll identification ``mu_r -> mu`` from 2-1-1 manoeuvres (SPEC item 4).
+"""Closed-loop roll identification ``mu_r -> mu`` from 2-1-1 manoeuvres.
 
 :func:`identify` flies the plan through an injectable flyer and fits ARX orders and the
 continuous ``b0 / (s^2 + a1 s + a0)`` model the NMPC uses; :func:`write_report` writes

@@ -1,4 +1,4 @@
-"""ARX estimation, order selection and the continuous 2nd-order roll model (SPEC item 4).
+"""ARX estimation, order selection and the continuous 2nd-order roll model.
 
 Discrete model (seed section 2.4), sample time ``T``, input ``u = mu_r`` and output
 ``y = mu`` in radians::

@@ -4,7 +4,7 @@
   CT(J) = 0.10 - 0.12 J (zero thrust at J = 0.83), CP(J) = 0.045 - 0.035 J^2
   (negative past J = 1.13 so the propeller can windmill with the throttle cut).
   ixx 3e-4 kg m^2 is about twice a real 11 in prop: JSBSim's trimmer diverges below
-  about 0.75 P_max / omega_max^2 (REFERENCE F2); see ../README.md for the lag it causes.
+  about 0.75 P_max / omega_max^2 (found building this model); see ../README.md for the lag it causes.
 -->
 <propeller name="techpod_prop">
   <ixx unit="KG*M2">0.0012</ixx>

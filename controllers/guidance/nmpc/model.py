@@ -1,7 +1,7 @@
 """Symbolic lateral model of the NMPC (Stastny et al. 2017), CasADi SX.
 
 State ``x = [n, e, mu, xi, q_mu, x_sw]`` (m, m, rad, rad, rad/s, s), control
-``u = [mu_r]`` (rad). Frames and signs follow SPEC section 3: NED, heading ``xi``
+``u = [mu_r]`` (rad). Frames and signs follow ``docs/conventions.md``: NED, heading ``xi``
 (air-relative) clockwise from north, bank positive right.
 
 Dynamics::
@@ -15,9 +15,9 @@ Dynamics::
 
 The outputs ``y = [e_t, e_chi, mu, q_mu, mu_r]`` refer to the current segment while
 ``x_sw < 0.05`` and to the next one afterwards (in-horizon segment switching of the
-original ACADO code). ``e_t`` is the SPEC cross-track error (positive right of the
+original ACADO code). ``e_t`` is the harness cross-track error (positive right of the
 path). The desired course is ``chi_d = atan2(T_e, T_n) - atan(k_chi e_t)``: the minus
-sign makes a positive ``k_chi`` steer back toward the path with SPEC's sign of ``e_t``
+sign makes a positive ``k_chi`` steer back toward the path with the harness's sign of ``e_t``
 (the original code wrote ``+atan(k_chi e_t)`` with ``e_t = T x (d - p)``, the opposite
 sign; both are the same law). ``e_chi = atan2(sin(chi_d - chi), cos(chi_d - chi))``
 with ``chi = atan2(e_dot, n_dot)`` the predicted ground course.
