@@ -122,8 +122,8 @@ def _load(args, controller: str | None = None):
 
 
 def _cmd_run(args) -> int:
-    from harness.outputs import default_out_dir, prepare_out_dir, write_run_dir
     from harness.compare import format_summary
+    from harness.outputs import default_out_dir, prepare_out_dir, write_run_dir
     from harness.runner import RunOptions, simulate
 
     scn = _load(args, args.controller)
@@ -172,7 +172,8 @@ def _cmd_list(args) -> int:  # noqa: ARG001
         rel = path.relative_to(SCENARIO_ROOT)
         try:
             scn = load_scenario(path)
-            desc = f"{scn.mission.type if scn.mission else 'no mission':9s} {scn.duration_s:6.0f} s  {scn.description.strip().splitlines()[0] if scn.description.strip() else ''}"
+            first_line = scn.description.strip().splitlines()[0] if scn.description.strip() else ""
+            desc = f"{scn.mission.type if scn.mission else 'no mission':9s} {scn.duration_s:6.0f} s  {first_line}"
         except ScenarioError as e:
             desc = f"INVALID: {e}"
         print(f"{str(rel):45s} {desc}")
@@ -202,8 +203,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
-    from harness.scenario import ScenarioError
     from harness.outputs import OutputExistsError
+    from harness.scenario import ScenarioError
 
     try:
         return COMMANDS[args.command](args)

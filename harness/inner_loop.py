@@ -7,7 +7,7 @@ no guidance law, the bank reference is a function of time.
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

@@ -13,7 +13,7 @@ import csv
 import json
 import logging
 from collections.abc import Iterable, Mapping
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -48,8 +48,8 @@ class OutputExistsError(FileExistsError):
 
 def utc_stamp(now: datetime | None = None) -> str:
     """``YYYYmmddTHHMMSSZ`` of ``now`` (default: the current UTC time)."""
-    now = now or datetime.now(timezone.utc)
-    return now.astimezone(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    now = now or datetime.now(UTC)
+    return now.astimezone(UTC).strftime("%Y%m%dT%H%M%SZ")
 
 
 def default_out_dir(scenario_name: str, controller: str, *, root: str | Path = DEFAULT_RUNS_ROOT,

@@ -118,7 +118,7 @@ class SteadyWind(_Model):
     toward the west)."""
 
     @model_validator(mode="after")
-    def _one_form(self) -> "SteadyWind":
+    def _one_form(self) -> SteadyWind:
         vec = any(v is not None for v in (self.north_mps, self.east_mps))
         met = any(v is not None for v in (self.speed_mps, self.from_deg))
         if vec and met:
@@ -208,7 +208,7 @@ class LineMission(_Model):
     """End point `[north, east]`, m (distinct from `start_m`)."""
 
     @model_validator(mode="after")
-    def _length(self) -> "LineMission":
+    def _length(self) -> LineMission:
         if math.dist(self.start_m, self.end_m) < 1e-6:
             raise ValueError("start_m and end_m coincide: zero-length line")
         return self
@@ -241,7 +241,7 @@ class BoxMission(_Model):
     """Sense of the loop seen from above: `cw` or `ccw`."""
 
     @model_validator(mode="after")
-    def _fits(self) -> "BoxMission":
+    def _fits(self) -> BoxMission:
         if 2.0 * self.turn_radius_m > min(self.size_m) + 1e-9:
             raise ValueError("turn_radius_m must be at most half the shorter side of size_m")
         return self
@@ -260,7 +260,7 @@ class DubinsMission(_Model):
     """Close the path back to the first waypoint and fly it again."""
 
     @model_validator(mode="after")
-    def _distinct(self) -> "DubinsMission":
+    def _distinct(self) -> DubinsMission:
         wps = self.waypoints + ([self.waypoints[0]] if self.loop else [])
         for i in range(len(wps) - 1):
             if math.dist(wps[i][:2], wps[i + 1][:2]) < 1e-6:
@@ -522,7 +522,7 @@ class Scenario(_Model):
         return v if is_aircraft_name(v) else str(aircraft_dir(v))
 
     @model_validator(mode="after")
-    def _consistent(self) -> "Scenario":
+    def _consistent(self) -> Scenario:
         problem = aircraft_problem(self.aircraft, needs_jsbsim=self.plant == "jsbsim")
         if problem:
             raise _FieldError("aircraft", problem)
@@ -642,7 +642,8 @@ def _loc_to_path(loc: tuple[Any, ...]) -> str:
     for p in loc:
         if isinstance(p, int):
             parts.append(str(p))
-        elif p in ("line", "circle", "box", "dubins", "segments", "arc") and parts and parts[-1] in ("mission",) + tuple(str(i) for i in range(1000)):
+        elif (p in ("line", "circle", "box", "dubins", "segments", "arc") and parts
+              and parts[-1] in ("mission",) + tuple(str(i) for i in range(1000))):
             continue  # discriminator tag inserted by pydantic
         elif isinstance(p, str) and p.startswith(("function-", "tagged-union")):
             continue
@@ -670,7 +671,8 @@ def validate_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
             msg = "required key is missing"
         elif msg.startswith("Value error, "):
             msg = msg[len("Value error, "):]
-        extra = f" (got {err['input']!r})" if err["type"] not in ("missing", "extra_forbidden") and not isinstance(err.get("input"), dict) else ""
+        shown = err["type"] not in ("missing", "extra_forbidden") and not isinstance(err.get("input"), dict)
+        extra = f" (got {err['input']!r})" if shown else ""
         raise ScenarioError(source, field, msg + extra) from None
 
 

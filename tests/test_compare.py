@@ -8,7 +8,6 @@ from pathlib import Path
 import pytest
 import yaml
 from rerun.chunk import RrdReader
-from test_metrics import circle_run
 
 from harness.compare import (
     COMPARE_ARTIFACTS,
@@ -26,6 +25,7 @@ from harness.outputs import OutputExistsError
 from harness.scenario import validate_scenario
 
 from support import check_run_dir
+from test_metrics import circle_run
 
 
 @pytest.fixture(scope="module")

@@ -14,6 +14,7 @@ import pytest
 
 from harness.metrics import compute_metrics
 from harness.runlog import COLUMNS
+
 from support import DOCS, check_run_dir, documented_columns, documented_metrics, flatten
 from test_metrics import circle_run
 

@@ -178,7 +178,7 @@ def test_tiny_backward_step_is_a_loop_not_an_empty_path() -> None:
     # found by hypothesis: 1 um straight behind the start; the CCC words' middle arc is a
     # real full turn that the rounding tolerance once took for a zero turn (empty path)
     start, end, r = (1e-6, 0.0, 0.0), (0.0, 0.0, 0.0), 10.0
-    for word, path in all_words(start, end, r).items():
+    for path in all_words(start, end, r).values():
         if path is not None:
             _check_path(start, end, r, path)
     best = dubins_path(start, end, r)

@@ -11,7 +11,7 @@ import pytest
 from controllers.autopilot import load_gains
 from harness.frames import G_MPS2, wind_from_speed_dir
 from harness.inner_loop import fit_circle, fly_bank_schedule
-from harness.plant.jsbsim_plant import JSBSimPlant, TURB_TYPES
+from harness.plant.jsbsim_plant import TURB_TYPES, JSBSimPlant
 
 DEG = math.pi / 180.0
 
@@ -21,7 +21,7 @@ def test_level_flight_holds_altitude_and_airspeed():
     m = d["t_s"] >= 10.0
     assert np.abs(d["alt_m"][m] - 100.0).max() <= 1.0
     assert np.abs(d["airspeed_mps"][m] - 14.0).max() <= 0.3
-    assert 0.10 <= d["throttle"][m].min() and d["throttle"][m].max() <= 0.80
+    assert d["throttle"][m].min() >= 0.10 and d["throttle"][m].max() <= 0.80
 
 
 def test_bank_hold_30deg_turns_at_textbook_radius():

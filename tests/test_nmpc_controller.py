@@ -8,6 +8,7 @@ east -10 m/s, bank limit 35 deg, guidance every 0.05 s, 50 s, settled from t = 2
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 
 import numpy as np
@@ -24,6 +25,8 @@ from controllers.guidance.nmpc.ocp import align_plan
 from harness.mission.geometry import Arc, Line
 from harness.plant.kinematic import KinematicPlant
 from harness.scenario import NmpcSettings, RollModel, validate_scenario
+
+log = logging.getLogger(__name__)
 
 BANK_LIMIT = math.radians(35.0)
 ROLL = RollModel(b0=13.48, a1=6.577, a0=13.97)
@@ -175,7 +178,7 @@ def strong_wind_loiter() -> dict[tuple[int, bool], KinematicLoopResult]:
             for n in (40, 80) for dev in (True, False)}
 
 
-def test_strong_wind_loiter(strong_wind_loiter, capsys) -> None:
+def test_strong_wind_loiter(strong_wind_loiter) -> None:
     lines = []
     for (n, dev), r in strong_wind_loiter.items():
         assert not r.failed.any()
@@ -185,8 +188,7 @@ def test_strong_wind_loiter(strong_wind_loiter, capsys) -> None:
         lines.append(f"N={n} penalty={dev}: settled RMS e_t {r.settled_rms_xtrack_m(20.0):.2f} m, "
                      f"max|mu_r| {math.degrees(np.abs(r.bank_ref_rad).max()):.1f} deg, "
                      f"mean|d mu_r| {math.degrees(r.mean_abs_bank_step_rad()):.3f} deg/step")
-    with capsys.disabled():
-        print("\n" + "\n".join(lines))
+    log.info("strong-wind loiter, kinematic plant:\n%s", "\n".join(lines))
     for dev in (True, False):  # the longer horizon sees the downwind side coming
         assert (strong_wind_loiter[(80, dev)].settled_rms_xtrack_m(20.0)
                 < 0.8 * strong_wind_loiter[(40, dev)].settled_rms_xtrack_m(20.0))

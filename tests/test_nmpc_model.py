@@ -11,8 +11,17 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from controllers.guidance.nmpc.model import (
-    IP_KCHI, IX_SW, NP, NX, SEG_ARC, SEG_LEN, SEG_LINE, SEG_LOITER, export_lateral_model,
-    model_params, segment_params,
+    IP_KCHI,
+    IX_SW,
+    NP,
+    NX,
+    SEG_ARC,
+    SEG_LEN,
+    SEG_LINE,
+    SEG_LOITER,
+    export_lateral_model,
+    model_params,
+    segment_params,
 )
 from harness.frames import G_MPS2, wrap_pi
 from harness.mission.geometry import Arc, Line

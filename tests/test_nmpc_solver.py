@@ -28,8 +28,9 @@ def ocp() -> LateralOcp:
 
 
 def problem(ocp: LateralOcp, seg=LOITER, x0=(100.0, 0.0, 0.0, 0.0, 0.0, 0.0), wind=(0.0, -10.0),
-            u_ref=None, plan_change=True, weights=NmpcWeights(),
+            u_ref=None, plan_change=True, weights: NmpcWeights | None = None,
             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    weights = weights if weights is not None else NmpcWeights()
     n = ocp.horizon
     p_model = model_params(14.0, np.array(wind), *ROLL, 0.0, 35.0, seg, None)
     P = ocp.pack_params(p_model, weights, np.zeros(n) if u_ref is None else u_ref,

@@ -5,13 +5,12 @@ from __future__ import annotations
 
 import json
 import math
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
-from test_metrics import circle_run
 
 from harness.metrics import compute_metrics
 from harness.outputs import (
@@ -26,6 +25,7 @@ from harness.runlog import COLUMNS, RunResult
 from harness.scenario import Scenario, load_scenario, validate_scenario
 
 from support import check_run_dir
+from test_metrics import circle_run
 
 
 def circle_scenario() -> Scenario:
@@ -122,7 +122,7 @@ def test_a_file_in_the_way_is_refused(tmp_path: Path) -> None:
 
 
 def test_default_out_dir_name() -> None:
-    when = datetime(2025, 3, 4, 5, 6, 7, tzinfo=timezone.utc)
+    when = datetime(2025, 3, 4, 5, 6, 7, tzinfo=UTC)
     expected = Path("runs/loiter_strong_wind-nmpc-20250304T050607Z")
     assert default_out_dir("loiter_strong_wind", "nmpc", now=when) == expected
 

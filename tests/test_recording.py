@@ -7,6 +7,7 @@ receiver that writes what it gets to disk) bound to 127.0.0.1 on a free port.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import signal
@@ -21,7 +22,6 @@ import numpy as np
 import pytest
 import rerun as rr
 from rerun.chunk import RrdReader
-from test_metrics import circle_run
 
 from harness.recording import (
     APP_ID,
@@ -36,6 +36,8 @@ from harness.recording import (
     rerun_executable,
 )
 from harness.runlog import RunResult
+
+from test_metrics import circle_run
 
 REQUIRED = ("world/path", "world/trajectory", "world/aircraft", "world/wind", "world/nmpc/horizon",
             "errors/xtrack_m", "errors/course_err_rad", "bank/bank_rad", "bank/bank_ref_rad",
@@ -263,10 +265,8 @@ def test_spawn_starts_the_viewer_on_loopback(tmp_path: Path, nmpc_run: RunResult
         assert wait_for_rows(got, "errors/xtrack_m", len(nmpc_run.columns["t_s"])) == len(nmpc_run.columns["t_s"])
     finally:
         if pidfile.is_file():
-            try:
+            with contextlib.suppress(ProcessLookupError):
                 os.kill(int(pidfile.read_text()), signal.SIGINT)
-            except ProcessLookupError:
-                pass
 
 
 def test_unreachable_server_is_skipped_and_the_file_is_complete(tmp_path: Path, nmpc_run: RunResult,

@@ -22,6 +22,7 @@ from harness.reproduce.claims import (
 )
 from harness.runlog import COLUMNS, RunResult
 from harness.scenario import load_scenario, resolve_scenario_path, validate_scenario
+
 from support import check_run_dir
 
 BASE = {"name": "t", "duration_s": 10, "mission": {"type": "circle", "radius_m": 60}}

@@ -32,8 +32,8 @@ from harness.sysid.arx import (
     zoh_roll_matrices,
 )
 from harness.sysid.experiment import (
-    ESTIMATION,
     CHECK,
+    ESTIMATION,
     VALIDATION,
     SysidSettings,
     fly_plan,

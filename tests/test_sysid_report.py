@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 import yaml
 
+# pytest puts tests/ on sys.path (rootdir-relative "prepend" import mode)
+from test_sysid_arx import PAPER, make_flyer, rate_limited, second_order
+
 from harness.scenario import RollModel
 from harness.sysid import SysidSettings, identify, write_report
 from harness.sysid.report import markdown_report, trace_entity
-
-# pytest puts tests/ on sys.path (rootdir-relative "prepend" import mode)
-from test_sysid_arx import PAPER, make_flyer, rate_limited, second_order
 
 SMALL = SysidSettings(seed=3, amplitudes_deg=(10.0, 30.0), unit_durations_s=(0.4, 0.8),
                       na_values=(1, 2, 3), nb_values=(1, 2), nk_values=(0, 1))

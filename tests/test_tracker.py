@@ -70,7 +70,7 @@ def test_next_wraps_on_a_loop() -> None:
     path = build_path(BOX, V_MPS, BANK_RAD)
     tracker = MissionTracker(path)
     samples = _samples(path)
-    for p, k in samples:
+    for p, _k in samples:
         tracker.update(p)
         if tracker.index == len(path.segments) - 1:
             assert tracker.next is path.segments[0]

@@ -1,4 +1,5 @@
-"""The inner loop that stands in for the Pixhawk (PX4 structure: TECS, ``fw_att_control``, ``fw_rate_control``), run every plant step.
+"""The inner loop that stands in for the Pixhawk, run every plant step (PX4 structure: TECS,
+``fw_att_control``, ``fw_rate_control``).
 
 Roll angle -> roll rate -> aileron, pitch angle -> pitch rate -> elevator, TECS for
 airspeed and altitude (throttle and the pitch setpoint), and turn coordination on the

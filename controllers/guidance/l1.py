@@ -62,7 +62,7 @@ class L1Guidance(Guidance):
         self._circle_mode = False
 
     @classmethod
-    def from_scenario(cls, scn: "Scenario") -> "L1Guidance":
+    def from_scenario(cls, scn: Scenario) -> L1Guidance:
         """Build from ``scn.guidance.l1`` and ``scn.guidance.bank_limit_deg``."""
         g = scn.guidance
         return cls(g.bank_limit_rad, period_s=g.l1.period_s, damping=g.l1.damping)

@@ -57,7 +57,7 @@ class ScriptedGuidance(Guidance):
         self.maneuvers = list(maneuvers or [])
 
     @classmethod
-    def from_scenario(cls, scn) -> "ScriptedGuidance":
+    def from_scenario(cls, scn) -> ScriptedGuidance:
         s = scn.guidance.scripted
         return cls(scn.guidance.bank_limit_rad,
                    [(st.at_s, math.radians(st.bank_deg)) for st in s.steps],

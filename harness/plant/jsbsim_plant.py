@@ -14,10 +14,10 @@ from typing import NamedTuple
 
 import jsbsim
 
-from harness.resources import aircraft_dir
 from harness.frames import FT_PER_M as FPS_PER_MPS
 from harness.frames import G_MPS2, KTS_PER_MPS, M_PER_FT, wrap_pi
 from harness.plant.state import AircraftState
+from harness.resources import aircraft_dir
 
 log = logging.getLogger(__name__)
 

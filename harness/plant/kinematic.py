@@ -16,7 +16,7 @@ right). The bank reference is not limited here: limiting is the guidance's job.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 from harness.frames import G_MPS2, wrap_pi
 from harness.plant.state import AircraftState
@@ -60,7 +60,7 @@ class KinematicPlant:
 
     @classmethod
     def from_roll_model(cls, roll_model: RollModel, dt_s: float = DEFAULT_DT_S,
-                        substeps: int = 1) -> "KinematicPlant":
+                        substeps: int = 1) -> KinematicPlant:
         """Plant flying ``roll_model`` (e.g. ``scenario.resolved_roll_model()``)."""
         return cls(roll_model.b0, roll_model.a1, roll_model.a0, dt_s, substeps)
 

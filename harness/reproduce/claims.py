@@ -158,7 +158,8 @@ def claim_horizon(outcomes: Mapping[str, CaseOutcome]) -> Claim:
             continue
         r40, r80 = by_n[40], by_n[80]
         ok.append(r80 < r40)
-        c.rows.append((preset, "on" if pen else "off", fmt_number(r40), fmt_number(r80), f"{100.0 * (r80 - r40) / r40:+.0f} %"))
+        c.rows.append((preset, "on" if pen else "off", fmt_number(r40), fmt_number(r80),
+                       f"{100.0 * (r80 - r40) / r40:+.0f} %"))
         c.data.append({"weights": preset, "penalty": pen, "rms_n40_m": r40, "rms_n80_m": r80})
     c.verdict = _count_verdict(ok)
     c.evidence = (f"N = 80 lower in {sum(ok)} of {len(ok)} set-ups ("
@@ -295,8 +296,8 @@ def claim_real_time(outcomes: Mapping[str, CaseOutcome]) -> Claim:
         all_over += over
         all_p99_ok &= p99 <= period_ms
         worst = max(worst, mx)
-        c.rows.append((o.case.case_id, str(solve.size), fmt_number(p50, ".3f"), fmt_number(p99, ".3f"), fmt_number(mx, ".2f"),
-                       fmt_number(period_ms, ".0f"), str(over)))
+        c.rows.append((o.case.case_id, str(solve.size), fmt_number(p50, ".3f"), fmt_number(p99, ".3f"),
+                       fmt_number(mx, ".2f"), fmt_number(period_ms, ".0f"), str(over)))
         c.data.append({"case": o.case.case_id, "calls": int(solve.size), "median_ms": p50, "p99_ms": p99,
                        "max_ms": mx, "period_ms": period_ms, "calls_over_period": over})
     c.verdict = HOLDS if all_over == 0 else (PARTLY if all_p99_ok else NOT_HELD)
@@ -327,7 +328,8 @@ def claim_calm_accuracy(outcomes: Mapping[str, CaseOutcome]) -> Claim:
         m = o.metrics
         c.rows.append((o.scenario.name, o.scenario.guidance.nmpc.weights_preset
                        + ("" if not o.case.overrides else " (reference)"),
-                       fmt_number(m["xtrack_rms_settled_m"]), fmt_number(m["xtrack_max_settled_m"]), str(m["segments_completed"])))
+                       fmt_number(m["xtrack_rms_settled_m"]), fmt_number(m["xtrack_max_settled_m"]),
+                       str(m["segments_completed"])))
         c.data.append({"case": o.case.case_id, "in_verdict": not o.case.overrides,
                        "rms_settled_m": m["xtrack_rms_settled_m"], "max_settled_m": m["xtrack_max_settled_m"]})
     if not judged:
@@ -339,7 +341,8 @@ def claim_calm_accuracy(outcomes: Mapping[str, CaseOutcome]) -> Claim:
         c.verdict = PARTLY
     else:
         c.verdict = NOT_HELD
-    c.evidence = (f"settled RMS {', '.join(fmt_number(x) for x in rms)} m, settled max {', '.join(fmt_number(x) for x in mx)} m "
+    c.evidence = (f"settled RMS {', '.join(fmt_number(x) for x in rms)} m, "
+                  f"settled max {', '.join(fmt_number(x) for x in mx)} m "
                   f"({', '.join(o.scenario.name for o in judged)})")
     return c
 
@@ -384,8 +387,9 @@ def claim_roll_model(sysid: SysidResult | None, failure: str | None = None) -> C
         c.evidence = failure or "identification not run"
         return c
     fit = sysid.roll_model
-    c.rows.append((fmt_number(fit.b0, ".3f"), fmt_number(fit.a1, ".3f"), fmt_number(fit.a0, ".3f"), fmt_number(fit.omega_n_rps),
-                   fmt_number(fit.zeta), f"{fit.fit_val_percent:.1f} %", f"{sysid.check_fit_percent:.1f} %"))
+    c.rows.append((fmt_number(fit.b0, ".3f"), fmt_number(fit.a1, ".3f"), fmt_number(fit.a0, ".3f"),
+                   fmt_number(fit.omega_n_rps), fmt_number(fit.zeta), f"{fit.fit_val_percent:.1f} %",
+                   f"{sysid.check_fit_percent:.1f} %"))
     c.data.append({"b0": fit.b0, "a1": fit.a1, "a0": fit.a0, "omega_n_rps": fit.omega_n_rps, "zeta": fit.zeta,
                    "fit_validation_percent": fit.fit_val_percent, "fit_check_percent": sysid.check_fit_percent})
     c.verdict = HOLDS if fit.fit_val_percent >= ROLL_FIT_PERCENT else NOT_HELD

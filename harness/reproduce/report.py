@@ -31,8 +31,8 @@ REPORT_JSON = "report.json"
 FIGURES_DIR = "figures"
 REPORT_ARTIFACTS: tuple[str, ...] = (REPORT_MD, REPORT_JSON)
 
-#: Known differences between this reproduction and the paper's own runs (the original ACADO implementation, tstastny/ACADOscripts
-#: ``nmptc_dubins_2D_coursefield_O2``).
+#: Known differences between this reproduction and the paper's own runs (the original ACADO
+#: implementation, tstastny/ACADOscripts ``nmptc_dubins_2D_coursefield_O2``).
 SETUP_DIFFERENCES: tuple[str, ...] = (
     "Solver: CasADi Gauss-Newton RTI with HPIPM (structure exploiting) instead of ACADO with full condensing "
     "and qpOASES; one SQP step per call in both.",

@@ -14,7 +14,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Sequence
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from harness.outputs import DEFAULT_RUNS_ROOT, prepare_out_dir, utc_stamp, write_run_dir
@@ -77,7 +77,7 @@ def run_reproduction(out: str | Path | None = None, *, quick: bool = False, forc
     from harness.runner import progress_bar, warnings_once
 
     out_dir = prepare_out_dir(out or default_reproduce_dir(), force, artifacts=REPORT_ARTIFACTS)
-    started = datetime.now(timezone.utc)
+    started = datetime.now(UTC)
     t0 = time.perf_counter()
     cases = paper_cases(quick)
     bar = progress_bar(progress, len(cases) + 1, "reproduce", unit="run")

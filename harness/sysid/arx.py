@@ -309,7 +309,7 @@ def order_grid(
     sample_time_s: float,
     na_values: Iterable[int] = range(1, 5),
     nb_values: Iterable[int] = range(1, 5),
-    nk_values: Iterable[int] = range(0, 4),
+    nk_values: Iterable[int] = range(4),
     method: str = "iv",
 ) -> list[OrderRow]:
     """Fit every ``(na, nb, nk)`` on the estimation set, validate by simulation on the held-out set.

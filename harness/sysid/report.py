@@ -64,8 +64,9 @@ def roll_model_document(result: SysidResult, identified_utc: str | None = None) 
 
     Top level: ``b0, a1, a0`` (1/s^2, 1/s, 1/s^2), ``sample_time_s`` (ARX), ``fit_percent``
     (continuous model, held-out manoeuvres), ``omega_n_rps``, ``zeta``, ``dc_gain``,
-    ``delay_s``, ``check_fit_percent`` (large-amplitude check); then ``arx`` (chosen order and coefficients), ``orders_tried`` (the
-    table), ``experiment`` (settings and manoeuvres), ``warnings``, ``identified_utc``.
+    ``delay_s``, ``check_fit_percent`` (large-amplitude check); then ``arx`` (chosen order and
+    coefficients), ``orders_tried`` (the table), ``experiment`` (settings and manoeuvres),
+    ``warnings``, ``identified_utc``.
     Unstable orders have ``fit_est``/``fit_val`` ``null``.
     """
     rm = result.roll_model

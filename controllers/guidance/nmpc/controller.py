@@ -83,7 +83,7 @@ class NmpcGuidance(Guidance):
         self._segments: tuple[Segment | None, Segment | None] | None = None
 
     @classmethod
-    def from_scenario(cls, scn: Scenario) -> "NmpcGuidance":
+    def from_scenario(cls, scn: Scenario) -> NmpcGuidance:
         """Build from ``scn.guidance.nmpc``, the bank limit and the resolved roll model."""
         return cls(scn.guidance.bank_limit_rad, scn.guidance.nmpc, scn.resolved_roll_model())
 
