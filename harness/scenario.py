@@ -304,6 +304,154 @@ Mission = Annotated[
 ]
 
 
+# --------------------------------------------------------------------------- sensors and estimation
+class GnssSensor(_Model):
+    """Simulated GNSS receiver: position and velocity fixes, delivered ``latency_s`` late.
+
+    Position error = white noise (``pos_sigma_m`` per axis) + a slowly varying first-order
+    Gauss-Markov part (stationary standard deviation ``pos_drift_sigma_m`` per axis, time
+    constant ``pos_drift_tau_s``); velocity error = white noise ``vel_sigma_mps`` per axis.
+    """
+
+    rate_hz: Annotated[float, Field(gt=0, le=120)] = 5.0
+    """Fix rate, Hz."""
+    pos_sigma_m: NonNegFloat = 0.5
+    """White position noise per horizontal axis, m (standard deviation)."""
+    vel_sigma_mps: NonNegFloat = 0.15
+    """White velocity noise per axis, m/s (standard deviation)."""
+    pos_drift_sigma_m: NonNegFloat = 0.21
+    """Stationary standard deviation of the slowly drifting (Gauss-Markov) position error per axis, m."""
+    pos_drift_tau_s: PosFloat = 1100.0
+    """Time constant of the drifting position error, s."""
+    latency_s: Annotated[float, Field(ge=0, le=2.0)] = 0.1
+    """Age of a fix when it arrives, s."""
+
+
+class AirspeedSensor(_Model):
+    """Simulated airspeed sensor: ``measured = scale * true airspeed + white noise``."""
+
+    sigma_mps: NonNegFloat = 0.3
+    """White airspeed noise, m/s (standard deviation)."""
+    scale: Annotated[float, Field(gt=0.5, lt=1.5)] = 1.0
+    """Calibration factor on the true airspeed (1: calibrated; 1.05 reads 5 % high)."""
+
+
+class AttitudeSensor(_Model):
+    """Attitude seen by guidance: white noise on roll/pitch (``sigma_deg``), yaw
+    (``heading_sigma_deg``) and the Euler roll rate (``rate_sigma_dps``)."""
+
+    sigma_deg: NonNegFloat = 0.3
+    """White noise on the roll and pitch angles guidance sees, deg (standard deviation)."""
+    heading_sigma_deg: NonNegFloat = 1.0
+    """White noise on the yaw (heading) angle, deg."""
+    rate_sigma_dps: NonNegFloat = 0.5
+    """White noise on the Euler roll rate, deg/s."""
+
+
+class ImuSensor(_Model):
+    """Accelerometer as the navigation filter uses it: white noise on the mean NED
+    acceleration over one guidance interval (m/s^2 per axis)."""
+
+    accel_sigma_mps2: NonNegFloat = 0.35
+    """White noise on the mean NED acceleration over one guidance interval, m/s^2 per axis."""
+
+
+#: Sensor presets (``sensors.preset``); per-sensor keys override single entries. Sources
+#: of the ``typical`` numbers are in docs/sensors-and-estimation.md.
+SENSOR_PRESETS: dict[str, dict[str, dict[str, float]]] = {
+    "ideal": {
+        "gnss": dict(rate_hz=20.0, pos_sigma_m=0.0, vel_sigma_mps=0.0, pos_drift_sigma_m=0.0,
+                     pos_drift_tau_s=1100.0, latency_s=0.0),
+        "airspeed": dict(sigma_mps=0.0, scale=1.0),
+        "attitude": dict(sigma_deg=0.0, heading_sigma_deg=0.0, rate_sigma_dps=0.0),
+        "imu": dict(accel_sigma_mps2=0.0),
+    },
+    "typical": {
+        "gnss": dict(rate_hz=5.0, pos_sigma_m=0.5, vel_sigma_mps=0.15, pos_drift_sigma_m=0.21,
+                     pos_drift_tau_s=1100.0, latency_s=0.1),
+        "airspeed": dict(sigma_mps=0.3, scale=1.0),
+        "attitude": dict(sigma_deg=0.3, heading_sigma_deg=1.0, rate_sigma_dps=0.5),
+        "imu": dict(accel_sigma_mps2=0.35),
+    },
+}
+DEFAULT_SENSOR_PRESET = "typical"
+
+
+class SensorSettings(_Model):
+    """Simulated sensors (used under ``knowledge: estimated``).
+
+    The sensors start from ``preset`` (``ideal``: no noise, no delay; ``typical``:
+    PX4-class numbers); keys given under ``gnss``/``airspeed``/``attitude``/``imu``
+    override single entries. The resolved scenario records every number.
+    """
+
+    preset: Literal["ideal", "typical"] = DEFAULT_SENSOR_PRESET
+    """Starting set of sensor numbers: `ideal` (no noise, no delay) or `typical` (PX4-class)."""
+    gnss: GnssSensor = Field(default_factory=lambda: GnssSensor(**SENSOR_PRESETS[DEFAULT_SENSOR_PRESET]["gnss"]))
+    """GNSS receiver (overrides the preset's entries)."""
+    airspeed: AirspeedSensor = Field(
+        default_factory=lambda: AirspeedSensor(**SENSOR_PRESETS[DEFAULT_SENSOR_PRESET]["airspeed"]))
+    """Airspeed sensor (overrides the preset's entries)."""
+    attitude: AttitudeSensor = Field(
+        default_factory=lambda: AttitudeSensor(**SENSOR_PRESETS[DEFAULT_SENSOR_PRESET]["attitude"]))
+    """Attitude as guidance sees it (overrides the preset's entries)."""
+    imu: ImuSensor = Field(default_factory=lambda: ImuSensor(**SENSOR_PRESETS[DEFAULT_SENSOR_PRESET]["imu"]))
+    """Accelerometer as the navigation filter uses it (overrides the preset's entries)."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_preset(cls, data: Any) -> Any:
+        """Fill every sensor from the preset, then apply the keys the file gives."""
+        if not isinstance(data, dict):
+            return data
+        preset = data.get("preset", DEFAULT_SENSOR_PRESET)
+        base = SENSOR_PRESETS.get(preset) if isinstance(preset, str) else None
+        if base is None:
+            return data  # field validation reports the bad preset
+        out = dict(data)
+        for key, values in base.items():
+            given = data.get(key)
+            if given is None or isinstance(given, dict):
+                out[key] = {**values, **(given or {})}
+        return out
+
+
+class NavigationSettings(_Model):
+    """Navigation filter tuning (position/velocity Kalman filter fed by IMU and GNSS)."""
+
+    accel_noise_mps2: PosFloat = 0.5
+    """Acceleration noise the position/velocity filter assumes, m/s^2."""
+
+
+class WindEstimatorSettings(_Model):
+    """Wind EKF tuning: states ``[w_n, w_e, airspeed scale]`` (PX4 airspeed selector form)."""
+
+    wind_nsd_mps2: PosFloat = 0.1
+    """Process noise density of the wind states, m/s^2 (how fast the estimate may follow a change)."""
+    scale_nsd: PosFloat = 1e-4
+    """Process noise density of the airspeed-scale state."""
+    airspeed_noise_mps: PosFloat = 1.0
+    """Airspeed measurement noise the filter assumes, m/s."""
+    sideslip_noise_rad: PosFloat = 0.1
+    """Sideslip pseudo-measurement noise the filter assumes, rad."""
+
+
+class EstimationSettings(_Model):
+    """State and wind estimation, and the injected wind error for robustness studies.
+
+    ``wind_error_ne_mps`` is added to the wind that guidance receives, under either
+    knowledge mode (m/s, NED, blowing toward).
+    """
+
+    wind_error_ne_mps: Vec2 = (0.0, 0.0)
+    """Constant error `[north, east]` added to the wind guidance receives, m/s (blowing toward), in either
+    knowledge mode."""
+    navigation: NavigationSettings = Field(default_factory=NavigationSettings)
+    """Navigation filter tuning."""
+    wind: WindEstimatorSettings = Field(default_factory=WindEstimatorSettings)
+    """Wind estimator tuning."""
+
+
 # --------------------------------------------------------------------------- guidance
 class L1Settings(_Model):
     """PX4 L1 guidance parameters."""
@@ -402,6 +550,9 @@ class NmpcSettings(_Model):
     """Distance to a segment's end within which the in-horizon switch to the next segment may happen, m."""
     integrator_substeps: Annotated[int, Field(ge=1, le=20)] = 1
     """RK4 substeps per shooting interval."""
+    offset_free: bool = True
+    """Offset-free NMPC (false: the paper's formulation exactly; the reproduction's simulation study uses
+    false)."""
 
     @model_validator(mode="before")
     @classmethod
@@ -459,6 +610,9 @@ class GuidanceSettings(_Model):
     every 6) and its bank reference is held in between."""
     bank_limit_deg: Annotated[float, Field(gt=0, lt=80)] = 35.0
     """Bound on the bank reference, deg (a hard constraint of the NMPC, a clamp for the others)."""
+    latency_ms: Union[Annotated[float, Field(ge=0, le=1000)], Literal["measured"]] = 0.0
+    """Delay from the state a bank reference was computed from to the autopilot receiving it, ms (rounded up to
+    plant steps), or `measured`: the guidance call's own solve time."""
     nmpc: NmpcSettings = Field(default_factory=NmpcSettings)
     """Settings of the `nmpc` controller."""
     l1: L1Settings = Field(default_factory=L1Settings)
@@ -512,6 +666,14 @@ class Scenario(_Model):
     """The path to follow (exactly one type; may be omitted for the `scripted` controller)."""
     guidance: GuidanceSettings = Field(default_factory=GuidanceSettings)
     """The guidance law and its settings."""
+    knowledge: Optional[Literal["truth", "estimated"]] = None
+    """What guidance is given: `truth`, or `estimated` (from the simulated sensors through the navigation
+    filter and wind estimator). Not set: `estimated` on the JSBSim plant, `truth` on the kinematic plant
+    (the paper's study)."""
+    sensors: SensorSettings = Field(default_factory=SensorSettings)
+    """Simulated sensors (used under `knowledge: estimated`)."""
+    estimation: EstimationSettings = Field(default_factory=EstimationSettings)
+    """State and wind estimation, and an injected wind error."""
     metrics: MetricsSettings = Field(default_factory=MetricsSettings)
     """Metric settings."""
 
@@ -523,6 +685,8 @@ class Scenario(_Model):
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
+        if self.knowledge is None:  # what an aircraft could know, except in the paper's study
+            self.knowledge = "estimated" if self.plant == "jsbsim" else "truth"
         problem = aircraft_problem(self.aircraft, needs_jsbsim=self.plant == "jsbsim")
         if problem:
             raise _FieldError("aircraft", problem)
