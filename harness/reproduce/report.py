@@ -17,11 +17,11 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from harness import PROJECT_ROOT
 from harness.outputs import write_json
 from harness.plots import plot_comparison, plot_map_panels, plot_series_panels
 from harness.reproduce.cases import CALM, SIMULATION, STRONG_WIND, CaseOutcome
 from harness.reproduce.claims import Claim, fmt_number
+from harness.resources import DATA_ROOT, PROJECT_ROOT
 from harness.runlog import RunResult
 
 log = logging.getLogger(__name__)
@@ -56,7 +56,10 @@ CASE_METRICS: tuple[str, ...] = (
 
 
 def git_commit() -> str | None:
-    """Short commit hash of the checkout the harness runs from, or None (not a git checkout)."""
+    """Short commit hash of the checkout the harness runs from, or None (not a git checkout,
+    e.g. an installed wheel, whose folder may sit inside somebody else's repository)."""
+    if DATA_ROOT != PROJECT_ROOT:
+        return None
     try:
         p = subprocess.run(["git", "-C", str(PROJECT_ROOT), "rev-parse", "--short", "HEAD"],
                            capture_output=True, text=True, timeout=10, check=False)

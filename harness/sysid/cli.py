@@ -52,7 +52,7 @@ def run_sysid(aircraft: str = "techpod", airspeed_mps: float = 14.0, out: Path |
     problem = aircraft_problem(aircraft, needs_jsbsim=True)
     if problem:
         raise BadInput(f"--aircraft {aircraft!r}: {problem}")
-    out_dir = prepare_out_dir(out or Path("runs") / f"sysid-{aircraft}-{utc_stamp()}", force=force,
+    out_dir = prepare_out_dir(out or Path("runs") / f"sysid-{aircraft_dir(aircraft).name}-{utc_stamp()}", force=force,
                               artifacts=("roll_model.yaml", "sysid.md", "sysid.png", "sysid.rrd"))
     result = identify_jsbsim(aircraft, airspeed_mps)
     write_report(result, out_dir)
