@@ -72,6 +72,9 @@ def test_roll_model_dc_gain() -> None:
 @given(n=coord, e=coord, mu=st.floats(-0.6, 0.6), xi=angle, q=st.floats(-1, 1),
        u=st.floats(-0.6, 0.6))
 def test_jacobian_matches_finite_differences(n, e, mu, xi, q, u) -> None:
+    # at the loiter's centre every point of the circle is closest: e_t has no derivative
+    # there, and central differences over +-1e-6 m are meaningless within a metre of it
+    assume(math.hypot(n - LOITER.center_ne[0], e - LOITER.center_ne[1]) > 1.0)
     p = params(LOITER, wind=(2.0, -6.0))
     x0 = np.array([n, e, mu, xi, q, 0.0])
     jac = ca.Function("j", [MODEL.x, MODEL.u, MODEL.p],
