@@ -1,4 +1,4 @@
-"""Command line: ``harness run | compare | sysid | reproduce | list`` (SPEC section 6).
+"""Command line: ``harness run | compare | sysid | reproduce | list`` (README "Command line").
 
 Exit status 0 on success, 2 on bad input (one message naming file and field, nothing
 written), 1 on a failed run (partial outputs written, the reason in ``metrics.json``).
@@ -12,15 +12,11 @@ import sys
 from pathlib import Path
 
 from harness import SCENARIO_ROOT
+from harness.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, BadInput  # noqa: F401 (re-exported)
 from harness.scenario import resolve_scenario_path  # re-exported: older callers import it from here
 
 log = logging.getLogger("harness")
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
-
-
-class BadInput(Exception):
-    """Bad command-line input: reported with exit status 2."""
 
 
 def _add_scenario_args(p: argparse.ArgumentParser) -> None:
@@ -96,6 +92,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
 
     sub.add_parser("list", help="list the shipped scenarios")
+
+    p = sub.add_parser("schema", help="print the scenario file's JSON Schema (for an editor's YAML language server)",
+                       description="Print the JSON Schema of scenario files, generated from the validating "
+                                   "models; e.g. harness schema > scenario.schema.json. --markdown prints "
+                                   "the reference of docs/scenario-format.md instead.")
+    p.add_argument("--markdown", action="store_true", help="print the Markdown reference instead")
     return parser
 
 
@@ -120,8 +122,8 @@ def _load(args, controller: str | None = None):
 
 
 def _cmd_run(args) -> int:
-    from harness.outputs import default_out_dir, prepare_out_dir, write_run_dir
     from harness.compare import format_summary
+    from harness.outputs import default_out_dir, prepare_out_dir, write_run_dir
     from harness.runner import RunOptions, simulate
 
     scn = _load(args, args.controller)
@@ -170,11 +172,18 @@ def _cmd_list(args) -> int:  # noqa: ARG001
         rel = path.relative_to(SCENARIO_ROOT)
         try:
             scn = load_scenario(path)
-            desc = f"{scn.mission.type if scn.mission else 'no mission':9s} {scn.duration_s:6.0f} s  {scn.description.strip().splitlines()[0] if scn.description.strip() else ''}"
+            first_line = scn.description.strip().splitlines()[0] if scn.description.strip() else ""
+            desc = f"{scn.mission.type if scn.mission else 'no mission':9s} {scn.duration_s:6.0f} s  {first_line}"
         except ScenarioError as e:
             desc = f"INVALID: {e}"
         print(f"{str(rel):45s} {desc}")
     return EXIT_OK
+
+
+def _cmd_schema(args) -> int:
+    from harness.schema_doc import print_schema
+
+    return print_schema(markdown=args.markdown)
 
 
 def _check_controller(name: str) -> None:
@@ -185,7 +194,7 @@ def _check_controller(name: str) -> None:
 
 
 COMMANDS = {"run": _cmd_run, "compare": _cmd_compare, "sysid": _cmd_sysid,
-            "reproduce": _cmd_reproduce, "list": _cmd_list}
+            "reproduce": _cmd_reproduce, "list": _cmd_list, "schema": _cmd_schema}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -194,8 +203,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
-    from harness.scenario import ScenarioError
     from harness.outputs import OutputExistsError
+    from harness.scenario import ScenarioError
 
     try:
         return COMMANDS[args.command](args)

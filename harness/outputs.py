@@ -1,4 +1,4 @@
-"""The run directory of SPEC section 7: ``scenario.yaml``, ``timeseries.csv``, ``metrics.json``,
+"""The run directory (``docs/run-directory.md``): ``scenario.yaml``, ``timeseries.csv``, ``metrics.json``,
 ``summary.png`` and ``run.rrd``.
 
 ``prepare_out_dir`` refuses an existing non-empty directory unless forced; ``write_run_dir``
@@ -13,7 +13,7 @@ import csv
 import json
 import logging
 from collections.abc import Iterable, Mapping
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -48,8 +48,8 @@ class OutputExistsError(FileExistsError):
 
 def utc_stamp(now: datetime | None = None) -> str:
     """``YYYYmmddTHHMMSSZ`` of ``now`` (default: the current UTC time)."""
-    now = now or datetime.now(timezone.utc)
-    return now.astimezone(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    now = now or datetime.now(UTC)
+    return now.astimezone(UTC).strftime("%Y%m%dT%H%M%SZ")
 
 
 def default_out_dir(scenario_name: str, controller: str, *, root: str | Path = DEFAULT_RUNS_ROOT,
@@ -87,7 +87,7 @@ def prepare_out_dir(path: str | Path, force: bool = False, *,
 
 
 def write_timeseries_csv(result: RunResult, path: str | Path) -> Path:
-    """Write the SPEC section 7 columns (header = :data:`COLUMNS`), one row per guidance step.
+    """Write the ``timeseries.csv`` columns (header = :data:`COLUMNS`), one row per guidance step.
 
     Floats use the shortest repr that round-trips exactly; NaN is written as ``nan``."""
     n = len(result.columns["t_s"])

@@ -1,4 +1,4 @@
-"""rerun recording of a run (SPEC section 8), batched with ``send_columns``.
+"""rerun recording of a run (``docs/run-directory.md``), batched with ``send_columns``.
 
 One :class:`rerun.RecordingStream` per run (or per comparison), application id
 :data:`APP_ID`, timeline :data:`TIMELINE` (a duration, seconds of simulated time). The
@@ -18,7 +18,8 @@ right. Entities (under an optional ``prefix``, e.g. ``nmpc/world/path``):
 - ``world/wind_estimate``: arrow of the wind guidance was given, beside the true ``world/wind``
 - ``info/knowledge``: a text naming what guidance knew (truth or estimated, sensors, latency)
 - ``errors/xtrack_m``, ``errors/est_xtrack_m`` (cross-track of the position guidance was
-  given), ``estimate/pos_err_m``, ``estimate/wind_err_mps``, ``errors/course_err_rad``, ``bank/bank_rad``, ``bank/bank_ref_rad``,
+  given), ``estimate/pos_err_m``, ``estimate/wind_err_mps``, ``errors/course_err_rad``,
+  ``bank/bank_rad``, ``bank/bank_ref_rad``,
   ``bank/limit_pos_rad``, ``bank/limit_neg_rad``, ``energy/airspeed_mps``, ``energy/alt_m``,
   ``energy/airspeed_setpoint_mps``, ``energy/alt_setpoint_m``, ``solver/solve_ms``: scalars
 """

@@ -1,9 +1,11 @@
-"""Scenario files (SPEC section 4): schema, loading, ``--set`` overrides, validation.
+"""Scenario files (``docs/scenario-format.md``): schema, loading, ``--set`` overrides, validation.
 
 A scenario is YAML read with a safe loader and validated by pydantic models that reject
 unknown keys. Angles may be given in degrees in the file (``*_deg`` keys); the models
 keep the file's keys (so the resolved scenario reloads) and expose ``*_rad`` properties.
 Every error is raised as :class:`ScenarioError` naming the file and the field path.
+A field's description is the docstring under it (``use_attribute_docstrings``); the
+generated ``docs/scenario-format.md`` and the JSON Schema of ``harness schema`` show it.
 """
 
 from __future__ import annotations
@@ -16,8 +18,9 @@ from typing import Annotated, Any, Literal, Optional, Union
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from harness import AIRCRAFT_ROOT, SCENARIO_ROOT
+from harness import SCENARIO_ROOT
 from harness.frames import min_turn_radius_m, wind_from_speed_dir
+from harness.resources import aircraft_dir, aircraft_problem, anchor_aircraft_path, is_aircraft_name
 
 
 class ScenarioError(ValueError):
@@ -32,7 +35,7 @@ class ScenarioError(ValueError):
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=False)
+    model_config = ConfigDict(extra="forbid", validate_assignment=False, use_attribute_docstrings=True)
 
 
 Vec2 = tuple[float, float]
@@ -45,8 +48,11 @@ class RollModel(_Model):
     """Closed-loop roll model ``mu_ddot = b0 mu_r - a1 mu_dot - a0 mu`` (1/s^2, 1/s, 1/s^2)."""
 
     b0: PosFloat = 13.48
+    """Input gain on the bank reference, 1/s^2."""
     a1: PosFloat = 6.577
+    """Damping coefficient on the roll rate, 1/s."""
     a0: PosFloat = 13.97
+    """Stiffness coefficient on the bank angle, 1/s^2."""
 
     @property
     def omega_n_rps(self) -> float:
@@ -65,11 +71,17 @@ class Initial(_Model):
     """Initial condition: position (NED, altitude up), airspeed, air-relative heading, bank."""
 
     north_m: float = 0.0
+    """Start position north of home, m (local NED)."""
     east_m: float = 0.0
+    """Start position east of home, m (local NED)."""
     alt_m: float = 100.0
+    """Start altitude above home, m (positive up)."""
     airspeed_mps: PosFloat = 14.0
+    """Start true airspeed, m/s (the plant is trimmed there in level or banked flight)."""
     heading_deg: float = 0.0
+    """Start air-relative heading, deg clockwise from north."""
     bank_deg: Annotated[float, Field(ge=-60, le=60)] = 0.0
+    """Start bank angle, deg (positive right wing down)."""
 
     @property
     def heading_rad(self) -> float:
@@ -84,7 +96,9 @@ class Setpoints(_Model):
     """Airspeed and altitude held by TECS."""
 
     airspeed_mps: Annotated[float, Field(gt=5, le=40)] = 14.0
+    """True airspeed held by TECS, m/s; also the airspeed the guidance laws plan with."""
     alt_m: float = 100.0
+    """Altitude above home held by TECS, m (positive up)."""
 
 
 # --------------------------------------------------------------------------- wind
@@ -92,13 +106,19 @@ class SteadyWind(_Model):
     """Steady wind, either as NED vector (blowing toward) or ``speed_mps`` + ``from_deg``."""
 
     north_mps: Optional[float] = None
+    """Air-mass velocity toward north, m/s (not set: 0)."""
     east_mps: Optional[float] = None
+    """Air-mass velocity toward east, m/s (not set: 0)."""
     down_mps: Optional[float] = None
+    """Air-mass velocity downward, m/s (not set: 0); usable with either form."""
     speed_mps: Optional[NonNegFloat] = None
+    """Wind speed, m/s; with `from_deg`, instead of `north_mps`/`east_mps`."""
     from_deg: Optional[float] = None
+    """Direction the wind blows FROM, deg clockwise from north (meteorological: 90 is an east wind, blowing
+    toward the west)."""
 
     @model_validator(mode="after")
-    def _one_form(self) -> "SteadyWind":
+    def _one_form(self) -> SteadyWind:
         vec = any(v is not None for v in (self.north_mps, self.east_mps))
         met = any(v is not None for v in (self.speed_mps, self.from_deg))
         if vec and met:
@@ -120,32 +140,51 @@ class Turbulence(_Model):
     """JSBSim turbulence: MIL-spec Dryden or Tustin, with a severity."""
 
     model: Literal["dryden", "tustin"] = "dryden"
+    """JSBSim turbulence model: MIL-spec Dryden or Tustin (JSBSim plant only; the kinematic plant
+    ignores it)."""
     severity: Literal["light", "moderate", "severe"] = "light"
+    """MIL-spec severity; sets the wind at 20 ft that scales the turbulence (light 7.7, moderate 15.4,
+    severe 23.1 m/s)."""
     wind_at_20ft_mps: Optional[NonNegFloat] = None
+    """Overrides the severity's wind at 20 ft above ground, m/s."""
 
 
 class Gust(_Model):
     """1-cosine gust: wind rises to the vector and back over ``duration_s``."""
 
     start_s: NonNegFloat
+    """Time the gust begins, s of simulated time."""
     duration_s: PosFloat
+    """Length of the 1-cosine rise and fall, s."""
     north_mps: float = 0.0
+    """Peak gust velocity toward north, m/s (added to the steady wind)."""
     east_mps: float = 0.0
+    """Peak gust velocity toward east, m/s."""
     down_mps: float = 0.0
+    """Peak gust velocity downward, m/s."""
 
 
 class WindChange(_Model):
     """A scheduled change of the steady wind at ``at_s``."""
 
     at_s: NonNegFloat
+    """Time the new steady wind takes over (a step), s; entries in increasing order."""
     steady: SteadyWind
+    """The steady wind from `at_s` on (same forms as `wind.steady`)."""
 
 
 class Wind(_Model):
+    """The wind field: steady wind, optional turbulence, 1-cosine gusts and scheduled changes,
+    summed. Wind is the air-mass velocity (NED, the direction it blows toward)."""
+
     steady: SteadyWind = Field(default_factory=lambda: SteadyWind(north_mps=0.0, east_mps=0.0, down_mps=0.0))
+    """Steady wind at the start (default: still air)."""
     turbulence: Optional[Turbulence] = None
+    """Seeded JSBSim turbulence on top of the steady wind (not set: none)."""
     gusts: list[Gust] = Field(default_factory=list)
+    """1-cosine gusts added on top of the steady wind."""
     schedule: list[WindChange] = Field(default_factory=list)
+    """Step changes of the steady wind during the run."""
 
     @field_validator("schedule")
     @classmethod
@@ -162,11 +201,14 @@ Direction = Literal["cw", "ccw"]
 
 class LineMission(_Model):
     type: Literal["line"]
+    """A straight line from `start_m` to `end_m`; the mission is complete once the aircraft passes `end_m`."""
     start_m: Vec2
+    """Start point `[north, east]`, m."""
     end_m: Vec2
+    """End point `[north, east]`, m (distinct from `start_m`)."""
 
     @model_validator(mode="after")
-    def _length(self) -> "LineMission":
+    def _length(self) -> LineMission:
         if math.dist(self.start_m, self.end_m) < 1e-6:
             raise ValueError("start_m and end_m coincide: zero-length line")
         return self
@@ -174,20 +216,32 @@ class LineMission(_Model):
 
 class CircleMission(_Model):
     type: Literal["circle"]
+    """An endless loiter (never complete; the run lasts `duration_s`)."""
     center_m: Vec2 = (0.0, 0.0)
+    """Centre `[north, east]`, m."""
     radius_m: PosFloat
+    """Radius, m; at least the still-air minimum turn radius V^2/(g tan(bank_limit)) at the airspeed
+    setpoint."""
     direction: Direction = "cw"
+    """Sense of the loiter seen from above, north up: `cw` clockwise (right turns), `ccw` counter-
+    clockwise."""
 
 
 class BoxMission(_Model):
     type: Literal["box"]
+    """A rounded rectangle flown in a loop: four legs joined by quarter turns; the first leg flies north
+    (clockwise boxes start on the west side, counter-clockwise ones on the east side)."""
     center_m: Vec2 = (0.0, 0.0)
+    """Centre `[north, east]`, m."""
     size_m: tuple[PosFloat, PosFloat]
+    """Outer size `[length north-south, width east-west]`, m."""
     turn_radius_m: PosFloat
+    """Corner radius, m; at most half the shorter side and at least the minimum turn radius."""
     direction: Direction = "cw"
+    """Sense of the loop seen from above: `cw` or `ccw`."""
 
     @model_validator(mode="after")
-    def _fits(self) -> "BoxMission":
+    def _fits(self) -> BoxMission:
         if 2.0 * self.turn_radius_m > min(self.size_m) + 1e-9:
             raise ValueError("turn_radius_m must be at most half the shorter side of size_m")
         return self
@@ -195,12 +249,18 @@ class BoxMission(_Model):
 
 class DubinsMission(_Model):
     type: Literal["dubins"]
+    """The shortest Dubins path (turn-straight-turn words) through a sequence of waypoint poses."""
     waypoints: list[tuple[float, float, float]] = Field(min_length=2)
+    """Poses `[north_m, east_m, heading_deg]`; heading clockwise from north; consecutive positions
+    distinct."""
     turn_radius_m: Optional[PosFloat] = None
+    """Radius of every turn, m (not set: 1.5 x the still-air minimum turn radius at the airspeed setpoint
+    and bank limit)."""
     loop: bool = False
+    """Close the path back to the first waypoint and fly it again."""
 
     @model_validator(mode="after")
-    def _distinct(self) -> "DubinsMission":
+    def _distinct(self) -> DubinsMission:
         wps = self.waypoints + ([self.waypoints[0]] if self.loop else [])
         for i in range(len(wps) - 1):
             if math.dist(wps[i][:2], wps[i + 1][:2]) < 1e-6:
@@ -214,17 +274,28 @@ LineItem = LineMission
 
 class ArcItem(_Model):
     type: Literal["arc"]
+    """A circular arc."""
     center_m: Vec2
+    """Centre `[north, east]`, m."""
     radius_m: PosFloat
+    """Radius, m (at least the minimum turn radius)."""
     direction: Direction = "cw"
+    """Sense seen from above: `cw` or `ccw`."""
     start_deg: float = 0.0
+    """Bearing of the arc's start point seen from its centre, deg clockwise from north."""
     sweep_deg: PosFloat
+    """Angle swept from the start point in `direction`, deg."""
 
 
 class SegmentsMission(_Model):
     type: Literal["segments"]
+    """An explicit sequence of lines and arcs, flown in order (joints further apart than 1 m or 10 deg are
+    logged as a warning)."""
     items: list[Annotated[Union[LineItem, ArcItem], Field(discriminator="type")]] = Field(min_length=1)
+    """The segments: `{type: line, start_m, end_m}` or `{type: arc, center_m, radius_m, direction,
+    start_deg, sweep_deg}`."""
     loop: bool = False
+    """Fly the sequence again after the last item (else the mission is complete after it)."""
 
 
 Mission = Annotated[
@@ -243,18 +314,26 @@ class GnssSensor(_Model):
     """
 
     rate_hz: Annotated[float, Field(gt=0, le=120)] = 5.0
+    """Fix rate, Hz."""
     pos_sigma_m: NonNegFloat = 0.5
+    """White position noise per horizontal axis, m (standard deviation)."""
     vel_sigma_mps: NonNegFloat = 0.15
+    """White velocity noise per axis, m/s (standard deviation)."""
     pos_drift_sigma_m: NonNegFloat = 0.21
+    """Stationary standard deviation of the slowly drifting (Gauss-Markov) position error per axis, m."""
     pos_drift_tau_s: PosFloat = 1100.0
+    """Time constant of the drifting position error, s."""
     latency_s: Annotated[float, Field(ge=0, le=2.0)] = 0.1
+    """Age of a fix when it arrives, s."""
 
 
 class AirspeedSensor(_Model):
     """Simulated airspeed sensor: ``measured = scale * true airspeed + white noise``."""
 
     sigma_mps: NonNegFloat = 0.3
+    """White airspeed noise, m/s (standard deviation)."""
     scale: Annotated[float, Field(gt=0.5, lt=1.5)] = 1.0
+    """Calibration factor on the true airspeed (1: calibrated; 1.05 reads 5 % high)."""
 
 
 class AttitudeSensor(_Model):
@@ -268,9 +347,13 @@ class AttitudeSensor(_Model):
     """
 
     sigma_deg: NonNegFloat = 0.3
+    """Error of the roll and pitch angles guidance sees, deg (stationary standard deviation)."""
     heading_sigma_deg: NonNegFloat = 1.0
+    """Error of the yaw (heading) angle, deg (stationary standard deviation)."""
     rate_sigma_dps: NonNegFloat = 0.5
+    """White noise on the Euler roll rate, deg/s."""
     error_tau_s: NonNegFloat = 10.0
+    """Time constant of the roll, pitch and yaw errors (first-order Gauss-Markov), s; 0: white noise."""
 
 
 class ImuSensor(_Model):
@@ -278,6 +361,7 @@ class ImuSensor(_Model):
     acceleration over one guidance interval (m/s^2 per axis)."""
 
     accel_sigma_mps2: NonNegFloat = 0.35
+    """White noise on the mean NED acceleration over one guidance interval, m/s^2 per axis."""
 
 
 #: Sensor presets (``sensors.preset``); per-sensor keys override single entries. Sources
@@ -310,12 +394,17 @@ class SensorSettings(_Model):
     """
 
     preset: Literal["ideal", "typical"] = DEFAULT_SENSOR_PRESET
+    """Starting set of sensor numbers: `ideal` (no noise, no delay) or `typical` (PX4-class)."""
     gnss: GnssSensor = Field(default_factory=lambda: GnssSensor(**SENSOR_PRESETS[DEFAULT_SENSOR_PRESET]["gnss"]))
+    """GNSS receiver (overrides the preset's entries)."""
     airspeed: AirspeedSensor = Field(
         default_factory=lambda: AirspeedSensor(**SENSOR_PRESETS[DEFAULT_SENSOR_PRESET]["airspeed"]))
+    """Airspeed sensor (overrides the preset's entries)."""
     attitude: AttitudeSensor = Field(
         default_factory=lambda: AttitudeSensor(**SENSOR_PRESETS[DEFAULT_SENSOR_PRESET]["attitude"]))
+    """Attitude as guidance sees it (overrides the preset's entries)."""
     imu: ImuSensor = Field(default_factory=lambda: ImuSensor(**SENSOR_PRESETS[DEFAULT_SENSOR_PRESET]["imu"]))
+    """Accelerometer as the navigation filter uses it (overrides the preset's entries)."""
 
     @model_validator(mode="before")
     @classmethod
@@ -339,15 +428,20 @@ class NavigationSettings(_Model):
     """Navigation filter tuning (position/velocity Kalman filter fed by IMU and GNSS)."""
 
     accel_noise_mps2: PosFloat = 0.5
+    """Acceleration noise the position/velocity filter assumes, m/s^2."""
 
 
 class WindEstimatorSettings(_Model):
     """Wind EKF tuning: states ``[w_n, w_e, airspeed scale]`` (PX4 airspeed selector form)."""
 
     wind_nsd_mps2: PosFloat = 0.5
+    """Process noise density of the wind states, m/s^2/sqrt(Hz) (how fast the estimate may follow a change)."""
     scale_nsd: PosFloat = 1e-4
+    """Process noise density of the airspeed-scale state."""
     airspeed_noise_mps: PosFloat = 1.0
+    """Airspeed measurement noise the filter assumes, m/s."""
     sideslip_noise_rad: PosFloat = 0.15
+    """Sideslip pseudo-measurement noise the filter assumes, rad."""
 
 
 class EstimationSettings(_Model):
@@ -358,8 +452,12 @@ class EstimationSettings(_Model):
     """
 
     wind_error_ne_mps: Vec2 = (0.0, 0.0)
+    """Constant error `[north, east]` added to the wind guidance receives, m/s (blowing toward), in either
+    knowledge mode."""
     navigation: NavigationSettings = Field(default_factory=NavigationSettings)
+    """Navigation filter tuning."""
     wind: WindEstimatorSettings = Field(default_factory=WindEstimatorSettings)
+    """Wind estimator tuning."""
 
 
 # --------------------------------------------------------------------------- guidance
@@ -367,7 +465,9 @@ class L1Settings(_Model):
     """PX4 L1 guidance parameters."""
 
     period_s: PosFloat = 20.0
+    """L1 period, s (PX4 `FW_L1_PERIOD`): larger is smoother and slower to converge."""
     damping: Annotated[float, Field(gt=0, le=2)] = 0.75
+    """L1 damping ratio (PX4 `FW_L1_DAMPING`)."""
 
 
 NMPC_WEIGHT_PRESETS: dict[str, dict[str, float]] = {
@@ -401,15 +501,26 @@ class NmpcWeights(_Model):
     """
 
     e_t: NonNegFloat = _DEFAULT_WEIGHTS["e_t"]
+    """Stage weight on the cross-track error e_t (m)."""
     e_chi: NonNegFloat = _DEFAULT_WEIGHTS["e_chi"]
+    """Stage weight on the course error e_chi (rad)."""
     mu: NonNegFloat = _DEFAULT_WEIGHTS["mu"]
+    """Stage weight on the bank angle mu (rad)."""
     q_mu: NonNegFloat = _DEFAULT_WEIGHTS["q_mu"]
+    """Stage weight on the bank rate (rad/s)."""
     mu_r: NonNegFloat = _DEFAULT_WEIGHTS["mu_r"]
+    """Stage weight on the bank reference mu_r (rad)."""
     plan_change: NonNegFloat = _DEFAULT_WEIGHTS["plan_change"]
+    """Weight W of the plan-change penalty W (i/N - 1)^2 on the difference between this solve's and the
+    previous solve's bank reference at stage i (used when `deviation_penalty` is true)."""
     e_t_terminal: NonNegFloat = _DEFAULT_WEIGHTS["e_t_terminal"]
+    """Terminal weight on e_t."""
     e_chi_terminal: NonNegFloat = _DEFAULT_WEIGHTS["e_chi_terminal"]
+    """Terminal weight on e_chi."""
     mu_terminal: NonNegFloat = _DEFAULT_WEIGHTS["mu_terminal"]
+    """Terminal weight on mu."""
     q_mu_terminal: NonNegFloat = _DEFAULT_WEIGHTS["q_mu_terminal"]
+    """Terminal weight on the bank rate."""
 
 
 WeightsPreset = Literal["acado_sim", "paper_table", "paper_flight"]
@@ -429,17 +540,35 @@ class NmpcSettings(_Model):
     """
 
     horizon: Annotated[int, Field(ge=5, le=400)] = 40
+    """Number of shooting intervals N."""
     dt_s: Annotated[float, Field(gt=0, le=1.0)] = 0.1
+    """Shooting interval, s (the horizon spans N dt_s)."""
     deviation_penalty: bool = True
+    """Penalise changes of the planned bank references between consecutive solves (the paper's plan-change
+    penalty, weight `weights.plan_change`)."""
     course_field_gain: NonNegFloat = 0.0
+    """k_chi of the desired course chi_d = path tangent - atan(k_chi e_t), 1/m (0: the paper's formulation,
+    course along the path tangent)."""
     weights_preset: WeightsPreset = DEFAULT_WEIGHTS_PRESET
+    """Named weight set the `weights` start from (README, NMPC weights)."""
     weights: NmpcWeights = Field(default_factory=NmpcWeights)
+    """Single weights overriding the preset's."""
     solver: Literal["rti", "converged"] = "rti"
+    """`rti`: one Gauss-Newton real-time iteration per call (HPIPM QP); `converged`: IPOPT to convergence
+    (a reference, slow)."""
     codegen: bool = False
+    """Compile the RTI's CasADi functions to C (cached; falls back to interpreted functions without a C
+    compiler)."""
     switch_distance_m: PosFloat = 35.0
+    """Distance to a segment's end within which the in-horizon switch to the next segment may happen, m."""
     integrator_substeps: Annotated[int, Field(ge=1, le=20)] = 1
+    """RK4 substeps per shooting interval."""
     offset_free: bool = True
+    """Offset-free NMPC: predict with the wind plus a low-passed ground-velocity disturbance estimate, so a
+    wrong wind leaves no steady offset (false: the paper's formulation exactly; the reproduction's simulation
+    study uses false)."""
     disturbance_tau_s: PosFloat = 1.0
+    """Time constant of the offset-free disturbance estimate's low-pass, s."""
 
     @model_validator(mode="before")
     @classmethod
@@ -459,33 +588,53 @@ class ScriptStep(_Model):
     """Bank reference held from ``at_s`` on."""
 
     at_s: NonNegFloat
+    """Time the value starts to hold, s."""
     bank_deg: float
+    """Bank reference held from `at_s` on, deg (clamped to the bank limit)."""
 
 
 class ScriptManeuver(_Model):
     """A shaped input added on top of the steps: 2-1-1 (+A for 2u, -A for u, +A for u) or doublet."""
 
     type: Literal["2-1-1", "doublet", "pulse"] = "2-1-1"
+    """Shape: `2-1-1` (+A for 2 units, -A for 1, +A for 1), `doublet` (+A, -A), `pulse` (+A for 1 unit)."""
     start_s: NonNegFloat
+    """Time the manoeuvre starts, s."""
     amplitude_deg: float
+    """Amplitude A, deg of bank reference."""
     unit_s: PosFloat = 1.0
+    """Length of one unit of the shape, s."""
 
 
 class ScriptedSettings(_Model):
     """Bank-reference schedule played by the ``scripted`` controller."""
 
     steps: list[ScriptStep] = Field(default_factory=list)
+    """Held bank-reference values (0 before the first)."""
     maneuvers: list[ScriptManeuver] = Field(default_factory=list)
+    """Shaped inputs added on top of the steps."""
 
 
 class GuidanceSettings(_Model):
+    """The outer loop: which guidance law commands the bank reference, how often, within which bound."""
+
     controller: Literal["nmpc", "l1", "npfg", "scripted"] = "nmpc"
+    """Guidance law (`--controller` overrides): `nmpc` (the lateral NMPC), `l1` (PX4 L1), `scripted` (the
+    bank schedule of `guidance.scripted`); `npfg` is reserved and not available yet."""
     rate_hz: Annotated[float, Field(gt=0, le=120)] = 20.0
+    """Guidance rate, Hz; guidance runs every round(120 / rate_hz) plant steps of 1/120 s (20 Hz:
+    every 6) and its bank reference is held in between."""
     bank_limit_deg: Annotated[float, Field(gt=0, lt=80)] = 35.0
+    """Bound on the bank reference, deg (a hard constraint of the NMPC, a clamp for the others)."""
     latency_ms: Union[Annotated[float, Field(ge=0, le=1000)], Literal["measured"]] = 0.0
+    """Delay from the state a bank reference was computed from to the autopilot receiving it, ms (rounded up to
+    plant steps), or `measured`: the guidance call's own solve time."""
     nmpc: NmpcSettings = Field(default_factory=NmpcSettings)
+    """Settings of the `nmpc` controller."""
     l1: L1Settings = Field(default_factory=L1Settings)
+    """Settings of the `l1` controller."""
     scripted: ScriptedSettings = Field(default_factory=ScriptedSettings)
+    """Settings of the `scripted` controller."""
 
     @property
     def bank_limit_rad(self) -> float:
@@ -493,7 +642,10 @@ class GuidanceSettings(_Model):
 
 
 class MetricsSettings(_Model):
+    """How ``metrics.json`` is computed (``docs/run-directory.md``)."""
+
     settle_s: NonNegFloat = 20.0
+    """Start of the settled window, s: the `*_settled_*` metrics count rows with t_s >= settle_s."""
 
 
 # --------------------------------------------------------------------------- scenario
@@ -502,28 +654,58 @@ class Scenario(_Model):
     (``mission`` may be omitted for the ``scripted`` controller)."""
 
     name: Annotated[str, Field(pattern=r"^[a-z0-9_-]+$")]
+    """Scenario name, used in run-directory names."""
     description: str = ""
+    """Free text (`harness list` shows its first line)."""
     duration_s: PosFloat
+    """Simulated time to fly, s (a line mission may end earlier, when complete)."""
     seed: Annotated[int, Field(ge=0)] = 0
-    aircraft: Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]+$")] = "techpod"
+    """Seed of the turbulence and every other random draw."""
+    aircraft: Annotated[str, Field(min_length=1)] = "techpod"
+    """A shipped aircraft (`techpod`) or a path to an aircraft folder of one's own: a folder `NAME/`
+    holding `NAME.xml` (JSBSim model), `Engines/`, `autopilot.yaml` (inner-loop gains) and optionally
+    `roll_model.yaml`; a relative path is taken from the scenario file's folder (from the current
+    directory in `--set`)."""
     plant: Literal["jsbsim", "kinematic"] = "jsbsim"
+    """`jsbsim`: the JSBSim 6-DoF aircraft with the autopilot; `kinematic`: the NMPC's own model
+    (kinematics + `roll_model`) as the plant, the paper's simulation study."""
     roll_model: Optional[RollModel] = None
+    """Closed-loop roll model mu_r -> mu: the kinematic plant flies it, the NMPC predicts with it (not set:
+    the aircraft's identified `roll_model.yaml`, else the paper's model)."""
     initial: Initial = Field(default_factory=Initial)
+    """Initial state."""
     setpoints: Setpoints = Field(default_factory=Setpoints)
+    """Airspeed and altitude setpoints."""
     wind: Wind = Field(default_factory=Wind)
+    """The wind field."""
     mission: Optional[Mission] = None
+    """The path to follow (exactly one type; may be omitted for the `scripted` controller)."""
     guidance: GuidanceSettings = Field(default_factory=GuidanceSettings)
+    """The guidance law and its settings."""
     knowledge: Optional[Literal["truth", "estimated"]] = None
+    """What guidance is given: `truth`, or `estimated` (from the simulated sensors through the navigation
+    filter and wind estimator). Not set: `estimated` on the JSBSim plant, `truth` on the kinematic plant
+    (the paper's study)."""
     sensors: SensorSettings = Field(default_factory=SensorSettings)
+    """Simulated sensors (used under `knowledge: estimated`)."""
     estimation: EstimationSettings = Field(default_factory=EstimationSettings)
+    """State and wind estimation, and an injected wind error."""
     metrics: MetricsSettings = Field(default_factory=MetricsSettings)
+    """Metric settings."""
+
+    @field_validator("aircraft")
+    @classmethod
+    def _aircraft_absolute(cls, v: str) -> str:
+        """A path to an aircraft folder is recorded absolute (the resolved file reloads anywhere)."""
+        return v if is_aircraft_name(v) else str(aircraft_dir(v))
 
     @model_validator(mode="after")
-    def _consistent(self) -> "Scenario":
+    def _consistent(self) -> Scenario:
         if self.knowledge is None:  # what an aircraft could know, except in the paper's study
             self.knowledge = "estimated" if self.plant == "jsbsim" else "truth"
-        if not (AIRCRAFT_ROOT / self.aircraft).is_dir():
-            raise _FieldError("aircraft", f"no aircraft folder {AIRCRAFT_ROOT / self.aircraft}")
+        problem = aircraft_problem(self.aircraft, needs_jsbsim=self.plant == "jsbsim")
+        if problem:
+            raise _FieldError("aircraft", problem)
         if self.mission is None and self.guidance.controller != "scripted":
             raise _FieldError("mission", "a mission is required unless guidance.controller is scripted")
         self._check_turn_radii()
@@ -594,8 +776,8 @@ def _strip_none(obj: Any) -> Any:
 
 
 def load_aircraft_roll_model(aircraft: str) -> RollModel:
-    """Read ``aircraft/<aircraft>/roll_model.yaml`` (keys ``b0, a1, a0`` at top level)."""
-    path = AIRCRAFT_ROOT / aircraft / "roll_model.yaml"
+    """Read ``<aircraft folder>/roll_model.yaml`` (keys ``b0, a1, a0`` at top level)."""
+    path = aircraft_dir(aircraft) / "roll_model.yaml"
     if not path.is_file():
         return RollModel()
     with path.open() as f:
@@ -640,7 +822,8 @@ def _loc_to_path(loc: tuple[Any, ...]) -> str:
     for p in loc:
         if isinstance(p, int):
             parts.append(str(p))
-        elif p in ("line", "circle", "box", "dubins", "segments", "arc") and parts and parts[-1] in ("mission",) + tuple(str(i) for i in range(1000)):
+        elif (p in ("line", "circle", "box", "dubins", "segments", "arc") and parts
+              and parts[-1] in ("mission",) + tuple(str(i) for i in range(1000))):
             continue  # discriminator tag inserted by pydantic
         elif isinstance(p, str) and p.startswith(("function-", "tagged-union")):
             continue
@@ -668,7 +851,8 @@ def validate_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
             msg = "required key is missing"
         elif msg.startswith("Value error, "):
             msg = msg[len("Value error, "):]
-        extra = f" (got {err['input']!r})" if err["type"] not in ("missing", "extra_forbidden") and not isinstance(err.get("input"), dict) else ""
+        shown = err["type"] not in ("missing", "extra_forbidden") and not isinstance(err.get("input"), dict)
+        extra = f" (got {err['input']!r})" if shown else ""
         raise ScenarioError(source, field, msg + extra) from None
 
 
@@ -701,6 +885,7 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
         doc = {}
     if not isinstance(doc, dict):
         raise ScenarioError(source, "", "a scenario must be a YAML mapping")
+    anchor_aircraft_path(doc, path.resolve().parent)
     if overrides:
         try:
             apply_overrides(doc, overrides)

@@ -11,8 +11,17 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from controllers.guidance.nmpc.model import (
-    IP_KCHI, IX_SW, NP, NX, SEG_ARC, SEG_LEN, SEG_LINE, SEG_LOITER, export_lateral_model,
-    model_params, segment_params,
+    IP_KCHI,
+    IX_SW,
+    NP,
+    NX,
+    SEG_ARC,
+    SEG_LEN,
+    SEG_LINE,
+    SEG_LOITER,
+    export_lateral_model,
+    model_params,
+    segment_params,
 )
 from harness.frames import G_MPS2, wrap_pi
 from harness.mission.geometry import Arc, Line
@@ -63,9 +72,9 @@ def test_roll_model_dc_gain() -> None:
 @given(n=coord, e=coord, mu=st.floats(-0.6, 0.6), xi=angle, q=st.floats(-1, 1),
        u=st.floats(-0.6, 0.6))
 def test_jacobian_matches_finite_differences(n, e, mu, xi, q, u) -> None:
-    # at the loiter's centre the closest point and tangent are undefined (a finite
-    # difference of 1e-6 m there measures the singularity, not the Jacobian)
-    assume(math.hypot(n, e) > 1.0)
+    # at the loiter's centre every point of the circle is closest: e_t has no derivative
+    # there, and central differences over +-1e-6 m are meaningless within a metre of it
+    assume(math.hypot(n - LOITER.center_ne[0], e - LOITER.center_ne[1]) > 1.0)
     p = params(LOITER, wind=(2.0, -6.0))
     x0 = np.array([n, e, mu, xi, q, 0.0])
     jac = ca.Function("j", [MODEL.x, MODEL.u, MODEL.p],

@@ -1,4 +1,4 @@
-"""rerun recording (SPEC section 8): entities and rows read back from the ``.rrd``, the CLI
+"""rerun recording (``docs/run-directory.md``): entities and rows read back from the ``.rrd``, the CLI
 verifier, the blueprint, compare prefixes, and live streaming to a loopback receiver.
 
 No viewer is ever started: the live tests run ``rerun --save FILE`` (a headless gRPC
@@ -7,6 +7,7 @@ receiver that writes what it gets to disk) bound to 127.0.0.1 on a free port.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import signal
@@ -21,7 +22,6 @@ import numpy as np
 import pytest
 import rerun as rr
 from rerun.chunk import RrdReader
-from test_metrics import circle_run
 
 from harness.recording import (
     APP_ID,
@@ -36,6 +36,8 @@ from harness.recording import (
     rerun_executable,
 )
 from harness.runlog import RunResult
+
+from test_metrics import circle_run
 
 REQUIRED = ("world/path", "world/trajectory", "world/aircraft", "world/wind", "world/nmpc/horizon",
             "errors/xtrack_m", "errors/course_err_rad", "bank/bank_rad", "bank/bank_ref_rad",
@@ -136,7 +138,8 @@ def test_recording_identity_and_blueprint(run_rrd: Path) -> None:
     classes = [c[0] for c in classes]
     names = [n[0] for n in column(views, "ViewBlueprint:display_name")]
     assert classes.count("3D") == 1 and "map (top-down, north up)" in names
-    for view in ("cross-track: truth, as guidance knew it [m]", "estimate errors [m, m/s]", "course error [rad]", "bank, bank ref, limits [rad]", "airspeed [m/s]",
+    for view in ("cross-track: truth, as guidance knew it [m]", "estimate errors [m, m/s]", "course error [rad]",
+                 "bank, bank ref, limits [rad]", "airspeed [m/s]",
                  "altitude [m]", "solve time [ms]"):
         assert classes[names.index(view)] == "TimeSeries", view
     queries = " ".join(str(q) for q in column([c for c in chunks if c.entity_path.endswith("/ViewContents")],
@@ -263,10 +266,8 @@ def test_spawn_starts_the_viewer_on_loopback(tmp_path: Path, nmpc_run: RunResult
         assert wait_for_rows(got, "errors/xtrack_m", len(nmpc_run.columns["t_s"])) == len(nmpc_run.columns["t_s"])
     finally:
         if pidfile.is_file():
-            try:
+            with contextlib.suppress(ProcessLookupError):
                 os.kill(int(pidfile.read_text()), signal.SIGINT)
-            except ProcessLookupError:
-                pass
 
 
 def test_unreachable_server_is_skipped_and_the_file_is_complete(tmp_path: Path, nmpc_run: RunResult,

@@ -1,7 +1,7 @@
 """Autopilot gains as data: read from ``aircraft/<aircraft>/autopilot.yaml``.
 
 Names follow PX4's parameters (``FW_R_TC`` -> ``roll.time_constant_s`` ...); the values
-are tuned for our JSBSim Techpod, not copied from PX4 (REFERENCE D, D2).
+are tuned for our JSBSim Techpod, not copied from PX4 (PX4 ``src/lib/tecs``, ``fw_att_control``, ``fw_rate_control``).
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from pathlib import Path
 import yaml
 from pydantic import BaseModel, ConfigDict, Field
 
-from harness import AIRCRAFT_ROOT
+from harness.resources import aircraft_dir
 
 
 class _Gains(BaseModel):
@@ -46,7 +46,7 @@ class YawGains(_Gains):
 
 
 class TecsGains(_Gains):
-    """Total-energy control (PX4 TECS form, REFERENCE D)."""
+    """Total-energy control (PX4 TECS form, ``src/lib/tecs/TECS.cpp``)."""
 
     alt_time_constant_s: float = Field(gt=0)
     speed_time_constant_s: float = Field(gt=0)
@@ -81,8 +81,12 @@ class AutopilotGains(_Gains):
 
 
 def load_gains(aircraft: str = "techpod", path: Path | None = None) -> AutopilotGains:
-    """Read and validate ``aircraft/<aircraft>/autopilot.yaml`` (or ``path``)."""
-    path = Path(path) if path is not None else AIRCRAFT_ROOT / aircraft / "autopilot.yaml"
+    """Read and validate ``<aircraft folder>/autopilot.yaml`` (or ``path``).
+
+    ``aircraft`` is a shipped aircraft name or a path to an aircraft folder
+    (:func:`harness.resources.aircraft_dir`).
+    """
+    path = Path(path) if path is not None else aircraft_dir(aircraft) / "autopilot.yaml"
     with path.open() as f:
         doc = yaml.safe_load(f)
     return AutopilotGains.model_validate(doc)

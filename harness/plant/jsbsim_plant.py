@@ -1,4 +1,4 @@
-"""The JSBSim 6-DoF plant: owns one ``FGFDMExec`` per run (SPEC section 5, REFERENCE F).
+"""The JSBSim 6-DoF plant: owns one ``FGFDMExec`` per run (``docs/architecture.md``).
 
 Inputs are normalised surface commands and the wind field's air-mass velocity each
 step; outputs are typed states in SI units and the local NED frame whose origin is the
@@ -14,10 +14,10 @@ from typing import NamedTuple
 
 import jsbsim
 
-from harness import AIRCRAFT_ROOT
 from harness.frames import FT_PER_M as FPS_PER_MPS
 from harness.frames import G_MPS2, KTS_PER_MPS, M_PER_FT, wrap_pi
 from harness.plant.state import AircraftState
+from harness.resources import aircraft_dir
 
 log = logging.getLogger(__name__)
 
@@ -90,15 +90,17 @@ class JSBSimPlant:
 
     Parameters
     ----------
-    aircraft : folder name under ``aircraft/`` holding ``<aircraft>.xml`` and ``Engines/``
+    aircraft : a shipped aircraft name or a path to an aircraft folder ``NAME/`` holding
+        ``NAME.xml`` and ``Engines/`` (see :func:`harness.resources.aircraft_dir`)
     dt_s : integration step, s
-    aircraft_root : folder containing the aircraft folders (default: the project's)
+    aircraft_root : folder containing the aircraft folders (default: the shipped ones);
+        given, ``aircraft`` is a folder name under it
     """
 
     def __init__(self, aircraft: str = "techpod", dt_s: float = 1.0 / 120.0,
                  aircraft_root: Path | None = None) -> None:
-        root = Path(aircraft_root or AIRCRAFT_ROOT)
-        folder = root / aircraft
+        folder = Path(aircraft_root) / aircraft if aircraft_root is not None else aircraft_dir(aircraft)
+        root, aircraft = folder.parent, folder.name
         xml = folder / f"{aircraft}.xml"
         if not xml.is_file():
             raise PlantError(f"no JSBSim model at {xml}")
@@ -174,7 +176,7 @@ class JSBSimPlant:
         if not fdm.run_ic():
             raise PlantError("JSBSim run_ic failed")
         spin_steps = int(round(2.0 / self.dt_s))
-        for i in range(spin_steps):  # spin the propeller up (REFERENCE F2)
+        for i in range(spin_steps):  # spin the propeller up: from 0 rpm (torque P / omega) the trim blows up
             fdm["fcs/throttle-cmd-norm"] = min(0.3, 0.002 + 0.3 * i / (0.5 * spin_steps))
             fdm.run()
         rpm = fdm["propulsion/engine/propeller-rpm"]

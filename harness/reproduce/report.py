@@ -17,12 +17,12 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from harness import PROJECT_ROOT
 from harness.compare import knowledge_text
 from harness.outputs import write_json
 from harness.plots import plot_comparison, plot_map_panels, plot_series_panels
 from harness.reproduce.cases import CALM, SIMULATION, STRONG_WIND, CaseOutcome
 from harness.reproduce.claims import Claim, fmt_number
+from harness.resources import DATA_ROOT, PROJECT_ROOT
 from harness.runlog import RunResult
 
 log = logging.getLogger(__name__)
@@ -32,7 +32,8 @@ REPORT_JSON = "report.json"
 FIGURES_DIR = "figures"
 REPORT_ARTIFACTS: tuple[str, ...] = (REPORT_MD, REPORT_JSON)
 
-#: Known differences between this reproduction and the paper's own runs (REFERENCE section A).
+#: Known differences between this reproduction and the paper's own runs (the original ACADO
+#: implementation, tstastny/ACADOscripts ``nmptc_dubins_2D_coursefield_O2``).
 SETUP_DIFFERENCES: tuple[str, ...] = (
     "Solver: CasADi Gauss-Newton RTI with HPIPM (structure exploiting) instead of ACADO with full condensing "
     "and qpOASES; one SQP step per call in both.",
@@ -53,14 +54,18 @@ SETUP_DIFFERENCES: tuple[str, ...] = (
 
 #: Metrics copied per case into ``report.json`` and the case table.
 CASE_METRICS: tuple[str, ...] = (
-    "completed", "failure", "knowledge", "sensors", "xtrack_rms_settled_m", "xtrack_max_settled_m", "bank_ref_max_abs_deg",
+    "completed", "failure", "knowledge", "sensors", "xtrack_rms_settled_m", "xtrack_max_settled_m",
+    "bank_ref_max_abs_deg",
     "bank_ref_limit_violations", "bank_ref_step_mean_deg", "solver_failures", "segments_completed",
     "realtime_factor", "solve_ms",
 )
 
 
 def git_commit() -> str | None:
-    """Short commit hash of the checkout the harness runs from, or None (not a git checkout)."""
+    """Short commit hash of the checkout the harness runs from, or None (not a git checkout,
+    e.g. an installed wheel, whose folder may sit inside somebody else's repository)."""
+    if DATA_ROOT != PROJECT_ROOT:
+        return None
     try:
         p = subprocess.run(["git", "-C", str(PROJECT_ROOT), "rev-parse", "--short", "HEAD"],
                            capture_output=True, text=True, timeout=10, check=False)

@@ -1,4 +1,4 @@
-"""ARX estimation, order selection and the continuous 2nd-order roll model (SPEC item 4).
+"""ARX estimation, order selection and the continuous 2nd-order roll model.
 
 Discrete model (seed section 2.4), sample time ``T``, input ``u = mu_r`` and output
 ``y = mu`` in radians::
@@ -309,7 +309,7 @@ def order_grid(
     sample_time_s: float,
     na_values: Iterable[int] = range(1, 5),
     nb_values: Iterable[int] = range(1, 5),
-    nk_values: Iterable[int] = range(0, 4),
+    nk_values: Iterable[int] = range(4),
     method: str = "iv",
 ) -> list[OrderRow]:
     """Fit every ``(na, nb, nk)`` on the estimation set, validate by simulation on the held-out set.

@@ -98,7 +98,7 @@ class NmpcGuidance(Guidance):
         self._wind_model = np.zeros(2)  # wind the model predicts with (w + d), NE, m/s
 
     @classmethod
-    def from_scenario(cls, scn: Scenario) -> "NmpcGuidance":
+    def from_scenario(cls, scn: Scenario) -> NmpcGuidance:
         """Build from ``scn.guidance.nmpc``, the bank limit and the resolved roll model."""
         return cls(scn.guidance.bank_limit_rad, scn.guidance.nmpc, scn.resolved_roll_model())
 
