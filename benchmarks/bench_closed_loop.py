@@ -20,7 +20,8 @@ the L1 run measured in the same invocation.
     python benchmarks/bench_closed_loop.py [--scenario loiter_strong_wind] [--repeats 3] [--json]
 
 Targets (whole closed loop with logging): NMPC >= 50x real time,
-L1 >= 200x.
+L1 >= 200x; the sensors and estimators (default knowledge) cost at most 10 % over the same
+loop given the truth.
 """
 
 from __future__ import annotations
@@ -40,9 +41,14 @@ from harness.runner import RunOptions, simulate
 from harness.scenario import load_scenario
 
 TARGETS_X = {"nmpc": 50.0, "l1": 200.0}
+#: Set-ups under the scenario's defaults (on JSBSim: estimated knowledge, typical sensors),
+#: plus L1 and the NMPC given the truth, so that the sensors' and estimators' share of the
+#: closed loop shows in the same run.
 SETUPS: tuple[tuple[str, str, list[str]], ...] = (
     ("l1", "l1", []),
+    ("l1 truth", "l1", ["knowledge=truth"]),
     ("nmpc N=40", "nmpc", []),
+    ("nmpc N=40 truth", "nmpc", ["knowledge=truth"]),
     ("nmpc N=40 codegen", "nmpc", ["guidance.nmpc.codegen=true"]),
     ("nmpc N=80", "nmpc", ["guidance.nmpc.horizon=80"]),
 )
@@ -104,6 +110,10 @@ def main() -> None:
         print(f"{label:<18} {r['loop_rrd_rtf_median']:>15.0f}x {r['loop_rrd_rtf_worst']:>5.0f}x "
               f"{r['whole_rtf_median']:>16.0f}x {r['whole_rtf_worst']:>5.0f}x {r['rest_median_s']:>6.2f} "
               f"{r['wall_ratio_to_l1']:>9.2f} >={target:>4.0f}x")
+    for ctrl in ("l1", "nmpc N=40"):
+        est, truth = rows[ctrl]["loop_rrd_median_s"], rows[f"{ctrl} truth"]["loop_rrd_median_s"]
+        print(f"sensors + estimators, {ctrl}: {100.0 * (est - truth) / truth:+.1f} % of the loop's time "
+              f"given the truth (target: at most +10 %)")
 
 
 if __name__ == "__main__":
