@@ -1,7 +1,9 @@
 """Command line: ``harness run | compare | sysid | reproduce | list`` (SPEC section 6).
 
 Exit status 0 on success, 2 on bad input (one message naming file and field, nothing
-written), 1 on a failed run (partial outputs written, the reason in ``metrics.json``).
+written), 1 on a failed run (partial outputs written, the reason in ``metrics.json``),
+130 / 143 after SIGINT / SIGTERM (what was flown so far is written, see
+:mod:`harness.interrupt`).
 """
 
 from __future__ import annotations
@@ -116,7 +118,12 @@ def _load(args, controller: str | None = None):
         overrides.append(f"duration_s={args.duration}")
     if args.seed is not None:
         overrides.append(f"seed={args.seed}")
-    return load_scenario(resolve_scenario_path(args.scenario), overrides)
+    path = resolve_scenario_path(args.scenario)
+    scn = load_scenario(path, overrides)
+    from harness.preflight import check_trim
+
+    check_trim(scn, str(path))  # a state JSBSim cannot trim is bad input, found before anything exists
+    return scn
 
 
 def _cmd_run(args) -> int:
@@ -127,7 +134,7 @@ def _cmd_run(args) -> int:
     scn = _load(args, args.controller)
     controller = scn.guidance.controller
     _check_controller(controller)
-    out = prepare_out_dir(args.out or default_out_dir(scn.name, controller), force=args.force)
+    out = prepare_out_dir(args.out or default_out_dir(scn.name, controller), force=args.force, marker=True)
     result = simulate(scn, options=RunOptions(progress=False if args.no_progress else None))
     metrics = write_run_dir(result, scn, out, rrd=not args.no_rrd, spawn=args.spawn, connect_url=args.connect)
     print(format_summary(metrics))
@@ -194,14 +201,23 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    from harness.interrupt import AbortNow, graceful_interrupt
     from harness.scenario import ScenarioError
-    from harness.outputs import OutputExistsError
+    from harness.outputs import OutputExistsError, OutputNotWritableError
 
     try:
-        return COMMANDS[args.command](args)
-    except (ScenarioError, BadInput, OutputExistsError, NotADirectoryError) as e:
+        with graceful_interrupt() as stop:
+            status = COMMANDS[args.command](args)
+        if stop.requested:
+            print(f"harness {args.command}: interrupted; what was done so far is written", file=sys.stderr)
+            return stop.exit_status
+        return status
+    except (ScenarioError, BadInput, OutputExistsError, OutputNotWritableError, NotADirectoryError) as e:
         print(f"harness {args.command}: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
+    except AbortNow as e:
+        print(f"harness {args.command}: {e}", file=sys.stderr)
+        return e.exit_status
+    except KeyboardInterrupt:  # a SIGINT outside the handler's reach
         print("interrupted", file=sys.stderr)
         return 130

@@ -15,6 +15,8 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any, Literal
 
+from harness.atomic import atomic_path, write_text_atomic
+from harness.interrupt import current as current_stop
 from harness.outputs import DEFAULT_RUNS_ROOT, prepare_out_dir, utc_stamp, write_json, write_run_dir
 from harness.plots import plot_comparison
 from harness.recording import record_comparison
@@ -188,9 +190,10 @@ def write_comparison(results: Mapping[str, tuple[RunResult, Mapping[str, Any]]],
     doc = {"scenario": first.scenario_name, "controllers": list(results), "metrics": by_ctrl,
            "best": best_controllers(by_ctrl)}
     write_json(doc, out / COMPARE_JSON)
-    (out / COMPARE_MD).write_text(comparison_markdown(by_ctrl))
+    write_text_atomic(out / COMPARE_MD, comparison_markdown(by_ctrl))
     runs = {c: r for c, (r, _) in results.items()}
-    plot_comparison(runs, out / COMPARE_PNG)
+    with atomic_path(out / COMPARE_PNG) as tmp:
+        plot_comparison(runs, tmp)
     if rrd or spawn or connect_url:
         record_comparison(runs, out / COMPARE_RRD if rrd else None, spawn=spawn, connect_url=connect_url)
     return doc
@@ -211,19 +214,31 @@ def run_comparison(scn: Scenario, controllers: Sequence[str], out: str | Path | 
 
     Only ``compare.rrd`` is streamed live (``spawn``/``connect_url``); each run directory
     still gets its own ``run.rrd`` unless ``rrd`` is False.
+
+    A stop request (:mod:`harness.interrupt`: SIGINT/SIGTERM under the CLI) ends the
+    current run early (written as usual, ``failure: "interrupted at t=... s"``), flies no
+    further controller, writes the comparison of the runs flown so far and returns 130
+    (SIGINT) or 143 (SIGTERM).
     """
     from harness.runner import RunOptions, simulate, warnings_once  # imports JSBSim: load it only here
 
     out_dir = prepare_out_dir(out or default_compare_dir(scn.name), force, artifacts=COMPARE_ARTIFACTS)
     results: dict[str, tuple[RunResult, dict[str, Any]]] = {}
+    stop = current_stop()
     with warnings_once():
         for c in controllers:
+            if stop.requested:
+                log.warning("interrupted: not flying %s", c)
+                break
             scn_c = scn.model_copy(update={"guidance": scn.guidance.model_copy(update={"controller": c})})
-            run_dir = prepare_out_dir(out_dir / c, force)
+            run_dir = prepare_out_dir(out_dir / c, force, marker=True)
             result = simulate(scn_c, c, options=RunOptions(progress=progress))
             results[c] = (result, write_run_dir(result, scn_c, run_dir, rrd=rrd))
             log.info("%s: %s", c, "completed" if result.completed else f"failed: {result.failure}")
-    write_comparison(results, out_dir, rrd=rrd, spawn=spawn, connect_url=connect_url)
-    print(comparison_text({c: m for c, (_, m) in results.items()}))
+    if results:
+        write_comparison(results, out_dir, rrd=rrd, spawn=spawn, connect_url=connect_url)
+        print(comparison_text({c: m for c, (_, m) in results.items()}))
     print(f"comparison directory: {out_dir}")
+    if stop.requested:
+        return stop.exit_status
     return 0 if all(r.completed for r, _ in results.values()) else 1

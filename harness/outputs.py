@@ -1,10 +1,16 @@
 """The run directory of SPEC section 7: ``scenario.yaml``, ``timeseries.csv``, ``metrics.json``,
 ``summary.png`` and ``run.rrd``.
 
-``prepare_out_dir`` refuses an existing non-empty directory unless forced; ``write_run_dir``
-writes everything from a finished :class:`~harness.runlog.RunResult`. The CSV holds every
-value with Python's shortest round-trip float repr, so metrics recomputed from it equal
-the ones in ``metrics.json``.
+``prepare_out_dir`` refuses an existing non-empty directory unless forced (and an
+unwritable one, before anything is flown); ``write_run_dir`` writes everything from a
+finished :class:`~harness.runlog.RunResult`. The CSV holds every value with Python's
+shortest round-trip float repr, so metrics recomputed from it equal the ones in
+``metrics.json``.
+
+Every file is written atomically (:mod:`harness.atomic`: temporary name, then rename).
+A run directory holds the :data:`INCOMPLETE_MARKER` file from the moment it is prepared
+until its last file is in place, so a directory whose run was killed hard (SIGKILL, power
+cut) still says so; :func:`run_dir_complete` tells the two apart (see docs/robustness.md).
 """
 
 from __future__ import annotations
@@ -12,6 +18,7 @@ from __future__ import annotations
 import csv
 import json
 import logging
+import os
 from collections.abc import Iterable, Mapping
 from datetime import datetime, timezone
 from pathlib import Path
@@ -19,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from harness.atomic import atomic_path, is_partial, write_text_atomic
 from harness.metrics import compute_metrics
 from harness.plots import plot_summary
 from harness.recording import record_run
@@ -32,9 +40,23 @@ TIMESERIES_FILE = "timeseries.csv"
 METRICS_FILE = "metrics.json"
 SUMMARY_FILE = "summary.png"
 RRD_FILE = "run.rrd"
+#: Present while a run directory is being flown and written; removed after its last file.
+INCOMPLETE_MARKER = "INCOMPLETE"
+_MARKER_TEXT = ("This run directory is incomplete: its run is still going, or it was killed before the\n"
+                "outputs were written. A complete run directory has metrics.json and no INCOMPLETE file.\n")
 #: Files a run directory consists of (removed from a forced existing directory before writing).
 RUN_ARTIFACTS: tuple[str, ...] = (SCENARIO_FILE, TIMESERIES_FILE, METRICS_FILE, SUMMARY_FILE, RRD_FILE)
+#: Rows converted to text per block when writing the CSV (bounds the memory of long runs).
+CSV_BLOCK_ROWS = 4096
 DEFAULT_RUNS_ROOT = Path("runs")
+
+
+class OutputNotWritableError(OSError):
+    """The output directory cannot be created or written (permissions, read-only or full disk)."""
+
+    def __init__(self, path: Path, reason: OSError) -> None:
+        self.path = path
+        super().__init__(f"output directory {path} is not writable: {reason.strerror or reason}")
 
 
 class OutputExistsError(FileExistsError):
@@ -59,11 +81,14 @@ def default_out_dir(scenario_name: str, controller: str, *, root: str | Path = D
 
 
 def prepare_out_dir(path: str | Path, force: bool = False, *,
-                    artifacts: Iterable[str] = RUN_ARTIFACTS) -> Path:
+                    artifacts: Iterable[str] = RUN_ARTIFACTS, marker: bool = False) -> Path:
     """Create the output directory; refuse an existing non-empty one unless ``force``.
 
-    With ``force`` only the known ``artifacts`` of a previous run are removed (so stale
-    files cannot be mistaken for this run's); nothing else in the directory is touched.
+    With ``force`` only the known ``artifacts`` of a previous run (and temporary files of
+    an interrupted write) are removed, so stale files cannot be mistaken for this run's;
+    nothing else in the directory is touched. The directory is checked to be writable by
+    writing a file into it: :data:`INCOMPLETE_MARKER` when ``marker`` (a run directory,
+    see :func:`write_run_dir`), else a probe that is removed again.
 
     Raises
     ------
@@ -71,6 +96,9 @@ def prepare_out_dir(path: str | Path, force: bool = False, *,
         ``path`` is a non-empty directory and ``force`` is False.
     NotADirectoryError
         ``path`` exists and is not a directory.
+    OutputNotWritableError
+        the directory cannot be created or written; directories this call created are
+        removed again.
     """
     p = Path(path)
     if p.exists() and not p.is_dir():
@@ -78,12 +106,37 @@ def prepare_out_dir(path: str | Path, force: bool = False, *,
     if p.is_dir() and any(p.iterdir()):
         if not force:
             raise OutputExistsError(p)
-        for name in artifacts:
+        for name in (*artifacts, INCOMPLETE_MARKER):
             f = p / name
             if f.is_file() or f.is_symlink():
                 f.unlink()
-    p.mkdir(parents=True, exist_ok=True)
+        for f in p.iterdir():
+            if is_partial(f) and f.is_file():
+                f.unlink()
+    created = [a for a in (p, *p.parents) if not a.exists()]
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        if marker:
+            (p / INCOMPLETE_MARKER).write_text(_MARKER_TEXT)
+        else:
+            probe = p / f".write-probe-{os.getpid()}"
+            probe.write_text("")
+            probe.unlink()
+    except OSError as e:
+        for d in created:  # innermost first
+            try:
+                d.rmdir()
+            except OSError:
+                pass
+        raise OutputNotWritableError(p, e) from None
     return p
+
+
+def run_dir_complete(path: str | Path) -> bool:
+    """True when ``path`` is a finished run directory: ``metrics.json`` is there and the
+    :data:`INCOMPLETE_MARKER` is not (a run killed hard leaves the marker)."""
+    p = Path(path)
+    return (p / METRICS_FILE).is_file() and not (p / INCOMPLETE_MARKER).exists()
 
 
 def write_timeseries_csv(result: RunResult, path: str | Path) -> Path:
@@ -94,10 +147,11 @@ def write_timeseries_csv(result: RunResult, path: str | Path) -> Path:
     data = np.column_stack([np.asarray(result.columns[k], dtype=float) for k in COLUMNS]) if n else \
         np.zeros((0, len(COLUMNS)))
     path = Path(path)
-    with path.open("w", newline="") as f:
+    with atomic_path(path) as tmp, tmp.open("w", newline="") as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(COLUMNS)
-        w.writerows(data.tolist())
+        for i in range(0, n, CSV_BLOCK_ROWS):
+            w.writerows(data[i:i + CSV_BLOCK_ROWS].tolist())
     return path
 
 
@@ -113,28 +167,33 @@ def read_timeseries_csv(path: str | Path) -> dict[str, np.ndarray]:
 
 def write_json(obj: Mapping[str, Any], path: str | Path) -> Path:
     """Write strict JSON (NaN/inf refused), indented, newline-terminated."""
-    path = Path(path)
-    path.write_text(json.dumps(obj, indent=2, allow_nan=False) + "\n")
-    return path
+    return write_text_atomic(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
 
 
 def write_run_dir(result: RunResult, scenario: Scenario, out_dir: str | Path, *, rrd: bool = True,
                   spawn: bool = False, connect_url: str | None = None) -> dict[str, Any]:
     """Write a complete run directory and return the metrics.
 
-    The directory is created if needed (use :func:`prepare_out_dir` first to refuse an
-    existing one). Files are written in the order scenario, CSV, metrics, PNG, rrd, so a
-    failure late in the chain still leaves the data. ``rrd=False`` skips ``run.rrd``;
-    ``spawn``/``connect_url`` stream the recording live as well (also without a file).
+    The directory is created if needed (use :func:`prepare_out_dir` with ``marker=True``
+    first to refuse an existing one and mark it incomplete during the flight). Files are
+    written atomically in the order scenario, CSV, metrics, PNG, rrd, so a failure late in
+    the chain still leaves the data; the :data:`INCOMPLETE_MARKER` is removed last.
+    ``rrd=False`` skips ``run.rrd``; ``spawn``/``connect_url`` stream the recording live as
+    well (also without a file).
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    marker = out / INCOMPLETE_MARKER
+    if not marker.exists():
+        marker.write_text(_MARKER_TEXT)
     dump_scenario(scenario, out / SCENARIO_FILE)
     write_timeseries_csv(result, out / TIMESERIES_FILE)
     metrics = compute_metrics(result)
     write_json(metrics, out / METRICS_FILE)
-    plot_summary(result, metrics, out / SUMMARY_FILE)
+    with atomic_path(out / SUMMARY_FILE) as tmp:
+        plot_summary(result, metrics, tmp)
     if rrd or spawn or connect_url:
         record_run(result, out / RRD_FILE if rrd else None, spawn=spawn, connect_url=connect_url)
+    marker.unlink()
     log.info("wrote run directory %s", out)
     return metrics

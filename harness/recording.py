@@ -28,6 +28,7 @@ import shutil
 import socket
 import uuid
 from collections.abc import Mapping, Sequence
+from contextlib import ExitStack
 from pathlib import Path
 from urllib.parse import urlsplit
 
@@ -35,6 +36,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from harness.atomic import atomic_path
 from harness.plots import controller_color, sample_path
 from harness.runlog import RunResult
 
@@ -49,6 +51,8 @@ DEFAULT_CONNECT_URL: str = f"rerun+http://{LOOPBACK}:{DEFAULT_VIEWER_PORT}/proxy
 WIND_ARROW_S: float = 3.0
 #: Seconds allowed for the live sinks to take the data when the recording is closed.
 FLUSH_TIMEOUT_S: float = 10.0
+#: NMPC horizons sent per ``send_columns`` call (keeps the memory of long runs flat).
+HORIZON_BLOCK: int = 1000
 _URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
 
 #: (entity below the prefix, RunResult column, label, lightening of the run's colour in [0, 1])
@@ -130,14 +134,22 @@ def log_run(rec: rr.RecordingStream, result: RunResult, *, prefix: str = "", col
     rec.send_columns(entity(prefix, "world/wind"), indexes=[sim_time(t[okw])],
                      columns=rr.Arrows3D.columns(origins=pos[okw], vectors=wind[okw]))
 
-    if result.horizons_ne:
+    if len(result.horizons_ne):
         h_t = np.asarray(result.horizons_t_s, dtype=float)
         h_alt = np.interp(h_t, t[ok], pos[ok, 2]) if ok.any() else np.full(h_t.shape, alt_sp)
-        h_strips = [_enu(h[:, 0], h[:, 1], a) for h, a in zip(result.horizons_ne, h_alt)]
         rec.log(entity(prefix, "world/nmpc/horizon"),
                 rr.LineStrips3D.from_fields(colors=rgb, radii=rr.Radius.ui_points(1.0)), static=True)
-        rec.send_columns(entity(prefix, "world/nmpc/horizon"), indexes=[sim_time(h_t)],
-                         columns=rr.LineStrips3D.columns(strips=h_strips))
+        # in blocks, flushed one by one: one call with every horizon of a long run would
+        # hold all of them (and rerun's copy) in memory at once
+        for i in range(0, len(h_t), HORIZON_BLOCK):
+            block = result.horizons_ne[i:i + HORIZON_BLOCK]
+            h_strips = [_enu(h[:, 0], h[:, 1], a) for h, a in zip(block, h_alt[i:i + HORIZON_BLOCK])]
+            rec.send_columns(entity(prefix, "world/nmpc/horizon"), indexes=[sim_time(h_t[i:i + HORIZON_BLOCK])],
+                             columns=rr.LineStrips3D.columns(strips=h_strips))
+            try:
+                rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+            except RuntimeError:  # a live sink that lags: close_recording reports it
+                pass
 
     label = f"{prefix} " if prefix else ""
     for path, column, name, lighten in SCALAR_SERIES:
@@ -314,15 +326,18 @@ def record_runs(runs: Mapping[str, RunResult], rrd_path: str | Path | None, *, s
         raise ValueError("record_runs needs at least one run")
     first = next(iter(runs.values()))
     name = f"{first.scenario_name}: " + " vs ".join(r.controller for r in runs.values())
-    rec = open_recording(rrd_path, build_blueprint(runs), recording_id=recording_id, spawn=spawn,
-                         connect_url=connect_url, viewer_executable=viewer_executable, name=name)
-    if rec is None:
-        return None
-    try:
-        for i, (prefix, r) in enumerate(runs.items()):
-            log_run(rec, r, prefix=prefix, color=controller_color(r.controller, i))
-    finally:
-        close_recording(rec)
+    with ExitStack() as stack:
+        # the file is written under a temporary name and moved into place once closed
+        tmp = None if rrd_path is None else stack.enter_context(atomic_path(rrd_path))
+        rec = open_recording(tmp, build_blueprint(runs), recording_id=recording_id, spawn=spawn,
+                             connect_url=connect_url, viewer_executable=viewer_executable, name=name)
+        if rec is None:
+            return None
+        try:
+            for i, (prefix, r) in enumerate(runs.items()):
+                log_run(rec, r, prefix=prefix, color=controller_color(r.controller, i))
+        finally:
+            close_recording(rec)
     return None if rrd_path is None else Path(rrd_path)
 
 

@@ -7,6 +7,10 @@ computed from a finished :class:`RunResult`, so they are the same for every cont
 from __future__ import annotations
 
 import math
+import os
+import tempfile
+from array import array
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -23,33 +27,108 @@ COLUMNS: tuple[str, ...] = (
 )
 
 
+#: Rows per block of :class:`RunLog` (the log grows by whole blocks, never by copying).
+BLOCK_ROWS: int = 4096
+
+
+class HorizonStore:
+    """NMPC predicted trajectories of one run, spooled to an unlinked temporary file.
+
+    A long run produces one horizon per guidance call (20 per second, ``(K, 2)`` floats
+    each); keeping them as arrays in memory made an NMPC run grow by about a megabyte per
+    simulated minute. Here each horizon goes to a temporary file as it arrives (float64,
+    exact) and only its offset and length stay in memory (16 bytes per horizon); the
+    recording reads them back in blocks (:data:`harness.recording.HORIZON_BLOCK`). The
+    file has no name on disk (``tempfile.TemporaryFile``), so it disappears with the
+    process, however that ends.
+
+    Behaves as a read-only sequence of ``(K, 2)`` arrays ``[n, e]`` (m): ``len``,
+    iteration, integer and slice indexing. Pickles by value.
+    """
+
+    def __init__(self) -> None:
+        self._file = tempfile.TemporaryFile(prefix="harness-horizons-")
+        self._offsets = array("q")
+        self._rows = array("q")
+        self._end = 0
+
+    def append(self, predicted_ne: np.ndarray) -> None:
+        """Store one horizon (shape (K, 2), ``[n, e]`` in m)."""
+        a = np.ascontiguousarray(predicted_ne, dtype="<f8").reshape(-1, 2)
+        data = a.tobytes()
+        os.pwrite(self._file.fileno(), data, self._end)
+        self._offsets.append(self._end)
+        self._rows.append(a.shape[0])
+        self._end += len(data)
+
+    def _read(self, i: int) -> np.ndarray:
+        k = self._rows[i]
+        data = os.pread(self._file.fileno(), 16 * k, self._offsets[i])
+        return np.frombuffer(data, dtype="<f8").reshape(k, 2).copy()
+
+    def __len__(self) -> int:
+        return len(self._offsets)
+
+    def __getitem__(self, index: int | slice) -> np.ndarray | list[np.ndarray]:
+        if isinstance(index, slice):
+            return [self._read(i) for i in range(*index.indices(len(self)))]
+        n = len(self)
+        i = index + n if index < 0 else index
+        if not 0 <= i < n:
+            raise IndexError("horizon index out of range")
+        return self._read(i)
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        return (self._read(i) for i in range(len(self)))
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"horizons": list(self)}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__()
+        for h in state["horizons"]:
+            self.append(h)
+
+
 class RunLog:
-    """Row-wise recorder with preallocated growth (cheap appends in the hot loop)."""
+    """Row-wise recorder of the run loop: rows in blocks of :data:`BLOCK_ROWS`, NMPC
+    horizons spooled to disk (:class:`HorizonStore`), so memory grows by only the rows
+    themselves (8 bytes per column and guidance step)."""
 
     def __init__(self, capacity: int = 1024) -> None:
-        self._data = np.full((max(capacity, 16), len(COLUMNS)), math.nan)
-        self._n = 0
-        self.horizons_t_s: list[float] = []
-        self.horizons_ne: list[np.ndarray] = []
+        # ``capacity`` (the expected row count) sizes the first block only: a long run
+        # must not reserve its whole log up front
+        self._block_rows = max(16, min(int(capacity), BLOCK_ROWS))
+        self._blocks: list[np.ndarray] = [self._new_block()]
+        self._n_last = 0
+        self.horizons_t_s = array("d")
+        self.horizons_ne = HorizonStore()
+
+    def _new_block(self) -> np.ndarray:
+        return np.full((self._block_rows, len(COLUMNS)), math.nan)
 
     def append(self, row: tuple[float, ...] | list[float]) -> None:
         """Append one row in :data:`COLUMNS` order."""
-        if self._n == self._data.shape[0]:
-            self._data = np.vstack([self._data, np.full_like(self._data, math.nan)])
-        self._data[self._n] = row
-        self._n += 1
+        block = self._blocks[-1]
+        if self._n_last == block.shape[0]:
+            self._block_rows = BLOCK_ROWS
+            block = self._new_block()
+            self._blocks.append(block)
+            self._n_last = 0
+        block[self._n_last] = row
+        self._n_last += 1
 
     def add_horizon(self, t_s: float, predicted_ne: np.ndarray) -> None:
         """Store an NMPC predicted trajectory (shape (K, 2), ``[n, e]``)."""
         self.horizons_t_s.append(t_s)
-        self.horizons_ne.append(np.asarray(predicted_ne, dtype=float))
+        self.horizons_ne.append(predicted_ne)
 
     def __len__(self) -> int:
-        return self._n
+        return sum(b.shape[0] for b in self._blocks[:-1]) + self._n_last
 
     def columns(self) -> dict[str, np.ndarray]:
         """Column name -> 1-D array (copies)."""
-        d = self._data[: self._n]
+        d = np.concatenate(self._blocks[:-1] + [self._blocks[-1][: self._n_last]])
         return {name: d[:, i].copy() for i, name in enumerate(COLUMNS)}
 
 
@@ -62,7 +141,8 @@ class RunResult:
     scenario_name, controller, plant : identification
     columns : SPEC section 7 columns, name -> array (one row per guidance step)
     path : the mission's segments (for maps and the rerun ``world/path``), may be empty
-    horizons_t_s, horizons_ne : NMPC predicted trajectories, one per solve
+    horizons_t_s, horizons_ne : NMPC predicted trajectories, one per solve (times in s;
+        ``(K, 2)`` arrays ``[n, e]`` in m, a list or a :class:`HorizonStore`)
     completed : True when the run reached its duration or finished its mission
     failure : None, or why the run stopped early (diverged plant, solver failure, ...)
     wall_time_s : wall-clock time of the simulation loop
@@ -79,8 +159,8 @@ class RunResult:
     plant: str
     columns: dict[str, np.ndarray]
     path: list[Segment] = field(default_factory=list)
-    horizons_t_s: list[float] = field(default_factory=list)
-    horizons_ne: list[np.ndarray] = field(default_factory=list)
+    horizons_t_s: Sequence[float] = field(default_factory=list)
+    horizons_ne: Sequence[np.ndarray] = field(default_factory=list)
     completed: bool = True
     failure: str | None = None
     wall_time_s: float = 0.0

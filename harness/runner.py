@@ -22,6 +22,7 @@ import numpy as np
 from controllers.autopilot import Autopilot, load_gains
 from controllers.guidance.base import Guidance, GuidanceInput
 from controllers.registry import make_guidance
+from harness.interrupt import interrupted_failure, stop_requested
 from harness.mission.builder import MissionPath, path_for_scenario
 from harness.mission.tracker import MissionTracker
 from harness.runlog import RunLog, RunResult
@@ -37,6 +38,10 @@ GROUND_ALT_M: float = 0.5
 UPSET_BANK_RAD: float = math.radians(85.0)
 #: How many segments after the active one guidance is handed (``GuidanceInput.upcoming``).
 UPCOMING_SEGMENTS: int = 4
+#: Consecutive guidance fallbacks (``GuidanceOutput.failed``, e.g. NMPC solver failures)
+#: allowed for this long, s; a longer streak ends the run (the fallback replays an
+#: ageing plan, so after this the bank reference no longer reflects the state).
+MAX_FALLBACK_STREAK_S: float = 2.0
 
 
 @dataclass
@@ -126,8 +131,11 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     guidance : a ready guidance object (overrides ``controller``; used by sysid)
     options : progress display and duration override
 
-    A diverged plant, a crash or a guidance exception ends the run early with
-    ``completed=False`` and the reason in ``failure``; the rows so far are kept.
+    A diverged plant, a crash, a guidance exception or non-finite output, guidance
+    falling back for longer than :data:`MAX_FALLBACK_STREAK_S`, an exception of the plant
+    or autopilot, and a stop request (:func:`harness.interrupt.stop_requested`) end the
+    run early with ``completed=False`` and the reason in ``failure``; the rows so far are
+    kept.
     """
     options = options or RunOptions()
     name = guidance.name if guidance is not None else (controller or scn.guidance.controller)
@@ -146,6 +154,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     v_sp, h_sp = scn.setpoints.airspeed_mps, scn.setpoints.alt_m
     failure: str | None = None
     solver_failures = 0
+    fallback_streak, max_streak = 0, max(1, math.ceil(MAX_FALLBACK_STREAK_S * scn.guidance.rate_hz))
     bank_ref = 0.0
     bar = progress_bar(options.progress, round(duration_s, 1), f"{scn.name}/{name}", bar_format=_SIM_BAR_FORMAT)
     first = True
@@ -159,6 +168,9 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
         while k <= n_steps:
             t_s = k * PLANT_DT_S
             if k % decim == 0:
+                if stop_requested():
+                    failure = interrupted_failure(t_s)
+                    break
                 state = plant.state()
                 bad = _diverged(state)
                 if bad:
@@ -190,6 +202,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                     break
                 if out.failed:
                     solver_failures += 1
+                fallback_streak = fallback_streak + 1 if out.failed else 0
                 if out.predicted_ne is not None:
                     runlog.add_horizon(t_s, out.predicted_ne)
                 runlog.append((t_s, state.north_m, state.east_m, state.alt_m, state.airspeed_mps,
@@ -203,6 +216,10 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                 if tracker is not None and tracker.finished:
                     log.info("mission complete at t=%.2f s", t_s)
                     break
+                if fallback_streak >= max_streak:
+                    failure = (f"guidance {name} fell back {fallback_streak} calls in a row "
+                               f"(over {MAX_FALLBACK_STREAK_S:g} s) at t={t_s:.2f} s: {out.status}")
+                    break
             if k == n_steps:
                 break
             w = wind(t_s + PLANT_DT_S)
@@ -213,6 +230,9 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
             else:
                 plant.step(bank_ref, w)
             k += 1
+    except Exception as exc:  # plant, autopilot or tracker: keep the rows flown so far
+        log.exception("run loop raised at t=%.2f s", k * PLANT_DT_S)
+        failure = f"run loop raised at t={k * PLANT_DT_S:.2f} s: {exc!r}"
     finally:
         gc.unfreeze()
         if bar is not None:

@@ -17,6 +17,8 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from harness import AIRCRAFT_ROOT, SCENARIO_ROOT
+from harness.atomic import write_text_atomic
+from harness.envelope import MAX_DURATION_S, altitude_problem, load_envelope
 from harness.frames import min_turn_radius_m, wind_from_speed_dir
 
 
@@ -32,10 +34,14 @@ class ScenarioError(ValueError):
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=False)
+    model_config = ConfigDict(extra="forbid", validate_assignment=False, allow_inf_nan=False)
 
 
-Vec2 = tuple[float, float]
+#: Largest horizontal coordinate, m from home: the local flat-earth frame of the plant
+#: is meant for a few kilometres, and larger numbers only overflow the geometry.
+MAX_COORD_M: float = 1e6
+Coord = Annotated[float, Field(ge=-MAX_COORD_M, le=MAX_COORD_M)]
+Vec2 = tuple[Coord, Coord]
 PosFloat = Annotated[float, Field(gt=0)]
 NonNegFloat = Annotated[float, Field(ge=0)]
 
@@ -64,8 +70,8 @@ class RollModel(_Model):
 class Initial(_Model):
     """Initial condition: position (NED, altitude up), airspeed, air-relative heading, bank."""
 
-    north_m: float = 0.0
-    east_m: float = 0.0
+    north_m: Coord = 0.0
+    east_m: Coord = 0.0
     alt_m: float = 100.0
     airspeed_mps: PosFloat = 14.0
     heading_deg: float = 0.0
@@ -195,7 +201,7 @@ class BoxMission(_Model):
 
 class DubinsMission(_Model):
     type: Literal["dubins"]
-    waypoints: list[tuple[float, float, float]] = Field(min_length=2)
+    waypoints: list[tuple[Coord, Coord, float]] = Field(min_length=2)
     turn_radius_m: Optional[PosFloat] = None
     loop: bool = False
 
@@ -366,8 +372,8 @@ class Scenario(_Model):
 
     name: Annotated[str, Field(pattern=r"^[a-z0-9_-]+$")]
     description: str = ""
-    duration_s: PosFloat
-    seed: Annotated[int, Field(ge=0)] = 0
+    duration_s: Annotated[float, Field(gt=0, le=MAX_DURATION_S)]
+    seed: Annotated[int, Field(ge=0, le=2**31 - 1)] = 0
     aircraft: Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]+$")] = "techpod"
     plant: Literal["jsbsim", "kinematic"] = "jsbsim"
     roll_model: Optional[RollModel] = None
@@ -384,8 +390,22 @@ class Scenario(_Model):
             raise _FieldError("aircraft", f"no aircraft folder {AIRCRAFT_ROOT / self.aircraft}")
         if self.mission is None and self.guidance.controller != "scripted":
             raise _FieldError("mission", "a mission is required unless guidance.controller is scripted")
+        self._check_envelope()
         self._check_turn_radii()
         return self
+
+    def _check_envelope(self) -> None:
+        """Reject airspeeds and altitudes the aircraft cannot fly (harness/envelope.py)."""
+        env = load_envelope(self.aircraft)
+        for path, v in (("initial.airspeed_mps", self.initial.airspeed_mps),
+                        ("setpoints.airspeed_mps", self.setpoints.airspeed_mps)):
+            problem = env.airspeed_problem(v)
+            if problem:
+                raise _FieldError(path, problem)
+        for path, h in (("initial.alt_m", self.initial.alt_m), ("setpoints.alt_m", self.setpoints.alt_m)):
+            problem = altitude_problem(h)
+            if problem:
+                raise _FieldError(path, problem)
 
     def _arc_radii(self) -> list[tuple[str, float]]:
         """``(field path, radius_m)`` of every circular piece the mission asks for."""
@@ -507,6 +527,12 @@ def _loc_to_path(loc: tuple[Any, ...]) -> str:
     return ".".join(parts)
 
 
+def _short_repr(value: Any, limit: int = 80) -> str:
+    """``repr(value)`` cut to ``limit`` characters (a bad value may be a megabyte string)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def validate_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
     """Validate a raw mapping; raise :class:`ScenarioError` naming the first bad field."""
     if not isinstance(doc, dict):
@@ -526,7 +552,7 @@ def validate_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
             msg = "required key is missing"
         elif msg.startswith("Value error, "):
             msg = msg[len("Value error, "):]
-        extra = f" (got {err['input']!r})" if err["type"] not in ("missing", "extra_forbidden") and not isinstance(err.get("input"), dict) else ""
+        extra = f" (got {_short_repr(err['input'])})" if err["type"] not in ("missing", "extra_forbidden") and not isinstance(err.get("input"), dict) else ""
         raise ScenarioError(source, field, msg + extra) from None
 
 
@@ -544,17 +570,65 @@ def resolve_scenario_path(text: str) -> Path:
     return p  # load_scenario reports "no such scenario file" naming it
 
 
+#: Largest scenario file read, bytes.
+MAX_FILE_BYTES: int = 1 << 20
+#: Deepest nesting of mappings/lists in a scenario document.
+MAX_DEPTH: int = 32
+#: Most values (mapping keys, list items and scalars, aliases counted once per use) in a
+#: scenario document: bounds the work of validating one, e.g. of a "billion laughs" file
+#: whose few lines of anchors expand to millions of values.
+MAX_NODES: int = 100_000
+
+
+def check_document_size(doc: Any, source: str) -> None:
+    """Raise :class:`ScenarioError` when ``doc`` nests deeper than :data:`MAX_DEPTH` or
+    holds more than :data:`MAX_NODES` values (YAML aliases expanded); the error names the
+    field where the limit was hit. The walk stops at the limit, so its cost is bounded."""
+    count = 0
+    stack: list[tuple[Any, tuple[str, ...]]] = [(doc, ())]
+    while stack:
+        node, path = stack.pop()
+        count += 1
+        if count > MAX_NODES:
+            raise ScenarioError(source, ".".join(path), f"the document holds more than {MAX_NODES} values "
+                                "(YAML aliases expanded); a scenario is far smaller")
+        if isinstance(node, (dict, list, tuple, set)):
+            if len(path) >= MAX_DEPTH:
+                raise ScenarioError(source, ".".join(path), f"nested deeper than {MAX_DEPTH} levels")
+            items = node.items() if isinstance(node, dict) else enumerate(node)
+            for k, v in items:
+                stack.append((v, path + (str(k),)))
+
+
 def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
-    """Read, override and validate a scenario file (safe YAML loader only)."""
+    """Read, override and validate a scenario file (safe YAML loader only).
+
+    Anything wrong with the file raises :class:`ScenarioError`: missing, larger than
+    :data:`MAX_FILE_BYTES`, not UTF-8 text, not YAML (tags other than the standard ones
+    included), nested too deeply or expanding to too many values
+    (:func:`check_document_size`), or failing validation."""
     path = Path(path)
     source = str(path)
     if not path.is_file():
         raise ScenarioError(source, "", "no such scenario file")
     try:
-        with path.open() as f:
-            doc = yaml.safe_load(f)
+        with path.open("rb") as fb:
+            raw = fb.read(MAX_FILE_BYTES + 1)
+    except OSError as e:
+        raise ScenarioError(source, "", f"cannot read the file: {e.strerror or e}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ScenarioError(source, "", f"larger than {MAX_FILE_BYTES} bytes; not a scenario file")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ScenarioError(source, "", f"not UTF-8 text (byte {e.start}: {raw[e.start:e.start + 1]!r})") from None
+    try:
+        doc = yaml.safe_load(text)
     except yaml.YAMLError as e:
         raise ScenarioError(source, "", f"not valid YAML: {e}") from None
+    except RecursionError:
+        raise ScenarioError(source, "", f"nested deeper than {MAX_DEPTH} levels") from None
+    check_document_size(doc, source)
     if doc is None:
         doc = {}
     if not isinstance(doc, dict):
@@ -568,6 +642,5 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
 
 
 def dump_scenario(scn: Scenario, path: str | Path) -> None:
-    """Write the fully resolved scenario as YAML."""
-    with Path(path).open("w") as f:
-        yaml.safe_dump(scn.resolved_dict(), f, sort_keys=False)
+    """Write the fully resolved scenario as YAML (atomically: temporary name, then rename)."""
+    write_text_atomic(path, yaml.safe_dump(scn.resolved_dict(), sort_keys=False))

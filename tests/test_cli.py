@@ -99,7 +99,9 @@ def test_python_dash_m_and_help():
     assert "--set" in r.stdout and "--connect" in r.stdout
 
 
-def test_crash_ends_run_with_partial_outputs_and_reason(tmp_path):
+def test_setpoint_below_the_ground_is_bad_input_and_nothing_is_written(tmp_path, capsys):
+    """A setpoint under the ground used to fly into it; now it is refused before flying
+    (crashes themselves are injected in tests/test_faults.py)."""
     scn = _write(tmp_path, """name: dive
 duration_s: 60
 initial: {alt_m: 15}
@@ -109,12 +111,10 @@ guidance: {controller: l1}
 """)
     out = tmp_path / "out"
     rc = main(["run", str(scn), "--out", str(out), "--no-rrd"])
-    assert rc == 1
-    metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["completed"] is False
-    assert "hit the ground" in metrics["failure"]
-    assert 0 < metrics["sim_duration_s"] < 60
-    assert (out / "timeseries.csv").stat().st_size > 0 and (out / "summary.png").exists()
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert str(scn) in err and "setpoints.alt_m" in err and "clearance" in err
+    assert not out.exists()
 
 
 def test_malformed_connect_url_is_bad_input(tmp_path, capsys):

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from harness import PROJECT_ROOT
+from harness.atomic import write_text_atomic
 from harness.outputs import write_json
 from harness.plots import plot_comparison, plot_map_panels, plot_series_panels
 from harness.reproduce.cases import CALM, SIMULATION, STRONG_WIND, CaseOutcome
@@ -205,6 +206,6 @@ def write_reproduction_report(out_dir: Path, claims: Sequence[Claim], outcomes: 
         figures = {}
     write_json(report_json(claims, outcomes, out_dir=out_dir, header=header), out_dir / REPORT_JSON)
     path = out_dir / REPORT_MD
-    path.write_text(report_markdown(claims, outcomes, out_dir=out_dir, header=header, figures=figures,
-                                    sysid_dir=sysid_dir), encoding="utf-8")
+    write_text_atomic(path, report_markdown(claims, outcomes, out_dir=out_dir, header=header, figures=figures,
+                                            sysid_dir=sysid_dir))
     return path

@@ -40,7 +40,7 @@ def fly_case(case: Case, out_dir: Path, *, force: bool = False, rrd: bool = True
 
     scn = load_scenario(resolve_scenario_path(case.scenario),
                         [*case.overrides, f"guidance.controller={case.controller}"])
-    run_dir = prepare_out_dir(out_dir / CASES_DIR / case.case_id, force)
+    run_dir = prepare_out_dir(out_dir / CASES_DIR / case.case_id, force, marker=True)
     result = simulate(scn, options=RunOptions(progress=False))
     metrics = write_run_dir(result, scn, run_dir, rrd=rrd)
     return CaseOutcome(case=case, scenario=scn, result=result, metrics=metrics, run_dir=run_dir)
@@ -73,7 +73,13 @@ def run_reproduction(out: str | Path | None = None, *, quick: bool = False, forc
                      rrd: bool = True, progress: bool | None = None) -> int:
     """Fly the suite and write the report. Exit status 0 when every run (and the
     identification) completed, 1 otherwise; the report is written either way, with the
-    claims that lost a run marked ``not evaluated``."""
+    claims that lost a run marked ``not evaluated``.
+
+    A stop request (:mod:`harness.interrupt`: SIGINT/SIGTERM under the CLI) ends the
+    current case early (its run directory written as usual), skips the remaining cases
+    and the identification, writes the report of what was flown and returns 130 (SIGINT)
+    or 143 (SIGTERM)."""
+    from harness.interrupt import current as current_stop
     from harness.runner import progress_bar, warnings_once
 
     out_dir = prepare_out_dir(out or default_reproduce_dir(), force, artifacts=REPORT_ARTIFACTS)
@@ -82,20 +88,27 @@ def run_reproduction(out: str | Path | None = None, *, quick: bool = False, forc
     cases = paper_cases(quick)
     bar = progress_bar(progress, len(cases) + 1, "reproduce", unit="run")
     outcomes: dict[str, CaseOutcome] = {}
+    stop = current_stop()
+    sysid, sysid_dir, sysid_failure = None, None, None
     try:
         with warnings_once():  # the suite flies the same scenarios many times
             for case in cases:
+                if stop.requested:
+                    break
                 if bar is not None:
                     bar.set_postfix_str(case.case_id)
                 outcomes[case.case_id] = o = fly_case(case, out_dir, force=force, rrd=rrd)
                 log.info("%s: %s", case.case_id, "completed" if o.completed else f"failed: {o.result.failure}")
                 if bar is not None:
                     bar.update()
-            if bar is not None:
-                bar.set_postfix_str("roll identification")
-            sysid, sysid_dir, sysid_failure = _identify(out_dir, force, rrd)
-            if bar is not None:
-                bar.update()
+            if stop.requested:
+                sysid_failure = "interrupted before the roll identification"
+            else:
+                if bar is not None:
+                    bar.set_postfix_str("roll identification")
+                sysid, sysid_dir, sysid_failure = _identify(out_dir, force, rrd)
+                if bar is not None:
+                    bar.update()
     finally:
         if bar is not None:
             bar.close()
@@ -105,6 +118,9 @@ def run_reproduction(out: str | Path | None = None, *, quick: bool = False, forc
     report = write_reproduction_report(out_dir, claims, outcomes, header=header, sysid_dir=sysid_dir)
     print(verdict_table(claims))
     print(f"report: {report}")
+    if stop.requested:
+        print(f"interrupted after {len(outcomes)} of {len(cases)} cases; the report covers those")
+        return stop.exit_status
     failed = [cid for cid, o in outcomes.items() if not o.completed]
     if failed or sysid_failure:
         print(f"incomplete: {', '.join(failed + (['sysid'] if sysid_failure else []))}; the claims that need "
