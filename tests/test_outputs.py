@@ -142,3 +142,33 @@ def test_no_rrd_and_failed_run_still_pass_the_checker(tmp_path: Path) -> None:
         p = subprocess.run([sys.executable, str(CHECKER), str(tmp_path / "failed"), "--no-rrd"],
                            capture_output=True, text=True, timeout=60)
         assert p.returncode == 0, p.stdout
+
+
+def test_a_writer_failing_late_leaves_the_directory_marked_incomplete(tmp_path, monkeypatch):
+    """Data written before the failure stays readable; the marker says the set is not whole."""
+    import harness.outputs as outputs
+    from harness.outputs import INCOMPLETE_MARKER, run_dir_complete
+
+    def broken_plot(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(outputs, "plot_summary", broken_plot)
+    out = prepare_out_dir(tmp_path / "run", marker=True)
+    assert (out / INCOMPLETE_MARKER).is_file() and not run_dir_complete(out)
+    with pytest.raises(OSError, match="No space left"):
+        write_run_dir(circle_run(), circle_scenario(), out, rrd=False)
+    assert (out / INCOMPLETE_MARKER).is_file() and not run_dir_complete(out)
+    assert sorted(p.name for p in out.iterdir()) == [INCOMPLETE_MARKER, "metrics.json", "scenario.yaml",
+                                                     "timeseries.csv"]
+    assert len(read_timeseries_csv(out / "timeseries.csv")["t_s"]) > 0
+
+
+def test_forced_rerun_clears_marker_and_temporary_files(tmp_path):
+    from harness.outputs import INCOMPLETE_MARKER, run_dir_complete
+
+    out = prepare_out_dir(tmp_path / "run", marker=True)
+    (out / ".timeseries.partial-999.csv").write_text("half")
+    prepare_out_dir(out, force=True, marker=True)
+    assert sorted(p.name for p in out.iterdir()) == [INCOMPLETE_MARKER]
+    write_run_dir(circle_run(), circle_scenario(), out, rrd=False)
+    assert run_dir_complete(out)
