@@ -9,10 +9,15 @@ directory (CSV, metrics, PNG, ``run.rrd``) has been written; ``peak`` is the pro
 high-water mark (``VmHWM``) at the end, writing included.
 
 ``growth`` is the RSS at the end of the flight minus the RSS one simulated minute in
-(after the solver, JSBSim and the first buffers are built). Target: under 30 MB for a
+(after the solver, JSBSim and the first buffers are built). Writing the run directory
+adds a fixed amount (matplotlib's figure, rerun's recording stream and its threads) that
+does not depend on the duration: to show that, each controller also flies a
+``--reference-minutes`` flight (default 2) in its own process, and ``peak growth`` is the
+long flight's peak minus the reference flight's. Target: both growths under 30 MB for a
 30-minute loiter with every controller.
 
-    python benchmarks/bench_memory.py [--minutes 30] [--every 60] [--controllers nmpc,l1] [--json]
+    python benchmarks/bench_memory.py [--minutes 30] [--every 60] [--reference-minutes 2]
+                                      [--controllers nmpc,l1] [--json]
 """
 
 from __future__ import annotations
@@ -70,7 +75,7 @@ def measure(controller: str, minutes: float, every_s: float) -> dict:
             "growth_mb": flight_end - base}
 
 
-def _table(rows: list[dict], every_s: float) -> str:
+def _table(rows: list[dict]) -> str:
     times = sorted({t for r in rows for t, _ in r["samples"]})
     step = max(1, len(times) // 10)
     shown = times[::step] + ([times[-1]] if times[-1] not in times[::step] else [])
@@ -81,21 +86,36 @@ def _table(rows: list[dict], every_s: float) -> str:
         for r in rows:
             mb = dict(r["samples"]).get(t)
             cells.append("" if mb is None else f"{mb:.1f}")
-        lines.append(f"| {t / 60.0:.0f} | " + " | ".join(cells) + " |")
+        lines.append(f"| {t / 60.0:.1f} | " + " | ".join(cells) + " |")
     lines += ["", "| controller | sim [s] | wall [s] | RSS 1 min | RSS end of flight | growth | after writing | "
-              f"peak | growth < {GROWTH_TARGET_MB:.0f} MB |", "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
+              f"peak | peak, {rows[0]['reference']['sim_duration_s']:.0f} s flight | peak growth | "
+              f"both < {GROWTH_TARGET_MB:.0f} MB |",
+              "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
     for r in rows:
-        ok = "yes" if r["growth_mb"] < GROWTH_TARGET_MB else "NO"
+        ok = "yes" if _ok(r) else "NO"
         lines.append(f"| {r['controller']} | {r['sim_duration_s']:.0f} | {r['wall_time_s']:.1f} | "
                      f"{r['rss_1min_mb']:.1f} | {r['rss_flight_end_mb']:.1f} | {r['growth_mb']:+.1f} | "
-                     f"{r['rss_after_write_mb']:.1f} | {r['peak_mb']:.1f} | {ok} |")
+                     f"{r['rss_after_write_mb']:.1f} | {r['peak_mb']:.1f} | {r['reference']['peak_mb']:.1f} | "
+                     f"{r['peak_growth_mb']:+.1f} | {ok} |")
     return "\n".join(lines)
+
+
+def _ok(r: dict) -> bool:
+    return r["growth_mb"] < GROWTH_TARGET_MB and r["peak_growth_mb"] < GROWTH_TARGET_MB
+
+
+def _child(controller: str, minutes: float, every_s: float) -> dict:
+    out = subprocess.run([sys.executable, __file__, "--child", controller, "--minutes", str(minutes),
+                          "--every", str(every_s)], check=True, capture_output=True, text=True)
+    return json.loads(out.stdout)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=30.0, help="simulated minutes per controller")
     ap.add_argument("--every", type=float, default=60.0, help="RSS sample interval, simulated s")
+    ap.add_argument("--reference-minutes", type=float, default=2.0,
+                    help="simulated minutes of the reference flight (peak without the duration)")
     ap.add_argument("--controllers", default="nmpc,l1")
     ap.add_argument("--json", action="store_true", help="print the raw results as JSON")
     ap.add_argument("--child", help=argparse.SUPPRESS)
@@ -105,11 +125,12 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     rows = []
     for c in (c.strip() for c in args.controllers.split(",") if c.strip()):
-        out = subprocess.run([sys.executable, __file__, "--child", c, "--minutes", str(args.minutes),
-                              "--every", str(args.every)], check=True, capture_output=True, text=True)
-        rows.append(json.loads(out.stdout))
-    print(json.dumps(rows, indent=2) if args.json else _table(rows, args.every))
-    return 0 if all(r["growth_mb"] < GROWTH_TARGET_MB for r in rows) else 1
+        r = _child(c, args.minutes, args.every)
+        r["reference"] = ref = _child(c, args.reference_minutes, args.every)
+        r["peak_growth_mb"] = r["peak_mb"] - ref["peak_mb"]
+        rows.append(r)
+    print(json.dumps(rows, indent=2) if args.json else _table(rows))
+    return 0 if all(_ok(r) for r in rows) else 1
 
 
 if __name__ == "__main__":
