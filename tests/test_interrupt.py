@@ -143,8 +143,9 @@ def test_second_sigint_aborts_at_once(tmp_path):
 def test_sigkill_leaves_a_directory_marked_incomplete(tmp_path):
     (tmp_path / "long.yaml").write_text(LONG)
     proc = _start(["run", "long.yaml", "--out", "out"], tmp_path)
-    _wait_for(tmp_path / "out" / INCOMPLETE_MARKER, proc)
-    time.sleep(0.5)
+    _wait_for(tmp_path / "out", proc)
+    time.sleep(1.0)  # mid-flight: the writers only start after the 5000 s flight
+    assert proc.poll() is None
     proc.kill()
     proc.communicate(timeout=30)
     out = tmp_path / "out"
