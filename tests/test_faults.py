@@ -15,7 +15,6 @@ import os
 import re
 from pathlib import Path
 
-import pytest
 from test_recording import read_rrd, temporal_rows
 
 import harness.runner

@@ -220,7 +220,7 @@ def yaml_texts(draw) -> bytes:
         opener, closer = draw(st.sampled_from([("[", "]"), ("{a: ", "}"), ("- ", "")]))
         if opener == "- ":
             return "".join("  " * i + "- \n" for i in range(min(n, 400))).encode()
-        return (f"name: deep\nduration_s: 10\ndescription: " + opener * n + "1" + closer * n + "\n").encode()
+        return ("name: deep\nduration_s: 10\ndescription: " + opener * n + "1" + closer * n + "\n").encode()
     return draw(st.text(max_size=300)).encode("utf-8", "surrogatepass")
 
 
