@@ -216,7 +216,7 @@ def yaml_texts(draw) -> bytes:
     if kind == "garbage":
         return draw(st.binary(min_size=1, max_size=400))
     if kind == "nesting":
-        n = draw(st.integers(20, 20000))
+        n = draw(st.integers(20, 3000))  # past the parser's recursion limit (about 1000)
         opener, closer = draw(st.sampled_from([("[", "]"), ("{a: ", "}"), ("- ", "")]))
         if opener == "- ":
             return "".join("  " * i + "- \n" for i in range(min(n, 400))).encode()
