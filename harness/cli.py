@@ -1,4 +1,4 @@
-"""Command line: ``harness run | compare | sysid | reproduce | list`` (SPEC section 6).
+"""Command line: ``harness run | compare | sysid | reproduce | list | sweep`` (SPEC section 6).
 
 Exit status 0 on success, 2 on bad input (one message naming file and field, nothing
 written), 1 on a failed run (partial outputs written, the reason in ``metrics.json``).
@@ -96,6 +96,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
 
     sub.add_parser("list", help="list the shipped scenarios")
+
+    from harness.campaign.cli import add_sweep_arguments
+
+    p = sub.add_parser("sweep", help="a campaign: many runs over winds, seeds, missions, controllers, with statistics",
+                       description="Fly every run of a campaign file (base scenarios x controllers x grid and/or "
+                                   "random draws over scenario keys x seeds) on local processes or a Dask cluster; "
+                                   "write runs.csv/runs.parquet (one row per run), summary.md, summary.json and "
+                                   "figures/ (docs/campaigns.md).",
+                       epilog="Exit status: 0 every run completed, 1 some run failed (rows say why), 2 bad input, "
+                              "130/143 stopped by SIGINT/SIGTERM (tables of the finished runs written; --resume "
+                              "finishes).")
+    add_sweep_arguments(p)
     return parser
 
 
@@ -166,8 +178,12 @@ def _cmd_reproduce(args) -> int:
 def _cmd_list(args) -> int:  # noqa: ARG001
     from harness.scenario import ScenarioError, load_scenario
 
+    from harness.campaign import CAMPAIGN_ROOT
+
     for path in sorted(SCENARIO_ROOT.rglob("*.yaml")):
         rel = path.relative_to(SCENARIO_ROOT)
+        if path.is_relative_to(CAMPAIGN_ROOT):
+            continue  # campaign files, not scenarios (harness sweep)
         try:
             scn = load_scenario(path)
             desc = f"{scn.mission.type if scn.mission else 'no mission':9s} {scn.duration_s:6.0f} s  {scn.description.strip().splitlines()[0] if scn.description.strip() else ''}"
@@ -175,6 +191,12 @@ def _cmd_list(args) -> int:  # noqa: ARG001
             desc = f"INVALID: {e}"
         print(f"{str(rel):45s} {desc}")
     return EXIT_OK
+
+
+def _cmd_sweep(args) -> int:
+    from harness.campaign.cli import run_sweep
+
+    return run_sweep(args)
 
 
 def _check_controller(name: str) -> None:
@@ -185,7 +207,7 @@ def _check_controller(name: str) -> None:
 
 
 COMMANDS = {"run": _cmd_run, "compare": _cmd_compare, "sysid": _cmd_sysid,
-            "reproduce": _cmd_reproduce, "list": _cmd_list}
+            "reproduce": _cmd_reproduce, "list": _cmd_list, "sweep": _cmd_sweep}
 
 
 def main(argv: list[str] | None = None) -> int:

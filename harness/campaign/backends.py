@@ -1,0 +1,260 @@
+"""Where campaign runs execute: local worker processes or a Dask distributed cluster.
+
+Both backends take :class:`~harness.campaign.execute.RunTask` objects, call one
+top-level function on them in another process and hand back
+:class:`~harness.campaign.execute.RunOutcome` objects as runs finish (``poll``), in any
+order. A run that kills its worker process becomes a ``failed`` outcome naming the death,
+never a lost campaign:
+
+- local: when a worker dies, :class:`concurrent.futures.ProcessPoolExecutor` fails every
+  run it held. Those runs are *suspects*: each is flown again alone in a fresh one-worker
+  pool, so only the run that kills its worker again is recorded as failed.
+- Dask: the scheduler retries a task whose worker died on other workers and gives up
+  with ``KilledWorker`` (``distributed.scheduler.allowed-failures``, default 3).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import multiprocessing
+import os
+import signal
+from collections import deque
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any, Protocol
+
+log = logging.getLogger(__name__)
+
+#: Seconds to wait for a Dask scheduler before giving up.
+SCHEDULER_CONNECT_TIMEOUT_S: float = 5.0
+#: Runs kept queued per local worker (so workers never wait, and few runs are in flight).
+QUEUED_PER_WORKER: int = 2
+_PR_SET_PDEATHSIG = 1
+
+
+class BackendError(RuntimeError):
+    """The backend cannot be used (scheduler unreachable, dask missing): bad input."""
+
+
+class Backend(Protocol):
+    """What the campaign driver needs from an execution engine."""
+
+    capacity: int
+
+    def submit(self, task: Any) -> None: ...
+
+    def poll(self, timeout_s: float) -> list[Any]: ...
+
+    def in_flight(self) -> list[Any]: ...
+
+    def stop(self) -> list[Any]: ...
+
+    def close(self) -> None: ...
+
+
+def _worker_init() -> None:
+    """Local worker set-up: signals left to the campaign, and die with the campaign
+    process (Linux ``PR_SET_PDEATHSIG``) so a killed campaign leaves no stray workers."""
+    from harness.campaign.signals import ignore_in_worker
+
+    ignore_in_worker()
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):  # not Linux: workers end when their pipe closes
+        pass
+
+
+class LocalBackend:
+    """``jobs`` worker processes on this machine (fork start: workers inherit the imported
+    harness, so they start in milliseconds).
+
+    Parameters
+    ----------
+    jobs : number of worker processes (>= 1)
+    fn : the top-level function run on each task (returns an outcome)
+    died : ``died(task, reason)`` -> the outcome of a run that killed its worker
+    """
+
+    def __init__(self, jobs: int, fn: Callable[[Any], Any], died: Callable[[Any, str], Any]) -> None:
+        if jobs < 1:
+            raise BackendError(f"--jobs must be at least 1 (got {jobs})")
+        self.jobs = jobs
+        self.capacity = jobs * QUEUED_PER_WORKER
+        self._fn, self._died = fn, died
+        self._ctx = multiprocessing.get_context("fork")
+        self._pool: ProcessPoolExecutor | None = None
+        self._futures: dict[Future, Any] = {}
+        self._suspects: deque[Any] = deque()
+        self._iso: tuple[ProcessPoolExecutor, Future, Any] | None = None
+
+    def _new_pool(self, workers: int) -> ProcessPoolExecutor:
+        import harness.runner  # noqa: F401  (loaded once here, inherited by every forked worker)
+
+        return ProcessPoolExecutor(max_workers=workers, mp_context=self._ctx, initializer=_worker_init)
+
+    def submit(self, task: Any) -> None:
+        if self._pool is None:
+            self._pool = self._new_pool(self.jobs)
+        try:
+            self._futures[self._pool.submit(self._fn, task)] = task
+        except BrokenProcessPool:
+            self._pool_broke()
+            self._suspects.append(task)
+
+    def _pool_broke(self) -> None:
+        """Every run the broken pool held becomes a suspect; the next submit starts a new pool."""
+        for fut, task in list(self._futures.items()):
+            if fut.done() and fut.exception() is None:
+                continue  # finished before the break: poll collects it
+            self._suspects.append(task)
+            del self._futures[fut]
+        if self._pool is not None:
+            _kill(self._pool)
+            self._pool = None
+
+    def _start_isolated(self) -> None:
+        if self._iso is None and self._suspects:
+            task = self._suspects.popleft()
+            pool = self._new_pool(1)
+            self._iso = (pool, pool.submit(self._fn, task), task)
+
+    def in_flight(self) -> list[Any]:
+        return list(self._futures.values()) + list(self._suspects) + ([self._iso[2]] if self._iso else [])
+
+    def poll(self, timeout_s: float) -> list[Any]:
+        self._start_isolated()
+        futs = list(self._futures) + ([self._iso[1]] if self._iso else [])
+        if not futs:
+            return []
+        done, _ = wait(futs, timeout=timeout_s, return_when=FIRST_COMPLETED)
+        out: list[Any] = []
+        broke = False
+        for fut in done:
+            if self._iso is not None and fut is self._iso[1]:
+                pool, _, task = self._iso
+                self._iso = None
+                exc = fut.exception()
+                if isinstance(exc, BrokenProcessPool):
+                    codes = _exit_codes(pool)
+                    out.append(self._died(task, "worker process died while flying this run"
+                                                + (f" (exit code {codes[0]})" if codes else "")))
+                elif exc is not None:
+                    out.append(self._died(task, f"{type(exc).__name__}: {exc}"))
+                else:
+                    out.append(fut.result())
+                _kill(pool)
+                continue
+            if fut not in self._futures:
+                continue
+            exc = fut.exception()
+            if isinstance(exc, BrokenProcessPool):
+                broke = True
+                continue
+            task = self._futures.pop(fut)
+            out.append(self._died(task, f"{type(exc).__name__}: {exc}") if exc is not None else fut.result())
+        if broke:
+            log.warning("a worker process died; flying the runs it may have held again, one at a time")
+            self._pool_broke()
+        return out
+
+    def stop(self) -> list[Any]:
+        """Kill the workers; return the tasks that had not finished."""
+        pending = self.in_flight()
+        self._futures.clear()
+        self._suspects.clear()
+        for pool in ([self._pool] if self._pool else []) + ([self._iso[0]] if self._iso else []):
+            _kill(pool)
+        self._pool, self._iso = None, None
+        return pending
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
+
+
+def _exit_codes(pool: ProcessPoolExecutor) -> list[int]:
+    procs = getattr(pool, "_processes", None) or {}
+    return [p.exitcode for p in procs.values() if p.exitcode not in (None, 0)]
+
+
+def _kill(pool: ProcessPoolExecutor) -> None:
+    """End a pool now: SIGKILL its workers (they hold no state worth keeping)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for p in procs:
+        if p.is_alive():
+            try:
+                os.kill(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        p.join(timeout=5)
+
+
+class DaskBackend:
+    """Runs on a running Dask distributed scheduler (``tcp://host:8786``).
+
+    Raises
+    ------
+    BackendError
+        dask distributed is not installed, or the scheduler does not answer within
+        ``timeout_s`` seconds
+    """
+
+    def __init__(self, address: str, fn: Callable[[Any], Any], died: Callable[[Any, str], Any],
+                 interrupted: Callable[[Any, str], Any], *, timeout_s: float = SCHEDULER_CONNECT_TIMEOUT_S) -> None:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise BackendError("--scheduler needs dask distributed, which is not installed: "
+                               "pip install -e \".[cluster]\"") from None
+        self._fn, self._died, self._interrupted = fn, died, interrupted
+        try:
+            self.client = Client(address, timeout=timeout_s, set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as e:
+            raise BackendError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s: {e}") from None
+        self.capacity = 1 << 30  # the scheduler queues and balances; hand it everything
+        self._futures: dict[Any, Any] = {}
+
+    def submit(self, task: Any) -> None:
+        fut = self.client.submit(self._fn, task, pure=False, key=f"harness-run-{task.run_id}-{os.urandom(4).hex()}")
+        self._futures[fut] = task
+
+    def in_flight(self) -> list[Any]:
+        return list(self._futures.values())
+
+    def poll(self, timeout_s: float) -> list[Any]:
+        from distributed import wait as dask_wait
+
+        if not self._futures:
+            return []
+        try:
+            done, _ = dask_wait(list(self._futures), timeout=timeout_s, return_when="FIRST_COMPLETED")
+        except TimeoutError:
+            return []
+        out = []
+        for fut in done:
+            task = self._futures.pop(fut)
+            if fut.status == "finished":
+                out.append(fut.result())
+            elif fut.status == "cancelled":
+                out.append(self._interrupted(task, "cancelled by the Dask scheduler"))
+            else:
+                exc = fut.exception()
+                out.append(self._died(task, f"{type(exc).__name__}: {exc}"))
+        return out
+
+    def stop(self) -> list[Any]:
+        pending = self.in_flight()
+        if self._futures:
+            self.client.cancel(list(self._futures))
+        self._futures.clear()
+        return pending
+
+    def close(self) -> None:
+        self.client.close()
