@@ -215,7 +215,7 @@ class DaskBackend:
                                "pip install -e \".[cluster]\"") from None
         self._fn, self._died, self._interrupted = fn, died, interrupted
         try:
-            self.client = Client(address, timeout=timeout_s, set_as_default=False)
+            self.client = Client(address, timeout=timeout_s)  # default client: distributed.wait uses it
         except (OSError, TimeoutError, ValueError) as e:
             raise BackendError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s: {e}") from None
         self.capacity = 1 << 30  # the scheduler queues and balances; hand it everything

@@ -91,12 +91,19 @@ def bootstrap_median_ci(x: np.ndarray, *, resamples: int = BOOTSTRAP_RESAMPLES, 
     return float(lo), float(hi)
 
 
+#: Up to this many non-zero differences without ties the Wilcoxon p-value is exact; beyond,
+#: or with tied magnitudes, the normal approximation (with tie correction) is used.
+WILCOXON_EXACT_MAX_N: int = 50
+
+
 def wilcoxon_p(diff: np.ndarray) -> float | None:
-    """Two-sided Wilcoxon signed-rank p-value of paired differences (zeros dropped)."""
+    """Two-sided Wilcoxon signed-rank p-value of paired differences (zeros dropped; exact
+    distribution for small untied samples, else the normal approximation: deterministic)."""
     d = diff[diff != 0.0]
     if not d.size:
         return None
-    return float(sps.wilcoxon(d, alternative="two-sided").pvalue)
+    exact = d.size <= WILCOXON_EXACT_MAX_N and np.unique(np.abs(d)).size == d.size
+    return float(sps.wilcoxon(d, alternative="two-sided", method="exact" if exact else "asymptotic").pvalue)
 
 
 def paired_comparison(a: np.ndarray, b: np.ndarray) -> dict[str, Any]:
@@ -130,7 +137,7 @@ def paired_stats(df: pd.DataFrame, conditions: pd.Series, controllers: Sequence[
     for ca, cb in itertools.combinations(controllers, 2):
         left = work[work["controller"] == ca].set_index(key)
         right = work[work["controller"] == cb].set_index(key)
-        joined = left.join(right, how="inner", lsuffix="_a", rsuffix="_b")
+        joined = left.add_suffix("_a").join(right.add_suffix("_b"), how="inner")
         for scn in [*scenarios, ALL] if len(scenarios) > 1 else scenarios:
             part = joined if scn == ALL else joined[joined.index.get_level_values("scenario") == scn]
             for m in metrics:

@@ -1,0 +1,267 @@
+"""Campaign execution: the same metrics on 1 and 2 local processes and on a real Dask
+cluster, each row equal to a stand-alone ``harness run``, the per-run files of ``keep``,
+resume after SIGINT and after SIGKILL (subprocesses)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from support import CAMPAIGN_24
+
+from harness.campaign.spec import load_campaign
+from harness.campaign.table import RUNS_CSV, WALL_TIME_COLUMNS, metric_dtypes, read_rows
+from harness.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _sweep(args: list[str]) -> int:
+    return main(["sweep", *args, "--no-progress"])
+
+
+@pytest.fixture(scope="module")
+def campaign_file(tmp_path_factory) -> Path:
+    p = tmp_path_factory.mktemp("campaign") / "t24.yaml"
+    p.write_text(CAMPAIGN_24)
+    return p
+
+
+def _rows(out: Path) -> list[dict[str, str]]:
+    header, rows = read_rows(out / RUNS_CSV)
+    assert header[:5] == ["run_id", "scenario", "controller", "seed", "status"]
+    return rows
+
+
+def _deterministic(rows: list[dict[str, str]]) -> list[dict[str, str]]:
+    """The cells that do not depend on the machine's speed, rows in run_id order."""
+    return sorted(({k: v for k, v in r.items() if k not in WALL_TIME_COLUMNS} for r in rows),
+                  key=lambda r: r["run_id"])
+
+
+@pytest.fixture(scope="module")
+def jobs1(campaign_file, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("sweep") / "jobs1"
+    assert _sweep([str(campaign_file), "--jobs", "1", "--out", str(out)]) == 0
+    return out
+
+
+def test_one_row_per_run_all_completed(jobs1: Path, campaign_file: Path) -> None:
+    rows = _rows(jobs1)
+    planned = load_campaign(campaign_file).runs
+    assert len(rows) == 24 == len(planned)
+    assert [r["run_id"] for r in rows] == [r.run_id for r in planned]  # final table in plan order
+    assert {r["status"] for r in rows} == {"completed"}
+    assert {r["controller"] for r in rows} == {"l1", "nmpc"}
+    assert {r["wind.steady.speed_mps"] for r in rows} == {"0", "4", "6"}
+    # every metric of metrics.json is a column
+    assert set(metric_dtypes()) <= set(rows[0])
+    # the seed matters (turbulence): the two seeds of one condition differ
+    by = {(r["scenario"], r["controller"], r["wind.steady.speed_mps"], r["seed"]): r for r in rows}
+    assert by[("circle_calm", "l1", "4", "1")]["xtrack_rms_m"] != by[("circle_calm", "l1", "4", "2")]["xtrack_rms_m"]
+
+
+def test_jobs_2_gives_identical_metrics(jobs1: Path, campaign_file: Path, tmp_path: Path) -> None:
+    out = tmp_path / "jobs2"
+    assert _sweep([str(campaign_file), "--jobs", "2", "--out", str(out)]) == 0
+    assert _deterministic(_rows(out)) == _deterministic(_rows(jobs1))
+
+
+def test_dask_local_cluster_gives_identical_metrics(jobs1: Path, campaign_file: Path, tmp_path: Path) -> None:
+    from distributed import LocalCluster
+
+    env_path = os.environ.get("PYTHONPATH", "")
+    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env_path) if p)  # the workers import harness
+    try:
+        with LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None,
+                          host="127.0.0.1") as cluster:
+            out = tmp_path / "dask"
+            assert _sweep([str(campaign_file), "--scheduler", cluster.scheduler_address, "--out", str(out)]) == 0
+    finally:
+        os.environ["PYTHONPATH"] = env_path
+    assert _deterministic(_rows(out)) == _deterministic(_rows(jobs1))
+
+
+def test_each_row_equals_a_standalone_harness_run(jobs1: Path, tmp_path: Path) -> None:
+    plan = json.loads((jobs1 / "plan.json").read_text())
+    rows = {r["run_id"]: r for r in _rows(jobs1)}
+    assert len(plan["runs"]) == 24
+    for i, run in enumerate(plan["runs"]):
+        out = tmp_path / f"run{i}"
+        args = ["run", run["base"], "--controller", run["controller"], "--seed", str(run["seed"]),
+                "--out", str(out), "--no-rrd", "--no-progress"]
+        for s in run["set"]:
+            args += ["--set", s]
+        assert main(args) == 0
+        metrics = json.loads((out / "metrics.json").read_text())
+        row = rows[run["run_id"]]
+        flat = {}
+        for k, v in metrics.items():
+            if isinstance(v, dict):
+                flat.update({f"{k}.{kk}": vv for kk, vv in v.items()})
+            else:
+                flat[k] = v
+        compared = 0
+        for k, v in flat.items():
+            if k in WALL_TIME_COLUMNS or k in ("scenario", "controller"):
+                continue
+            cell = row[k]
+            if isinstance(v, bool):
+                assert cell == str(v), k
+            elif isinstance(v, float):
+                assert float(cell) == v and cell == repr(v), (run["run_id"], k)  # bit for bit
+            elif isinstance(v, list):
+                assert cell == ";".join(v), k
+            elif v is None:
+                assert cell == "", k
+            else:
+                assert cell == str(v), k
+            compared += 1
+        assert compared >= 25
+        assert row["scenario"] == metrics["scenario"] and row["controller"] == metrics["controller"]
+
+
+def test_parquet_dtypes_and_summary(jobs1: Path) -> None:
+    df = pd.read_parquet(jobs1 / "runs.parquet")
+    assert len(df) == 24
+    assert df["seed"].dtype == "Int64"
+    assert df["completed"].dtype == "boolean"
+    assert df["xtrack_rms_settled_m"].dtype == "float64"
+    assert df["solve_ms.count"].dtype == "Int64"
+    assert df["wind.steady.speed_mps"].dtype == "Int64"
+    assert pd.api.types.is_string_dtype(df["run_id"]) and pd.api.types.is_string_dtype(df["failure"])
+    # the parquet values are the csv values
+    rows = {r["run_id"]: r for r in _rows(jobs1)}
+    for rec in df.itertuples():
+        assert repr(rec.xtrack_max_settled_m) == rows[rec.run_id]["xtrack_max_settled_m"]
+    summary = json.loads((jobs1 / "summary.json").read_text())
+    assert summary["runs"] == summary["completed"] == 24
+    pairs = [p for p in summary["paired"] if p["scenario"] == "all" and p["metric"] == "xtrack_rms_settled_m"]
+    assert len(pairs) == 1 and pairs[0]["n_pairs"] == 12
+    groups = [g for g in summary["groups"] if g["scenario"] == "circle_calm" and g["controller"] == "nmpc"]
+    assert len(groups) == 3 and all(g["runs"] == 2 for g in groups)
+    md = (jobs1 / "summary.md").read_text()
+    assert "## Paired comparisons" in md and "| all | l1 | nmpc | xtrack_rms_settled_m | 12 |" in md
+    assert sorted(p.name for p in (jobs1 / "figures").iterdir()) == sorted(
+        [f"box_{m}.png" for m in ("xtrack_rms_settled_m", "xtrack_max_settled_m")]
+        + [f"polar_{m}_wind.steady.png" for m in ("xtrack_rms_settled_m", "xtrack_max_settled_m")]
+        + [f"{m}_vs_wind.steady.{k}.png" for m in ("xtrack_rms_settled_m", "xtrack_max_settled_m")
+           for k in ("speed_mps", "from_deg")])
+
+
+def test_rerun_into_same_dir_flies_nothing_again(jobs1: Path, campaign_file: Path, tmp_path: Path,
+                                                 capsys: pytest.CaptureFixture) -> None:
+    out = tmp_path / "again"
+    shutil.copytree(jobs1, out)
+    first = (out / RUNS_CSV).read_text()
+    capsys.readouterr()
+    assert _sweep([str(campaign_file), "--jobs", "1", "--out", str(out)]) == 0  # same DIR: resumes
+    assert "(24 from an earlier attempt)" in capsys.readouterr().out
+    assert (out / RUNS_CSV).read_text() == first
+
+
+def test_keep_timeseries_and_all_write_run_dirs(tmp_path: Path) -> None:
+    text = CAMPAIGN_24.replace("controllers: [l1, nmpc]", "controllers: [l1]").replace(
+        "scenarios: [examples/line_crosswind, examples/circle_calm]", "scenarios: [examples/circle_calm]").replace(
+        "seeds: [1, 2]", "seeds: [1]")
+    for keep, files in (("metrics", None), ("timeseries", {"scenario.yaml", "timeseries.csv", "metrics.json"}),
+                        ("all", {"scenario.yaml", "timeseries.csv", "metrics.json", "summary.png", "run.rrd"})):
+        camp = tmp_path / f"{keep}.yaml"
+        camp.write_text(text + f"keep: {keep}\n")
+        out = tmp_path / keep
+        assert _sweep([str(camp), "--jobs", "1", "--out", str(out)]) == 0
+        rows = _rows(out)
+        assert len(rows) == 3
+        if files is None:
+            assert not (out / "runs").exists()
+            assert not list(out.rglob("*.rrd")) and not list(out.rglob("summary.png"))
+            continue
+        for r in rows:
+            d = out / "runs" / r["run_id"]
+            assert {p.name for p in d.iterdir()} == files
+            m = json.loads((d / "metrics.json").read_text())
+            assert repr(m["xtrack_rms_m"]) == r["xtrack_rms_m"]
+
+
+# --------------------------------------------------------------------------- interruption
+def _start(campaign: Path, out: Path) -> subprocess.Popen:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.Popen([sys.executable, "-m", "harness", "sweep", str(campaign), "--jobs", "2", "--out", str(out),
+                             "--no-progress"], cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True, text=True)
+
+
+def _wait_for_rows(out: Path, n: int, proc: subprocess.Popen, timeout_s: float = 60.0) -> None:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout_s:
+        assert proc.poll() is None, proc.communicate()
+        p = out / RUNS_CSV
+        if p.is_file() and len(read_rows(p)[1]) >= n:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"no {n} rows within {timeout_s} s")
+
+
+@pytest.fixture
+def slow_campaign(tmp_path: Path) -> Path:
+    """24 NMPC/L1 runs of 14 s (about 5 s of work on 2 processes)."""
+    p = tmp_path / "t24.yaml"
+    p.write_text(CAMPAIGN_24.replace("duration_s: 8", "duration_s: 14"))
+    return p
+
+
+@pytest.mark.parametrize("sig, status, resume", [(signal.SIGINT, 130, True), (signal.SIGTERM, 143, False)])
+def test_signal_writes_tables_then_resume_finishes(slow_campaign: Path, tmp_path: Path, sig, status, resume) -> None:
+    out = tmp_path / "out"
+    proc = _start(slow_campaign, out)
+    _wait_for_rows(out, 3, proc)
+    os.kill(proc.pid, sig)  # the campaign process only, as `kill` or a scheduler would
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == status, err
+    rows = _rows(out)
+    assert len(rows) == 24  # every run has a row: finished ones and interrupted ones
+    done = [r for r in rows if r["status"] == "completed"]
+    assert 3 <= len(done) < 24
+    assert {r["status"] for r in rows} == {"completed", "interrupted"}
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["completed"] == len(done) and summary["interrupted"] == 24 - len(done)
+    assert pd.read_parquet(out / "runs.parquet").shape[0] == 24
+    if not resume:
+        return
+    # resume: only the interrupted runs fly; every run exactly once, none lost
+    assert main(["sweep", str(slow_campaign), "--resume", "--out", str(out), "--jobs", "2", "--no-progress"]) == 0
+    rows2 = _rows(out)
+    assert sorted(r["run_id"] for r in rows2) == sorted(r.run_id for r in load_campaign(slow_campaign).runs)
+    assert {r["status"] for r in rows2} == {"completed"}
+    before = {r["run_id"]: r for r in done}
+    for r in rows2:
+        if r["run_id"] in before:
+            assert r == before[r["run_id"]]  # finished rows are kept, not flown again
+
+
+def test_sigkill_then_resume_has_every_run_exactly_once(slow_campaign: Path, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    proc = _start(slow_campaign, out)
+    _wait_for_rows(out, 4, proc)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.communicate(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+    assert not (out / "summary.json").exists()
+    partial = _rows(out)
+    assert 4 <= len(partial) < 24
+    assert main(["sweep", str(slow_campaign), "--resume", "--out", str(out), "--jobs", "2", "--no-progress"]) == 0
+    rows = _rows(out)
+    ids = [r["run_id"] for r in rows]
+    assert len(ids) == len(set(ids)) == 24
+    assert set(ids) == {r.run_id for r in load_campaign(slow_campaign).runs}
+    assert {r["status"] for r in rows} == {"completed"}
+    kept = {r["run_id"]: r for r in partial}
+    assert all(r == kept[r["run_id"]] for r in rows if r["run_id"] in kept)
