@@ -90,6 +90,7 @@ class LocalBackend:
         self._futures: dict[Future, Any] = {}
         self._suspects: deque[Any] = deque()
         self._iso: tuple[ProcessPoolExecutor, Future, Any] | None = None
+        self._iso_procs: list[Any] = []
 
     def _new_pool(self, workers: int) -> ProcessPoolExecutor:
         import harness.runner  # noqa: F401  (loaded once here, inherited by every forked worker)
@@ -120,7 +121,9 @@ class LocalBackend:
         if self._iso is None and self._suspects:
             task = self._suspects.popleft()
             pool = self._new_pool(1)
-            self._iso = (pool, pool.submit(self._fn, task), task)
+            fut = pool.submit(self._fn, task)
+            self._iso_procs = list((getattr(pool, "_processes", None) or {}).values())
+            self._iso = (pool, fut, task)
 
     def in_flight(self) -> list[Any]:
         return list(self._futures.values()) + list(self._suspects) + ([self._iso[2]] if self._iso else [])
@@ -139,7 +142,9 @@ class LocalBackend:
                 self._iso = None
                 exc = fut.exception()
                 if isinstance(exc, BrokenProcessPool):
-                    codes = _exit_codes(pool)
+                    for p in self._iso_procs:
+                        p.join(timeout=2.0)
+                    codes = [p.exitcode for p in self._iso_procs if p.exitcode not in (None, 0)]
                     out.append(self._died(task, "worker process died while flying this run"
                                                 + (f" (exit code {codes[0]})" if codes else "")))
                 elif exc is not None:
@@ -175,11 +180,6 @@ class LocalBackend:
         if self._pool is not None:
             self._pool.shutdown(wait=True)
             self._pool = None
-
-
-def _exit_codes(pool: ProcessPoolExecutor) -> list[int]:
-    procs = getattr(pool, "_processes", None) or {}
-    return [p.exitcode for p in procs.values() if p.exitcode not in (None, 0)]
 
 
 def _kill(pool: ProcessPoolExecutor) -> None:

@@ -1,0 +1,115 @@
+"""Execution backends: a run that raises or kills its worker process is a failed row
+naming the cause and takes no other run with it; an unreachable or missing Dask is a
+clear bad-input error within seconds, with nothing written."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+from support import CAMPAIGN_24
+
+from harness.campaign.backends import BackendError, DaskBackend, LocalBackend
+from harness.campaign.execute import RunOutcome, failed_outcome, interrupted_outcome
+from harness.cli import main
+
+
+@dataclass(frozen=True)
+class _Task:
+    run_id: str
+
+
+def _work(task: _Task) -> RunOutcome:
+    """Worker function: ``die`` ends its process, ``raise`` raises, others succeed."""
+    if task.run_id.startswith("die"):
+        os._exit(7)
+    if task.run_id.startswith("raise"):
+        raise RuntimeError("boom")
+    time.sleep(0.05)
+    return RunOutcome(task.run_id, "completed", {"pid": os.getpid()}, None)
+
+
+def _drain(backend: LocalBackend, tasks: list[_Task], timeout_s: float = 60.0) -> dict[str, RunOutcome]:
+    todo, done = list(tasks), {}
+    t0 = time.monotonic()
+    while len(done) < len(tasks):
+        assert time.monotonic() - t0 < timeout_s, f"only {len(done)} of {len(tasks)} finished"
+        while todo and len(backend.in_flight()) < backend.capacity:
+            backend.submit(todo.pop(0))
+        for o in backend.poll(0.1):
+            assert o.run_id not in done, f"{o.run_id} reported twice"
+            done[o.run_id] = o
+    backend.close()
+    return done
+
+
+def test_worker_death_fails_only_the_run_that_killed_it() -> None:
+    tasks = [_Task(f"ok{i}") for i in range(6)] + [_Task("die0")] + [_Task(f"ok{i}") for i in range(6, 12)]
+    done = _drain(LocalBackend(2, _work, failed_outcome), tasks)
+    assert set(done) == {t.run_id for t in tasks}
+    assert done["die0"].status == "failed"
+    assert "worker process died while flying this run" in done["die0"].failure
+    assert "exit code 7" in done["die0"].failure
+    assert all(done[f"ok{i}"].status == "completed" for i in range(12))
+
+
+def test_exception_in_worker_is_a_failed_outcome() -> None:
+    done = _drain(LocalBackend(1, _work, failed_outcome), [_Task("ok0"), _Task("raise0"), _Task("ok1")])
+    assert done["raise0"].status == "failed" and done["raise0"].failure == "RuntimeError: boom"
+    assert done["ok0"].status == done["ok1"].status == "completed"
+
+
+def test_workers_run_in_parallel_processes() -> None:
+    done = _drain(LocalBackend(2, _work, failed_outcome), [_Task(f"ok{i}") for i in range(8)])
+    assert len({o.metrics["pid"] for o in done.values()}) == 2
+    assert os.getpid() not in {o.metrics["pid"] for o in done.values()}
+
+
+def test_stop_returns_unfinished_runs_and_ends_workers() -> None:
+    b = LocalBackend(2, _work, failed_outcome)
+    for i in range(4):
+        b.submit(_Task(f"ok{i}"))
+    pending = b.stop()
+    assert {t.run_id for t in pending} <= {f"ok{i}" for i in range(4)} and pending
+    assert b.in_flight() == []
+    b.close()
+
+
+def test_jobs_must_be_positive(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    camp = tmp_path / "c.yaml"
+    camp.write_text(CAMPAIGN_24)
+    assert main(["sweep", str(camp), "--jobs", "0", "--out", str(tmp_path / "o")]) == 2
+    assert "--jobs must be at least 1" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_unreachable_scheduler_exits_2_within_seconds(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    camp = tmp_path / "c.yaml"
+    camp.write_text(CAMPAIGN_24)
+    out = tmp_path / "out"
+    t0 = time.monotonic()
+    rc = main(["sweep", str(camp), "--scheduler", "tcp://127.0.0.1:9", "--out", str(out), "--no-progress"])
+    elapsed = time.monotonic() - t0
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in err
+    assert elapsed < 10.0
+    assert not out.exists()
+
+
+def test_missing_dask_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "distributed", None)  # what an install without the extra sees
+    with pytest.raises(BackendError, match=r"pip install -e \"\.\[cluster\]\""):
+        DaskBackend("tcp://127.0.0.1:9", _work, failed_outcome, interrupted_outcome)
+
+
+def test_jobs_and_scheduler_exclude_each_other(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    camp = tmp_path / "c.yaml"
+    camp.write_text(CAMPAIGN_24)
+    assert main(["sweep", str(camp), "--jobs", "2", "--scheduler", "tcp://127.0.0.1:9",
+                 "--out", str(tmp_path / "o")]) == 2
+    assert "not both" in capsys.readouterr().err

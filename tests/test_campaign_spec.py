@@ -1,0 +1,197 @@
+"""Campaign files: expansion into runs, override texts, polar and random axes, bad files
+(exit 2 naming the file and the campaign field, nothing written, nothing flown)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+from support import CAMPAIGN_24
+
+from harness.campaign import CAMPAIGN_ROOT
+from harness.campaign.spec import flatten_value, load_campaign, override_text, run_id_of
+from harness.cli import main
+from harness.scenario import Scenario, ScenarioError, load_scenario
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    p = tmp_path / "camp.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_24_run_campaign_expands_in_plan_order(tmp_path: Path) -> None:
+    c = load_campaign(_write(tmp_path, CAMPAIGN_24))
+    assert len(c.runs) == 24
+    assert c.varied_columns == ["wind.steady.speed_mps", "wind.steady.from_deg"]
+    assert len({r.run_id for r in c.runs}) == 24
+    first = c.runs[0]
+    assert (first.scenario, first.controller, first.seed) == ("line_crosswind", "l1", 1)
+    assert [r.controller for r in c.runs[:4]] == ["l1", "nmpc", "l1", "nmpc"]
+    assert [r.seed for r in c.runs[:4]] == [1, 1, 2, 2]
+    assert first.varied == {"wind.steady.speed_mps": 0, "wind.steady.from_deg": 0}
+    assert c.runs[-1].scenario == "circle_calm" and c.runs[-1].resolved.wind.steady.speed_mps == 6
+
+
+def test_each_run_is_the_base_scenario_with_its_overrides(tmp_path: Path) -> None:
+    """The resolved scenario is what `harness run BASE --set ... --seed --controller` loads."""
+    c = load_campaign(_write(tmp_path, CAMPAIGN_24))
+    for r in c.runs[::5]:
+        alone = load_scenario(r.base_path, [*r.overrides, f"guidance.controller={r.controller}", f"seed={r.seed}"])
+        assert alone == r.resolved
+        assert run_id_of(alone, r.controller) == r.run_id
+        assert r.resolved.guidance.controller == r.controller
+        assert r.resolved.duration_s == 8 and r.resolved.wind.turbulence.severity == "light"
+
+
+def test_run_id_changes_with_anything_resolved(tmp_path: Path) -> None:
+    c = load_campaign(_write(tmp_path, CAMPAIGN_24))
+    scn = c.runs[0].resolved
+    other = scn.model_copy(update={"metrics": scn.metrics.model_copy(update={"settle_s": 4.5})})
+    assert run_id_of(other, "l1") != run_id_of(scn, "l1")
+    assert run_id_of(scn, "nmpc") != run_id_of(scn, "l1")
+
+
+@pytest.mark.parametrize("value", [0.1, 1e-5, -3, 1e20, [0.5, -2.0], {"speed_mps": 4, "from_deg": 90.0}, True, "dryden"])
+def test_override_text_round_trips(value) -> None:
+    key, _, text = override_text("a.b", value).partition("=")
+    assert key == "a.b" and yaml.safe_load(text) == value
+
+
+def test_flatten_value_names_components() -> None:
+    assert flatten_value("k", 3) == {"k": 3}
+    assert flatten_value("k", [1, 2]) == {"k.0": 1, "k.1": 2}
+    assert flatten_value("w", {"s": 1, "v": [0, 9]}) == {"w.s": 1, "w.v.0": 0, "w.v.1": 9}
+
+
+def test_polar_axis_and_random_draws(tmp_path: Path) -> None:
+    text = """name: polar
+scenarios: [examples/circle_calm]
+controllers: [l1]
+set: {duration_s: 5}
+grid:
+  mission.center_m: {polar: {magnitude: [0, 10], toward_deg: [0, 90, 180]}}
+random: {n: 3, seed: 7, keys: {initial.heading_deg: {uniform: [0, 360]}, setpoints.alt_m: {choice: [90, 110]}}}
+"""
+    c = load_campaign(_write(tmp_path, text))
+    # magnitude 0 has no direction: once; then 10 m toward N, E, S; times 3 draws
+    assert len(c.runs) == (1 + 3) * 3
+    assert c.varied_columns == ["mission.center_m.magnitude", "mission.center_m.toward_deg", "random.draw",
+                                "initial.heading_deg", "setpoints.alt_m"]
+    centers = {tuple(r.resolved.mission.center_m) for r in c.runs}
+    assert centers == {(0.0, 0.0), (10.0, 0.0), (0.0, 10.0), (-10.0, 0.0)}
+    east = next(r for r in c.runs if r.varied["mission.center_m.toward_deg"] == 90.0)
+    assert east.resolved.mission.center_m == (0.0, 10.0)
+    headings = [r.varied["initial.heading_deg"] for r in c.runs[:3]]
+    assert all(0 <= h <= 360 for h in headings) and len(set(headings)) == 3
+    assert {r.varied["setpoints.alt_m"] for r in c.runs} <= {90, 110}
+    # the draws repeat for every grid level, and with the same seed on every load
+    assert [r.varied["initial.heading_deg"] for r in c.runs[3:6]] == headings
+    assert [r.run_id for r in load_campaign(c.source).runs] == [r.run_id for r in c.runs]
+    assert math.isclose(c.runs[0].resolved.initial.heading_deg, headings[0])
+
+
+def test_vector_uniform_draws_one_column_per_component(tmp_path: Path) -> None:
+    text = """name: vec
+scenarios: [examples/circle_calm]
+controllers: [l1]
+random: {n: 4, keys: {mission.center_m: {uniform: [[-5, -5], [5, 5]]}}}
+"""
+    c = load_campaign(_write(tmp_path, text))
+    assert c.varied_columns == ["random.draw", "mission.center_m.0", "mission.center_m.1"]
+    for r in c.runs:
+        n, e = r.resolved.mission.center_m
+        assert (n, e) == (r.varied["mission.center_m.0"], r.varied["mission.center_m.1"])
+        assert -5 <= n <= 5 and -5 <= e <= 5
+
+
+def _grid_plus(line: str) -> str:
+    return CAMPAIGN_24.replace("seeds: [1, 2]", f"  {line}\nseeds: [1, 2]")
+
+
+BAD = [
+    # (campaign text, campaign field named in the message)
+    (CAMPAIGN_24.replace("wind.steady: [", "wind.steady_typo: ["), "grid.wind.steady_typo"),
+    (_grid_plus("guidance.l1.no_such_gain: [1, 2]"), "grid.guidance.l1.no_such_gain"),
+    (CAMPAIGN_24.replace("{speed_mps: 6, from_deg: 200}", "{speed_mps: -6, from_deg: 200}"), "grid.wind.steady"),
+    (CAMPAIGN_24.replace("metrics.settle_s: 4", "metrics.settle_s: -4"), "set.metrics.settle_s"),
+    (CAMPAIGN_24.replace("controllers: [l1, nmpc]", "controllers: [l1, npfg_typo]"), "controllers.1"),
+    (CAMPAIGN_24.replace("examples/circle_calm", "examples/no_such"), "scenarios.1"),
+    (CAMPAIGN_24.replace("seeds: [1, 2]", "seeds: [1, -2]"), "seeds.1"),
+    (CAMPAIGN_24 + "keep: everything\n", "keep"),
+    (CAMPAIGN_24 + "bogus: 1\n", "bogus"),
+    (CAMPAIGN_24.replace("name: t24", "name: T 24"), "name"),
+    (_grid_plus("seed: [1, 2]"), "grid.seed"),
+    (_grid_plus("duration_s: []"), "grid.duration_s"),
+    (CAMPAIGN_24 + "random: {n: 2, keys: {duration_s: {uniform: [9, 3]}}}\n", "random.keys.duration_s.uniform"),
+    (CAMPAIGN_24 + "random: {n: 2, keys: {wind.steady: {choice: [{}]}}}\n", "random.keys.wind.steady"),  # also in grid
+    (_grid_plus("mission.center_m: {polar: {magnitude: [1], toward: [0]}}"), "grid.mission.center_m.polar.toward_deg"),  # toward_deg missing
+    (CAMPAIGN_24.replace("[{speed_mps: 0, from_deg: 0},", "[{speed_mps: 4, from_deg: 90},"), "scenarios.0"),
+]
+
+
+@pytest.mark.parametrize("text, field", BAD)
+def test_bad_campaign_exits_2_naming_file_and_field(tmp_path: Path, capsys: pytest.CaptureFixture, text: str,
+                                                    field: str) -> None:
+    camp = _write(tmp_path, text)
+    out = tmp_path / "out"
+    rc = main(["sweep", str(camp), "--out", str(out), "--jobs", "1", "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    assert f"{camp}: {field}:" in err
+    assert not out.exists()
+
+
+def test_unknown_grid_key_fails_before_any_run(tmp_path: Path) -> None:
+    """Only the last base scenario refuses the key: still nothing is flown or written."""
+    text = _grid_plus("mission.radius_m: [60]").replace("examples/circle_calm", "examples/box")
+    with pytest.raises(ScenarioError) as e:
+        load_campaign(_write(tmp_path, text))
+    assert e.value.field == "grid.mission.radius_m"
+    assert "line_crosswind.yaml: mission.radius_m" in str(e.value)
+
+
+def test_shipped_wind_rose_expands() -> None:
+    c = load_campaign(CAMPAIGN_ROOT / "wind_rose.yaml")
+    assert c.spec.controllers == ["nmpc", "l1"]
+    assert {r.scenario for r in c.runs} == {"loiter_strong_wind", "box"}
+    speeds = sorted({r.varied["wind.steady.speed_mps"] for r in c.runs})
+    assert speeds[0] == 0 and speeds[-1] == 12
+    assert len({r.varied["wind.steady.from_deg"] for r in c.runs}) == 8
+    assert len(c.runs) == 2 * len(speeds) * 8 * 3 * 2
+    assert all(r.resolved.wind.turbulence is not None for r in c.runs)
+
+
+def test_shipped_estimate_error_waits_for_its_key_or_expands(tmp_path: Path) -> None:
+    """The wind-estimate error key is validated against the scenario schema: until the schema
+    has ``estimation.wind_error_ne_mps`` the campaign is refused naming exactly that key (and
+    the same campaign on a 2-vector key that exists expands as intended); once it has it,
+    the campaign expands into magnitude x direction errors on both missions."""
+    path = CAMPAIGN_ROOT / "estimate_error.yaml"
+    if "estimation" not in Scenario.model_fields:
+        with pytest.raises(ScenarioError) as e:
+            load_campaign(path)
+        assert e.value.field == "grid.estimation.wind_error_ne_mps"
+        assert "unknown scenario key" in str(e.value)
+        doc = yaml.safe_load(path.read_text().replace("estimation.wind_error_ne_mps", "mission.center_m"))
+        doc["scenarios"] = ["examples/circle_calm"]  # a mission with a centre
+        c = load_campaign(_write(tmp_path, yaml.safe_dump(doc)))
+        _check_polar(c, "mission.center_m", lambda r: r.resolved.mission.center_m)
+        return
+    c = load_campaign(path)
+    assert len({r.scenario for r in c.runs}) == 2
+    _check_polar(c, "estimation.wind_error_ne_mps", lambda r: r.resolved.estimation.wind_error_ne_mps)
+
+
+def _check_polar(c, key: str, vector) -> None:
+    assert c.varied_columns[:2] == [f"{key}.magnitude", f"{key}.toward_deg"]
+    mags = {r.varied[f"{key}.magnitude"] for r in c.runs}
+    dirs = {r.varied[f"{key}.toward_deg"] for r in c.runs}
+    assert 0.0 in mags and len(mags) >= 3 and len(dirs) == 8
+    for r in c.runs:
+        m, d = r.varied[f"{key}.magnitude"], r.varied[f"{key}.toward_deg"]
+        n, e = vector(r)
+        assert math.isclose(n, m * math.cos(math.radians(d)), abs_tol=1e-9)
+        assert math.isclose(e, m * math.sin(math.radians(d)), abs_tol=1e-9)
