@@ -37,7 +37,7 @@ ALL = "all"
 def metric_values(df: pd.DataFrame, metric: str) -> np.ndarray:
     """The metric per row as floats: NaN unless the run completed and the metric had data."""
     vals = df[metric].astype("float64").to_numpy(na_value=np.nan).copy()
-    ok = (df["status"] == "completed").to_numpy(dtype=bool, na_value=False)
+    ok = (df["status"] == "completed").to_numpy(dtype=bool, na_value=False).copy()
     if "no_data" in df:
         nod = df["no_data"].fillna("").astype(str).to_numpy()
         ok &= np.array([metric not in s.split(";") for s in nod], dtype=bool)
