@@ -131,7 +131,8 @@ def plot_box(df: pd.DataFrame, metric: str, controllers: Sequence[str], path: Pa
             sel = ((df["scenario"] == scn) & (df["controller"] == c)).to_numpy(dtype=bool)
             y = vals[sel]
             data.append(y[np.isfinite(y)])
-        ax.boxplot(data, tick_labels=list(controllers))
+        ax.boxplot(data)
+        ax.set_xticks(range(1, len(controllers) + 1), list(controllers))
         ax.set_title(scn)
         ax.set_ylabel(metric)
         ax.grid(True, axis="y", alpha=0.3)
