@@ -15,6 +15,7 @@ never a lost campaign:
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import logging
 import multiprocessing
@@ -55,12 +56,19 @@ class Backend(Protocol):
     def close(self) -> None: ...
 
 
+_WORKER_CONTEXT = contextlib.ExitStack()
+
+
 def _worker_init() -> None:
-    """Local worker set-up: signals left to the campaign, and die with the campaign
-    process (Linux ``PR_SET_PDEATHSIG``) so a killed campaign leaves no stray workers."""
+    """Local worker set-up: signals left to the campaign; each distinct run-loop warning
+    logged once per worker (a campaign flies one scenario in many variants); die with the
+    campaign process (Linux ``PR_SET_PDEATHSIG``) so a killed campaign leaves no stray
+    workers."""
     from harness.campaign.signals import ignore_in_worker
+    from harness.runner import warnings_once
 
     ignore_in_worker()
+    _WORKER_CONTEXT.enter_context(warnings_once())  # for the worker's lifetime
     try:
         libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
@@ -93,7 +101,11 @@ class LocalBackend:
         self._iso_procs: list[Any] = []
 
     def _new_pool(self, workers: int) -> ProcessPoolExecutor:
-        import harness.runner  # noqa: F401  (loaded once here, inherited by every forked worker)
+        # loaded once here and inherited by every forked worker (JSBSim, CasADi, the controllers)
+        import controllers.guidance.l1  # noqa: F401
+        import controllers.guidance.nmpc.controller  # noqa: F401
+        import harness.plant.jsbsim_plant  # noqa: F401
+        import harness.runner  # noqa: F401
 
         return ProcessPoolExecutor(max_workers=workers, mp_context=self._ctx, initializer=_worker_init)
 

@@ -99,7 +99,8 @@ def plot_polar(df: pd.DataFrame, metric: str, mag_col: str, dir_col: str, contro
     work = work[np.isfinite(work["v"]) & np.isfinite(work["r"]) & np.isfinite(work["d"])]
     med = work.groupby(["scenario", "controller", "r", "d"], sort=False)["v"].median().reset_index()
     fig, axes = plt.subplots(len(scenarios), len(controllers), subplot_kw={"projection": "polar"},
-                             figsize=(3.8 * len(controllers) + 1.0, 3.6 * len(scenarios)), squeeze=False)
+                             figsize=(3.8 * len(controllers) + 1.2, 3.9 * len(scenarios)), squeeze=False,
+                             layout="constrained")
     for i, scn in enumerate(scenarios):
         row = med[med["scenario"] == scn]
         vmax = float(row["v"].max()) if len(row) else 1.0
@@ -111,7 +112,7 @@ def plot_polar(df: pd.DataFrame, metric: str, mag_col: str, dir_col: str, contro
             part = row[row["controller"] == c]
             sc = ax.scatter(np.radians(part["d"]), part["r"], c=part["v"], cmap="viridis", vmin=0.0,
                             vmax=vmax if vmax > 0 else 1.0, s=160, edgecolors="k", linewidths=0.3)
-            ax.set_title(f"{scn} / {c}", fontsize="medium")
+            ax.set_title(f"{scn} / {c}", fontsize="medium", pad=14)
         if sc is not None:
             fig.colorbar(sc, ax=list(axes[i]), label=f"{metric} (median)", shrink=0.8)
     fig.suptitle(f"{metric}: direction = {dir_col}, radius = {mag_col}", fontsize="medium")
