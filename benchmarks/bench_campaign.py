@@ -30,7 +30,13 @@ import time
 from pathlib import Path
 
 from harness.campaign.backends import LocalBackend
-from harness.campaign.execute import (CampaignRun, execute_run, failed_outcome, finalize, run_campaign)
+from harness.campaign.execute import (
+    CampaignRun,
+    execute_run,
+    failed_outcome,
+    finalize,
+    run_campaign,
+)
 from harness.campaign.spec import load_campaign
 from harness.runner import RunOptions, simulate
 

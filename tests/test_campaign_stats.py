@@ -8,8 +8,17 @@ import pandas as pd
 import pytest
 from scipy import stats as sps
 
-from harness.campaign.stats import (bootstrap_median_ci, describe, group_stats, metric_values, paired_comparison,
-                                    paired_stats, summarize, summary_markdown, wilcoxon_p)
+from harness.campaign.stats import (
+    bootstrap_median_ci,
+    describe,
+    group_stats,
+    metric_values,
+    paired_comparison,
+    paired_stats,
+    summarize,
+    summary_markdown,
+    wilcoxon_p,
+)
 
 
 def _table(n_seeds: int = 12, seed: int = 0) -> tuple[pd.DataFrame, pd.Series]:

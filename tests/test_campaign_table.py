@@ -7,8 +7,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness.campaign.table import (RunsCsv, column_dtypes, format_cell, metric_dtypes, parse_cell, read_rows,
-                                    table_columns, to_frame, value_dtype)
+from harness.campaign.table import (
+    RunsCsv,
+    column_dtypes,
+    format_cell,
+    metric_dtypes,
+    parse_cell,
+    read_rows,
+    table_columns,
+    to_frame,
+    value_dtype,
+)
 from harness.metrics import compute_metrics  # noqa: F401  (the schema comes from it)
 
 

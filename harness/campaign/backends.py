@@ -102,9 +102,9 @@ class LocalBackend:
 
     def _new_pool(self, workers: int) -> ProcessPoolExecutor:
         # loaded once here and inherited by every forked worker (JSBSim, CasADi, the controllers)
-        import controllers.guidance.l1  # noqa: F401
+        import controllers.guidance.l1
         import controllers.guidance.nmpc.controller  # noqa: F401
-        import harness.plant.jsbsim_plant  # noqa: F401
+        import harness.plant.jsbsim_plant
         import harness.runner  # noqa: F401
 
         return ProcessPoolExecutor(max_workers=workers, mp_context=self._ctx, initializer=_worker_init)

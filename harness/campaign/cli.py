@@ -66,8 +66,15 @@ def run_sweep(args) -> int:
     """``harness sweep``; a bad campaign file raises :class:`~harness.scenario.ScenarioError`
     (reported by the caller with exit 2), other bad input is reported here."""
     from harness.campaign.backends import BackendError, DaskBackend, LocalBackend
-    from harness.campaign.execute import (CampaignDirError, check_campaign_dir, execute_run, failed_outcome, finalize,
-                                          interrupted_outcome, run_campaign)
+    from harness.campaign.execute import (
+        CampaignDirError,
+        check_campaign_dir,
+        execute_run,
+        failed_outcome,
+        finalize,
+        interrupted_outcome,
+        run_campaign,
+    )
     from harness.campaign.spec import load_campaign, resolve_campaign_path
 
     campaign = load_campaign(resolve_campaign_path(args.campaign))

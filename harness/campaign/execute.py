@@ -73,8 +73,15 @@ def execute_run(task: RunTask) -> RunOutcome:
     ``failed`` outcome with its text; the run never takes the campaign down.
     """
     from harness.metrics import compute_metrics
-    from harness.outputs import (METRICS_FILE, SCENARIO_FILE, TIMESERIES_FILE, prepare_out_dir, write_json,
-                                 write_run_dir, write_timeseries_csv)
+    from harness.outputs import (
+        METRICS_FILE,
+        SCENARIO_FILE,
+        TIMESERIES_FILE,
+        prepare_out_dir,
+        write_json,
+        write_run_dir,
+        write_timeseries_csv,
+    )
     from harness.runner import RunOptions, simulate
 
     try:

@@ -1,4 +1,4 @@
-"""Campaign figures (PNG, matplotlib Agg) in ``figures/``:
+"""Campaign figures (PNG) in ``figures/``:
 
 - ``<metric>_vs_<key>.png``: the metric against each numeric varied key, one panel per
   scenario, one line per controller: the median over everything else at each value with
@@ -10,6 +10,9 @@
   clockwise from north, radius the speed, colour the median of the metric over seeds;
 - ``box_<metric>.png``: the metric's distribution per controller, one panel per scenario.
 
+Drawn like the run plots (:mod:`harness.plots`): :class:`matplotlib.figure.Figure` on the
+Agg canvas, no pyplot state.
+
 Only completed runs with data for the metric are drawn (:func:`harness.campaign.stats.metric_values`).
 """
 
@@ -19,14 +22,12 @@ import logging
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from harness.campaign.stats import SUMMARY_METRICS, metric_values  # noqa: E402
+from harness.campaign.stats import SUMMARY_METRICS, metric_values
+from harness.plots import _save as save_figure
 
 log = logging.getLogger(__name__)
 
@@ -34,7 +35,6 @@ FIGURES_DIR = "figures"
 #: A varied key with more distinct values than this is drawn as a scatter of runs.
 MAX_LINE_LEVELS: int = 16
 POLAR_PAIRS: tuple[tuple[str, str], ...] = (("speed_mps", "from_deg"), ("magnitude", "toward_deg"))
-_DPI = 110
 
 
 def polar_pairs(varied_columns: Sequence[str]) -> list[tuple[str, str, str]]:
@@ -62,7 +62,8 @@ def plot_metric_vs_key(df: pd.DataFrame, metric: str, key: str, controllers: Seq
     scenarios = list(dict.fromkeys(df["scenario"]))
     vals = metric_values(df, metric)
     x_all = df[key].astype("float64").to_numpy(na_value=np.nan)
-    fig, axes = plt.subplots(1, len(scenarios), figsize=(4.6 * len(scenarios), 3.6), squeeze=False)
+    fig = Figure(figsize=(4.6 * len(scenarios), 3.6), layout="constrained")
+    axes = fig.subplots(1, len(scenarios), squeeze=False)
     for ax, scn in zip(axes[0], scenarios):
         for c in controllers:
             sel = ((df["scenario"] == scn) & (df["controller"] == c)).to_numpy(dtype=bool)
@@ -83,10 +84,7 @@ def plot_metric_vs_key(df: pd.DataFrame, metric: str, key: str, controllers: Seq
         ax.set_ylabel(f"{metric} (median, IQR)")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small")
-    fig.tight_layout()
-    fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_polar(df: pd.DataFrame, metric: str, mag_col: str, dir_col: str, controllers: Sequence[str],
@@ -98,9 +96,8 @@ def plot_polar(df: pd.DataFrame, metric: str, mag_col: str, dir_col: str, contro
                          "d": df[dir_col].astype("float64").to_numpy(na_value=np.nan), "v": vals})
     work = work[np.isfinite(work["v"]) & np.isfinite(work["r"]) & np.isfinite(work["d"])]
     med = work.groupby(["scenario", "controller", "r", "d"], sort=False)["v"].median().reset_index()
-    fig, axes = plt.subplots(len(scenarios), len(controllers), subplot_kw={"projection": "polar"},
-                             figsize=(3.8 * len(controllers) + 1.2, 3.9 * len(scenarios)), squeeze=False,
-                             layout="constrained")
+    fig = Figure(figsize=(3.8 * len(controllers) + 1.2, 3.9 * len(scenarios)), layout="constrained")
+    axes = fig.subplots(len(scenarios), len(controllers), subplot_kw={"projection": "polar"}, squeeze=False)
     for i, scn in enumerate(scenarios):
         row = med[med["scenario"] == scn]
         vmax = float(row["v"].max()) if len(row) else 1.0
@@ -116,16 +113,14 @@ def plot_polar(df: pd.DataFrame, metric: str, mag_col: str, dir_col: str, contro
         if sc is not None:
             fig.colorbar(sc, ax=list(axes[i]), label=f"{metric} (median)", shrink=0.8)
     fig.suptitle(f"{metric}: direction = {dir_col}, radius = {mag_col}", fontsize="medium")
-    fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_box(df: pd.DataFrame, metric: str, controllers: Sequence[str], path: Path) -> Path:
     scenarios = list(dict.fromkeys(df["scenario"]))
     vals = metric_values(df, metric)
-    fig, axes = plt.subplots(1, len(scenarios), figsize=(1.6 * len(controllers) * len(scenarios) + 2.0, 3.6),
-                             squeeze=False)
+    fig = Figure(figsize=(1.6 * len(controllers) * len(scenarios) + 2.0, 3.6), layout="constrained")
+    axes = fig.subplots(1, len(scenarios), squeeze=False)
     for ax, scn in zip(axes[0], scenarios):
         data = []
         for c in controllers:
@@ -137,10 +132,7 @@ def plot_box(df: pd.DataFrame, metric: str, controllers: Sequence[str], path: Pa
         ax.set_title(scn)
         ax.set_ylabel(metric)
         ax.grid(True, axis="y", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def write_figures(df: pd.DataFrame, varied_columns: Sequence[str], controllers: Sequence[str], out_dir: Path,

@@ -7,6 +7,7 @@ import logging
 import signal
 import threading
 from types import FrameType
+from typing import Self
 
 log = logging.getLogger(__name__)
 
@@ -34,7 +35,7 @@ class StopRequest:
             raise RuntimeError("no stop was requested")
         return 128 + self.signum
 
-    def _handle(self, signum: int, frame: FrameType | None) -> None:  # noqa: ARG002
+    def _handle(self, signum: int, frame: FrameType | None) -> None:
         if self.signum is None:
             self.signum = signum
             log.warning("%s received: stopping after writing the tables of the finished runs",
@@ -46,7 +47,7 @@ class StopRequest:
             signal.signal(s, h)  # type: ignore[arg-type]
         self._previous.clear()
 
-    def __enter__(self) -> "StopRequest":
+    def __enter__(self) -> Self:
         if threading.current_thread() is threading.main_thread():
             for s in STOP_SIGNALS:
                 self._previous[s] = signal.signal(s, self._handle)

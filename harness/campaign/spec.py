@@ -34,15 +34,21 @@ import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any, Literal, Optional
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from harness.campaign import CAMPAIGN_ROOT
-from harness.scenario import (Scenario, ScenarioError, _loc_to_path, apply_overrides, resolve_scenario_path,
-                              validate_scenario)
+from harness.scenario import (
+    Scenario,
+    ScenarioError,
+    _loc_to_path,
+    apply_overrides,
+    resolve_scenario_path,
+    validate_scenario,
+)
 
 #: What each run leaves on disk besides its row in ``runs.csv``.
 Keep = Literal["metrics", "timeseries", "all"]
@@ -74,8 +80,8 @@ class RandomKey(_Model):
     """One randomly drawn key: ``uniform: [lo, hi]`` (numbers or equal-length vectors, each
     component uniform on its interval) or ``choice: [v1, v2, ...]`` (equally likely)."""
 
-    uniform: Optional[tuple[Any, Any]] = None
-    choice: Optional[Annotated[list[Any], Field(min_length=1)]] = None
+    uniform: tuple[Any, Any] | None = None
+    choice: Annotated[list[Any], Field(min_length=1)] | None = None
 
 
 class RandomDraws(_Model):
@@ -95,8 +101,8 @@ class CampaignFile(_Model):
     controllers: Annotated[list[str], Field(min_length=1)]
     set: dict[str, Any] = Field(default_factory=dict)
     grid: dict[str, Any] = Field(default_factory=dict)
-    random: Optional[RandomDraws] = None
-    seeds: Optional[Annotated[list[Annotated[int, Field(ge=0)]], Field(min_length=1)]] = None
+    random: RandomDraws | None = None
+    seeds: Annotated[list[Annotated[int, Field(ge=0)]], Field(min_length=1)] | None = None
     keep: Keep = "metrics"
 
 

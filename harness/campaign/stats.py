@@ -73,7 +73,7 @@ def group_stats(df: pd.DataFrame, conditions: pd.Series, metrics: Sequence[str] 
         if not pooled:
             entry["condition"] = g["_condition"]
         entry["controller"] = g["controller"]
-        entry["runs"] = int(len(idx))
+        entry["runs"] = len(idx)
         entry.update(_counts(work["status"].iloc[idx]))
         entry["metrics"] = {m: describe(values[m][idx]) for m in metrics}
         out.append(entry)
@@ -150,7 +150,7 @@ def paired_stats(df: pd.DataFrame, conditions: pd.Series, controllers: Sequence[
 def summarize(df: pd.DataFrame, conditions: pd.Series, controllers: Sequence[str], *, campaign: str,
               metrics: Sequence[str] = SUMMARY_METRICS, extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The ``summary.json`` document."""
-    doc: dict[str, Any] = {"campaign": campaign, "runs": int(len(df)), **_counts(df["status"]),
+    doc: dict[str, Any] = {"campaign": campaign, "runs": len(df), **_counts(df["status"]),
                            "metrics": list(metrics), "controllers": list(controllers)}
     doc.update(extra or {})
     doc["pooled"] = group_stats(df, conditions, metrics, pooled=True)
@@ -177,8 +177,8 @@ def _p(v: float | None) -> str:
 def summary_markdown(doc: Mapping[str, Any], *, max_failures: int = 50) -> str:
     """``summary.md`` from the ``summary.json`` document."""
     lines = [f"# Campaign {doc['campaign']}", "",
-             f"{doc['runs']} runs: {doc['completed']} completed, {doc['failed']} failed, "
-             f"{doc['interrupted']} interrupted."]
+             (f"{doc['runs']} runs: {doc['completed']} completed, {doc['failed']} failed, "
+              f"{doc['interrupted']} interrupted.")]
     if doc.get("wall_time_s") is not None:
         lines[-1] += f" Wall time of the last attempt {doc['wall_time_s']:.1f} s."
     lines += ["", "Metrics in metres over completed runs; definitions in docs/campaigns.md.", ""]
