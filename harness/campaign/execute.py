@@ -292,10 +292,22 @@ def finalize(cr: CampaignRun) -> dict[str, Any]:
     df = table.to_frame(rows, columns, table.column_dtypes(varied_values))
     df.to_parquet(out / table.RUNS_PARQUET, index=False)
     conditions = pd.Series([r.condition for r in planned], dtype="string")
-    extra = {"planned_runs": len(campaign.runs), "wall_time_s": cr.elapsed_s, "resumed_runs": cr.resumed,
-             "stopped_by_signal": cr.stopped_by.signum if cr.stopped_by else None}
+    attempts = _previous_attempts(out / SUMMARY_JSON) + [cr.elapsed_s]
+    extra = {"planned_runs": len(campaign.runs), "wall_time_s": sum(attempts), "attempts_wall_time_s": attempts,
+             "resumed_runs": cr.resumed, "stopped_by_signal": cr.stopped_by.signum if cr.stopped_by else None}
     doc = stats.summarize(df, conditions, campaign.spec.controllers, campaign=campaign.name, extra=extra)
     write_json(doc, out / SUMMARY_JSON)
     (out / SUMMARY_MD).write_text(stats.summary_markdown(doc))
     figures.write_figures(df, campaign.varied_columns, campaign.spec.controllers, out / figures.FIGURES_DIR)
     return doc
+
+
+def _previous_attempts(path: Path) -> list[float]:
+    """Wall times of the earlier attempts recorded in an existing ``summary.json`` (an
+    attempt ended by SIGKILL wrote none)."""
+    if not path.is_file():
+        return []
+    try:
+        return [float(t) for t in json.loads(path.read_text()).get("attempts_wall_time_s", [])]
+    except (ValueError, TypeError, AttributeError):
+        return []

@@ -180,7 +180,8 @@ def summary_markdown(doc: Mapping[str, Any], *, max_failures: int = 50) -> str:
              (f"{doc['runs']} runs: {doc['completed']} completed, {doc['failed']} failed, "
               f"{doc['interrupted']} interrupted.")]
     if doc.get("wall_time_s") is not None:
-        lines[-1] += f" Wall time of the last attempt {doc['wall_time_s']:.1f} s."
+        n_att = len(doc.get("attempts_wall_time_s") or [1])
+        lines[-1] += f" Wall time {doc['wall_time_s']:.1f} s" + (f" over {n_att} attempts." if n_att > 1 else ".")
     lines += ["", "Metrics in metres over completed runs; definitions in docs/campaigns.md.", ""]
     lines += ["## Paired comparisons", "",
               "Same scenario, condition and seed, both completed. Ratio a/b < 1: a has the smaller error.", "",
