@@ -11,8 +11,8 @@ Builds a 40-run campaign (crosswind line and calm circle x NMPC and L1 x 5 wind 
 - ``finalize``: the final tables, summary and figures (once per campaign, not per run).
 
 Reported: medians (and worst) of each, the speed-up ``jobs 1 / jobs 2`` and the per-run
-overhead ``(jobs 1 - bare) / runs`` as a fraction of a bare run. Targets (SPEC section 9
-and the campaign issue): speed-up >= 1.8 on 2 cores, overhead < 5 %.
+overhead ``(jobs 1 - bare) / runs`` as a fraction of a bare run. Targets: speed-up >= 1.8
+on 2 cores, overhead < 5 %.
 
     python benchmarks/bench_campaign.py [--duration 30] [--speeds 0,4,8,12,16] [--repeats 3] [--json]
 

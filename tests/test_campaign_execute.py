@@ -265,3 +265,28 @@ def test_sigkill_then_resume_has_every_run_exactly_once(slow_campaign: Path, tmp
     assert {r["status"] for r in rows} == {"completed"}
     kept = {r["run_id"]: r for r in partial}
     assert all(r == kept[r["run_id"]] for r in rows if r["run_id"] in kept)
+
+
+def test_a_run_that_raises_is_a_failed_row_and_the_rest_fly(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """4 m/s cannot be trimmed: JSBSim's trim raises inside simulate; that run's row says so."""
+    text = """name: trimfail
+scenarios: [examples/circle_calm]
+controllers: [l1]
+set: {duration_s: 3, metrics.settle_s: 1}
+grid: {initial.airspeed_mps: [14, 4, 15]}
+"""
+    camp = tmp_path / "c.yaml"
+    camp.write_text(text)
+    out = tmp_path / "out"
+    assert _sweep([str(camp), "--jobs", "2", "--out", str(out)]) == 1  # some run failed
+    rows = {r["initial.airspeed_mps"]: r for r in _rows(out)}
+    assert rows["4"]["status"] == "failed"
+    assert rows["4"]["failure"].startswith("PlantError: trim failed at 4.0 m/s")
+    assert rows["4"]["xtrack_rms_m"] == ""  # no metrics: the run never flew
+    assert rows["14"]["status"] == rows["15"]["status"] == "completed"
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["failed"] == 1 and summary["not_completed"][0]["failure"].startswith("PlantError")
+    assert "PlantError: trim failed" in (out / "summary.md").read_text()
+    # a failed run is finished: resuming does not fly it again
+    assert _sweep([str(camp), "--jobs", "1", "--out", str(out)]) == 1
+    assert "(3 from an earlier attempt)" in capsys.readouterr().out

@@ -97,7 +97,8 @@ def execute_run(task: RunTask) -> RunOutcome:
                 write_timeseries_csv(result, out / TIMESERIES_FILE)
                 write_json(metrics, out / METRICS_FILE)
     except Exception as exc:  # a crashing run is a row, not a lost campaign
-        log.exception("run %s raised", task.run_id)
+        log.warning("run %s raised %s: %s", task.run_id, type(exc).__name__, exc,
+                    exc_info=log.isEnabledFor(logging.DEBUG))
         return RunOutcome(task.run_id, "failed", None, f"{type(exc).__name__}: {exc}")
     return RunOutcome(task.run_id, "completed" if metrics["completed"] else "failed", metrics, metrics["failure"])
 
