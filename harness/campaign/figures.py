@@ -83,7 +83,8 @@ def plot_metric_vs_key(df: pd.DataFrame, metric: str, key: str, controllers: Seq
         ax.set_xlabel(key)
         ax.set_ylabel(f"{metric} (median, IQR)")
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize="small")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize="small")
     return save_figure(fig, path)
 
 
