@@ -212,9 +212,9 @@ def _wait_for_rows(out: Path, n: int, proc: subprocess.Popen, timeout_s: float =
 
 @pytest.fixture
 def slow_campaign(tmp_path: Path) -> Path:
-    """24 NMPC/L1 runs of 14 s (about 5 s of work on 2 processes)."""
+    """24 NMPC/L1 runs of 11 s (a few seconds of work on 2 processes)."""
     p = tmp_path / "t24.yaml"
-    p.write_text(CAMPAIGN_24.replace("duration_s: 8", "duration_s: 14"))
+    p.write_text(CAMPAIGN_24.replace("duration_s: 8", "duration_s: 11"))
     return p
 
 

@@ -34,6 +34,8 @@ log = logging.getLogger(__name__)
 FIGURES_DIR = "figures"
 #: A varied key with more distinct values than this is drawn as a scatter of runs.
 MAX_LINE_LEVELS: int = 16
+#: Margins of a row of panels (no layout engine: it would double the drawing time).
+_ROW_LAYOUT = {"left": 0.08, "right": 0.98, "bottom": 0.14, "top": 0.91, "wspace": 0.28}
 POLAR_PAIRS: tuple[tuple[str, str], ...] = (("speed_mps", "from_deg"), ("magnitude", "toward_deg"))
 
 
@@ -62,8 +64,9 @@ def plot_metric_vs_key(df: pd.DataFrame, metric: str, key: str, controllers: Seq
     scenarios = list(dict.fromkeys(df["scenario"]))
     vals = metric_values(df, metric)
     x_all = df[key].astype("float64").to_numpy(na_value=np.nan)
-    fig = Figure(figsize=(4.6 * len(scenarios), 3.6), layout="constrained")
+    fig = Figure(figsize=(4.6 * len(scenarios), 3.6))
     axes = fig.subplots(1, len(scenarios), squeeze=False)
+    fig.subplots_adjust(**_ROW_LAYOUT)
     for ax, scn in zip(axes[0], scenarios):
         for c in controllers:
             sel = ((df["scenario"] == scn) & (df["controller"] == c)).to_numpy(dtype=bool)
@@ -97,8 +100,10 @@ def plot_polar(df: pd.DataFrame, metric: str, mag_col: str, dir_col: str, contro
                          "d": df[dir_col].astype("float64").to_numpy(na_value=np.nan), "v": vals})
     work = work[np.isfinite(work["v"]) & np.isfinite(work["r"]) & np.isfinite(work["d"])]
     med = work.groupby(["scenario", "controller", "r", "d"], sort=False)["v"].median().reset_index()
-    fig = Figure(figsize=(3.8 * len(controllers) + 1.2, 3.9 * len(scenarios)), layout="constrained")
+    fig = Figure(figsize=(3.8 * len(controllers) + 1.2, 3.9 * len(scenarios)))
     axes = fig.subplots(len(scenarios), len(controllers), subplot_kw={"projection": "polar"}, squeeze=False)
+    fig.subplots_adjust(left=0.05, right=0.95, bottom=0.06, top=1.0 - 0.8 / (3.9 * len(scenarios)),
+                        hspace=0.45, wspace=0.35)
     for i, scn in enumerate(scenarios):
         row = med[med["scenario"] == scn]
         vmax = float(row["v"].max()) if len(row) else 1.0
@@ -112,7 +117,7 @@ def plot_polar(df: pd.DataFrame, metric: str, mag_col: str, dir_col: str, contro
                             vmax=vmax if vmax > 0 else 1.0, s=160, edgecolors="k", linewidths=0.3)
             ax.set_title(f"{scn} / {c}", fontsize="medium", pad=14)
         if sc is not None:
-            fig.colorbar(sc, ax=list(axes[i]), label=f"{metric} (median)", shrink=0.8)
+            fig.colorbar(sc, ax=list(axes[i]), label=f"{metric} (median)", shrink=0.8, pad=0.08)
     fig.suptitle(f"{metric}: direction = {dir_col}, radius = {mag_col}", fontsize="medium")
     return save_figure(fig, path)
 
@@ -120,8 +125,9 @@ def plot_polar(df: pd.DataFrame, metric: str, mag_col: str, dir_col: str, contro
 def plot_box(df: pd.DataFrame, metric: str, controllers: Sequence[str], path: Path) -> Path:
     scenarios = list(dict.fromkeys(df["scenario"]))
     vals = metric_values(df, metric)
-    fig = Figure(figsize=(1.6 * len(controllers) * len(scenarios) + 2.0, 3.6), layout="constrained")
+    fig = Figure(figsize=(1.6 * len(controllers) * len(scenarios) + 2.0, 3.6))
     axes = fig.subplots(1, len(scenarios), squeeze=False)
+    fig.subplots_adjust(**_ROW_LAYOUT)
     for ax, scn in zip(axes[0], scenarios):
         data = []
         for c in controllers:
