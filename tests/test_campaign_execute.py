@@ -290,3 +290,27 @@ grid: {initial.airspeed_mps: [14, 4, 15]}
     # a failed run is finished: resuming does not fly it again
     assert _sweep([str(camp), "--jobs", "1", "--out", str(out)]) == 1
     assert "(3 from an earlier attempt)" in capsys.readouterr().out
+
+
+def test_output_directory_checks(jobs1: Path, campaign_file: Path, tmp_path: Path,
+                                 capsys: pytest.CaptureFixture) -> None:
+    # a non-empty directory that is not a campaign directory
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    assert _sweep([str(campaign_file), "--out", str(other)]) == 2
+    assert "holds no campaign" in capsys.readouterr().err
+    assert [p.name for p in other.iterdir()] == ["notes.txt"]
+    # the directory of another version of the campaign (other runs)
+    copy = tmp_path / "copy"
+    shutil.copytree(jobs1, copy)
+    changed = tmp_path / "t24.yaml"
+    changed.write_text(campaign_file.read_text().replace("seeds: [1, 2]", "seeds: [1, 3]"))
+    before = (copy / RUNS_CSV).read_text()
+    assert _sweep([str(changed), "--out", str(copy)]) == 2
+    assert "different version of campaign 't24'" in capsys.readouterr().err
+    assert (copy / RUNS_CSV).read_text() == before
+    # nothing to resume
+    assert _sweep([str(campaign_file), "--resume", "--out", str(tmp_path / "none")]) == 2
+    assert "holds no campaign to resume" in capsys.readouterr().err
+    assert not (tmp_path / "none").exists()

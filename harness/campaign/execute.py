@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import time
 from collections import deque
 from collections.abc import Callable, Mapping
@@ -210,10 +211,12 @@ def run_campaign(campaign: Campaign, out: Path, backend: Backend, *, progress: b
 
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
-    (out / CAMPAIGN_COPY).write_text(campaign.text)
     from harness.outputs import write_json
 
-    write_json(plan_document(campaign), out / PLAN_JSON)
+    tmp = out / f"{PLAN_JSON}.tmp"
+    write_json(plan_document(campaign), tmp)
+    os.replace(tmp, out / PLAN_JSON)  # plan.json marks a campaign directory: whole or absent
+    (out / CAMPAIGN_COPY).write_text(campaign.text)
     rows = _previous_rows(out, campaign)
     resumed = len(rows)
     columns = table.table_columns(campaign.varied_columns)
