@@ -1,4 +1,4 @@
-"""Command line: ``harness run | compare | sysid | reproduce | list`` (README "Command line").
+"""Command line: ``harness run | compare | sysid | reproduce | list | schema | sweep`` (README "Command line").
 
 Exit status 0 on success, 2 on bad input (one message naming file and field, nothing
 written), 1 on a failed run (partial outputs written, the reason in ``metrics.json``),
@@ -100,6 +100,18 @@ def build_parser() -> argparse.ArgumentParser:
                                    "models; e.g. harness schema > scenario.schema.json. --markdown prints "
                                    "the reference of docs/scenario-format.md instead.")
     p.add_argument("--markdown", action="store_true", help="print the Markdown reference instead")
+
+    from harness.campaign.cli import add_sweep_arguments
+
+    p = sub.add_parser("sweep", help="a campaign: many runs over winds, seeds, missions, controllers, with statistics",
+                       description="Fly every run of a campaign file (base scenarios x controllers x grid and/or "
+                                   "random draws over scenario keys x seeds) on local processes or a Dask cluster; "
+                                   "write runs.csv/runs.parquet (one row per run), summary.md, summary.json and "
+                                   "figures/ (docs/campaigns.md).",
+                       epilog="Exit status: 0 every run completed, 1 some run failed (rows say why), 2 bad input, "
+                              "130/143 stopped by SIGINT/SIGTERM (tables of the finished runs written; --resume "
+                              "finishes).")
+    add_sweep_arguments(p)
     return parser
 
 
@@ -173,9 +185,10 @@ def _cmd_reproduce(args) -> int:
 
 
 def _cmd_list(args) -> int:  # noqa: ARG001
+    from harness.resources import shipped_scenarios
     from harness.scenario import ScenarioError, load_scenario
 
-    for path in sorted(SCENARIO_ROOT.rglob("*.yaml")):
+    for path in shipped_scenarios():  # campaign files are not scenarios (harness sweep)
         rel = path.relative_to(SCENARIO_ROOT)
         try:
             scn = load_scenario(path)
@@ -193,6 +206,12 @@ def _cmd_schema(args) -> int:
     return print_schema(markdown=args.markdown)
 
 
+def _cmd_sweep(args) -> int:
+    from harness.campaign.cli import run_sweep
+
+    return run_sweep(args)
+
+
 def _check_controller(name: str) -> None:
     from controllers.registry import available
 
@@ -201,7 +220,7 @@ def _check_controller(name: str) -> None:
 
 
 COMMANDS = {"run": _cmd_run, "compare": _cmd_compare, "sysid": _cmd_sysid,
-            "reproduce": _cmd_reproduce, "list": _cmd_list, "schema": _cmd_schema}
+            "reproduce": _cmd_reproduce, "list": _cmd_list, "schema": _cmd_schema, "sweep": _cmd_sweep}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -135,7 +135,7 @@ def compute_metrics(result: RunResult) -> dict[str, Any]:
         "plant": str(result.plant),
         "knowledge": str(result.knowledge),
         "sensors": str(result.extras.get("sensors", "none")),
-        "latency_setting_ms": result.extras.get("latency_setting_ms", 0.0),
+        "latency_setting_ms": str(result.extras.get("latency_setting_ms", 0.0)),
         "wind_error_ne_mps": [float(v) for v in result.extras.get("wind_error_ne_mps", (0.0, 0.0))],
         "completed": bool(result.completed),
         "failure": None if result.failure is None else str(result.failure),

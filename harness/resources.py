@@ -39,6 +39,13 @@ PROJECT_ROOT: Path = Path(__file__).resolve().parent.parent
 DATA_ROOT: Path = _package_data() or PROJECT_ROOT
 AIRCRAFT_ROOT: Path = DATA_ROOT / "aircraft"
 SCENARIO_ROOT: Path = DATA_ROOT / "scenarios"
+#: Shipped campaign files (``harness sweep wind_rose``): under the scenario root, not scenarios.
+CAMPAIGN_ROOT: Path = SCENARIO_ROOT / "campaigns"
+
+
+def shipped_scenarios() -> list[Path]:
+    """Every shipped scenario file (``*.yaml`` under :data:`SCENARIO_ROOT`, campaigns excluded), sorted."""
+    return sorted(p for p in SCENARIO_ROOT.rglob("*.yaml") if not p.is_relative_to(CAMPAIGN_ROOT))
 
 
 def is_aircraft_name(aircraft: str) -> bool:

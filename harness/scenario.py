@@ -10,6 +10,7 @@ generated ``docs/scenario-format.md`` and the JSON Schema of ``harness schema`` 
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from pathlib import Path
@@ -22,7 +23,13 @@ from harness import SCENARIO_ROOT
 from harness.atomic import write_text_atomic
 from harness.envelope import MAX_DURATION_S, altitude_problem, load_envelope
 from harness.frames import min_turn_radius_m, wind_from_speed_dir
-from harness.resources import aircraft_dir, aircraft_problem, anchor_aircraft_path, is_aircraft_name
+from harness.resources import (
+    aircraft_dir,
+    aircraft_problem,
+    anchor_aircraft_path,
+    is_aircraft_name,
+    shipped_scenarios,
+)
 
 
 class ScenarioError(ValueError):
@@ -797,11 +804,20 @@ def _strip_none(obj: Any) -> Any:
 
 
 def load_aircraft_roll_model(aircraft: str) -> RollModel:
-    """Read ``<aircraft folder>/roll_model.yaml`` (keys ``b0, a1, a0`` at top level)."""
+    """Read ``<aircraft folder>/roll_model.yaml`` (keys ``b0, a1, a0`` at top level).
+
+    The file (the identification report travels with it) is parsed once per version on disk:
+    every run and every resolved scenario asks for it."""
     path = aircraft_dir(aircraft) / "roll_model.yaml"
     if not path.is_file():
         return RollModel()
-    with path.open() as f:
+    st = path.stat()
+    return _roll_model_file(str(path), st.st_mtime_ns, st.st_size)
+
+
+@functools.lru_cache(maxsize=32)
+def _roll_model_file(path: str, mtime_ns: int, size: int) -> RollModel:  # noqa: ARG001 - cache key
+    with open(path) as f:
         doc = yaml.safe_load(f) or {}
     return RollModel(b0=doc["b0"], a1=doc["a1"], a0=doc["a0"])
 
@@ -891,7 +907,7 @@ def resolve_scenario_path(text: str) -> Path:
     for cand in (SCENARIO_ROOT / text, SCENARIO_ROOT / f"{text}.yaml"):
         if cand.is_file():
             return cand
-    hits = sorted(SCENARIO_ROOT.rglob(f"{Path(text).stem}.yaml"))
+    hits = [h for h in shipped_scenarios() if h.name == f"{Path(text).stem}.yaml"]
     if len(hits) == 1:
         return hits[0]
     return p  # load_scenario reports "no such scenario file" naming it

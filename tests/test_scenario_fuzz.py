@@ -30,12 +30,12 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from harness import SCENARIO_ROOT
 from harness.cli import main
 from harness.outputs import run_dir_complete
+from harness.resources import shipped_scenarios
 from harness.scenario import MAX_DEPTH, Scenario, ScenarioError, load_scenario
 
-BASE_DOCS: list[dict] = [yaml.safe_load(p.read_text()) for p in sorted(SCENARIO_ROOT.rglob("*.yaml"))]
+BASE_DOCS: list[dict] = [yaml.safe_load(p.read_text()) for p in shipped_scenarios()]
 
 #: Examples per test (the suite's derandomized profile draws the same ones every run).
 N_MUTATED = 2000

@@ -10,6 +10,7 @@ from pydantic import Field
 
 from harness import SCENARIO_ROOT
 from harness.cli import main
+from harness.resources import shipped_scenarios
 from harness.scenario import Scenario, _Model, load_scenario
 from harness.schema_doc import DOC_PATH, scenario_json_schema, scenario_markdown
 
@@ -34,7 +35,7 @@ def _key_paths(obj, prefix=""):
             yield from _key_paths(v, prefix + "[]")
 
 
-SHIPPED = sorted(SCENARIO_ROOT.rglob("*.yaml"))
+SHIPPED = shipped_scenarios()
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=[str(p.relative_to(SCENARIO_ROOT)) for p in SHIPPED])
