@@ -26,8 +26,8 @@ from typing import Any
 
 from harness.campaign import table
 from harness.campaign.backends import Backend
-from harness.campaign.signals import StopRequest
 from harness.campaign.spec import Campaign, PlannedRun
+from harness.interrupt import StopRequest, graceful_interrupt
 from harness.scenario import Scenario, dump_scenario
 
 log = logging.getLogger(__name__)
@@ -230,7 +230,6 @@ def run_campaign(campaign: Campaign, out: Path, backend: Backend, *, progress: b
     bar = progress_bar(progress, len(todo), campaign.name, unit="run")
     failures = sum(1 for r in rows.values() if r["status"] == "failed")
     in_flight = 0
-    stop = StopRequest()
 
     def record(outcome: RunOutcome) -> None:
         nonlocal failures
@@ -247,8 +246,9 @@ def run_campaign(campaign: Campaign, out: Path, backend: Backend, *, progress: b
         if on_row is not None:
             on_row(cells)
 
+    stop = StopRequest()  # replaced by the active request below; idle if the loop never starts
     try:
-        with stop:
+        with graceful_interrupt() as stop:
             while (todo or in_flight) and not stop.requested:
                 while todo and in_flight < backend.capacity:
                     backend.submit(todo.popleft())
