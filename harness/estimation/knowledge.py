@@ -84,16 +84,17 @@ class Knowledge:
         self.airspeed_scale = float(west.airspeed_scale)
         wind = np.array([west.wind_ne_mps[0], west.wind_ne_mps[1], 0.0]) + self._wind_error
         scale = self.airspeed_scale if self.airspeed_scale > 0.0 else 1.0
-        est = dataclasses.replace(
-            state,
-            north_m=float(nav.pos_ned_m[0]), east_m=float(nav.pos_ned_m[1]), alt_m=-float(nav.pos_ned_m[2]),
-            vn_mps=vn, ve_mps=ve, vd_mps=vd, groundspeed_mps=math.hypot(vn, ve),
-            course_rad=wrap_pi(math.atan2(ve, vn)),
-            airspeed_mps=float(sample.airspeed_mps) / scale,
-            heading_air_rad=wrap_pi(sample.yaw_rad), yaw_rad=wrap_pi(sample.yaw_rad),
-            bank_rad=float(sample.roll_rad), pitch_rad=float(sample.pitch_rad),
-            bank_rate_rps=float(sample.roll_rate_rps),
-            alpha_rad=math.nan, beta_rad=math.nan, climb_rate_mps=-vd,
-            wind_n_mps=float(wind[0]), wind_e_mps=float(wind[1]), wind_d_mps=0.0,
+        pos = nav.pos_ned_m
+        yaw = wrap_pi(sample.yaw_rad)
+        # built field by field (dataclasses.replace costs more than the rest of this call)
+        est = AircraftState(
+            t_s=state.t_s, north_m=float(pos[0]), east_m=float(pos[1]), alt_m=-float(pos[2]),
+            airspeed_mps=float(sample.airspeed_mps) / scale, groundspeed_mps=math.hypot(vn, ve),
+            vn_mps=vn, ve_mps=ve, vd_mps=vd, heading_air_rad=yaw, course_rad=wrap_pi(math.atan2(ve, vn)),
+            bank_rad=float(sample.roll_rad), bank_rate_rps=float(sample.roll_rate_rps),
+            p_rps=state.p_rps, q_rps=state.q_rps, r_rps=state.r_rps, pitch_rad=float(sample.pitch_rad),
+            yaw_rad=yaw, alpha_rad=math.nan, beta_rad=math.nan, throttle=state.throttle,
+            wind_n_mps=float(wind[0]), wind_e_mps=float(wind[1]), wind_d_mps=0.0, climb_rate_mps=-vd,
+            lateral_accel_mps2=state.lateral_accel_mps2,
         )
         return Observation(est, wind)

@@ -38,6 +38,30 @@ TIME_EPS_S: float = 1e-6
 
 #: Order of the spawned streams of ``SeedSequence(seed)`` (one per sensor).
 _STREAMS: tuple[str, ...] = ("gnss", "airspeed", "attitude", "imu")
+#: Normals drawn ahead per stream (one call into numpy per block instead of per sample).
+_BLOCK: int = 4096
+
+
+class _Normals:
+    """Standard normals of one stream, drawn in blocks and handed out in order.
+
+    ``take(n)`` returns exactly the numbers ``n`` successive ``standard_normal`` calls of the
+    generator would (numpy's normals come off the stream in sequence), at a fraction of
+    the per-call cost."""
+
+    def __init__(self, gen: np.random.Generator) -> None:
+        self._gen = gen
+        self._buf = np.empty(0)
+        self._i = 0
+
+    def take(self, n: int) -> np.ndarray:
+        if self._i + n > self._buf.size:
+            rest = self._buf[self._i:]
+            self._buf = np.concatenate([rest, self._gen.standard_normal(max(_BLOCK, n))])
+            self._i = 0
+        out = self._buf[self._i:self._i + n]
+        self._i += n
+        return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,12 +136,12 @@ class SensorSuite:
     def __init__(self, settings: SensorSettings, seed: int) -> None:
         self.settings = settings
         children = np.random.SeedSequence(int(seed)).spawn(len(_STREAMS))
-        self._rng = {name: np.random.Generator(np.random.PCG64(ss)) for name, ss in zip(_STREAMS, children)}
+        self._rng = {name: _Normals(np.random.Generator(np.random.PCG64(ss))) for name, ss in zip(_STREAMS, children)}
         g = settings.gnss
-        self._drift = self._rng["gnss"].standard_normal(3) * g.pos_drift_sigma_m
+        self._drift = self._rng["gnss"].take(3) * g.pos_drift_sigma_m
         a = settings.attitude
         self._att_sigma = np.radians([a.sigma_deg, a.sigma_deg, a.heading_sigma_deg])
-        self._att_err = self._rng["attitude"].standard_normal(3) * self._att_sigma  # stationary start
+        self._att_err = self._rng["attitude"].take(3) * self._att_sigma  # stationary start
         self._t_last_fix: float | None = None
         self._next_slot = 0
         self._pending: deque[tuple[float, GnssFix]] = deque()
@@ -127,7 +151,7 @@ class SensorSuite:
     def _take_fix(self, state: AircraftState) -> GnssFix:
         """A fix of ``state`` at ``state.t_s`` (draws 9 normals from the GNSS stream)."""
         g = self.settings.gnss
-        z = self._rng["gnss"].standard_normal(9)
+        z = self._rng["gnss"].take(9)
         if self._t_last_fix is not None and g.pos_drift_sigma_m > 0.0:
             a = math.exp(-(state.t_s - self._t_last_fix) / g.pos_drift_tau_s)
             self._drift = a * self._drift + math.sqrt(max(1.0 - a * a, 0.0)) * g.pos_drift_sigma_m * z[6:9]
@@ -175,8 +199,8 @@ class SensorSuite:
             raise ValueError(f"sensor sample times must increase: {state.t_s} after {prev.t_s}")
         fixes = self._gnss(state)
         airspeed = s.airspeed.scale * state.airspeed_mps + s.airspeed.sigma_mps * float(
-            self._rng["airspeed"].standard_normal())
-        za = self._rng["attitude"].standard_normal(4)
+            self._rng["airspeed"].take(1)[0])
+        za = self._rng["attitude"].take(4)
         tau = s.attitude.error_tau_s
         a = math.exp(-dt / tau) if tau > 0.0 else 0.0  # Gauss-Markov, exact discretisation
         if prev is not None:
@@ -186,7 +210,7 @@ class SensorSuite:
         pitch = state.pitch_rad + float(err[1])
         yaw = wrap_pi(state.yaw_rad + float(err[2]))
         roll_rate = state.bank_rate_rps + math.radians(s.attitude.rate_sigma_dps) * float(za[3])
-        zi = self._rng["imu"].standard_normal(3)
+        zi = self._rng["imu"].take(3)
         if prev is None:
             dvel = np.zeros(3)
         else:
