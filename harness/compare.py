@@ -9,7 +9,6 @@ read ``n/a`` and are not ranked.
 from __future__ import annotations
 
 import logging
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime
@@ -17,6 +16,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from harness.atomic import atomic_path, write_text_atomic
+from harness.estimation.knowledge import describe_knowledge
 from harness.interrupt import current as current_stop
 from harness.outputs import DEFAULT_RUNS_ROOT, prepare_out_dir, utc_stamp, write_json, write_run_dir
 from harness.plots import plot_comparison
@@ -148,14 +148,10 @@ def comparison_text(by_controller: Mapping[str, Mapping[str, Any]]) -> str:
 
 
 def knowledge_text(metrics: Mapping[str, Any]) -> str:
-    """Short label of what guidance knew: ``estimated (typical)``, ``truth``, plus a wind error."""
-    k = str(metrics.get("knowledge", "truth"))
-    if k == "estimated":
-        k = f"estimated ({metrics.get('sensors', '?')})"
-    err = metrics.get("wind_error_ne_mps") or [0.0, 0.0]
-    if any(err):
-        k += f", wind error {math.hypot(*err):.1f} m/s"
-    return k
+    """What guidance knew in a run, from its metrics (see :func:`describe_knowledge`)."""
+    return describe_knowledge(str(metrics.get("knowledge", "truth")), str(metrics.get("sensors", "?")),
+                              metrics.get("wind_error_ne_mps") or (0.0, 0.0),
+                              metrics.get("latency_setting_ms", 0.0))
 
 
 def format_summary(metrics: Mapping[str, Any]) -> str:

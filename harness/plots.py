@@ -18,6 +18,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from harness.estimation.knowledge import run_knowledge
 from harness.mission.geometry import Arc, Line, Segment
 from harness.runlog import RunResult
 
@@ -153,7 +154,8 @@ def plot_summary(result: RunResult, metrics: Mapping[str, Any], path: str | Path
     ax_v.set_xlabel("t [s]")
 
     status = "completed" if result.completed else f"FAILED: {result.failure}"
-    fig.suptitle(f"{result.scenario_name} / {result.controller} / {result.plant} ({status})", fontsize=11)
+    fig.suptitle(f"{result.scenario_name} / {result.controller} / {result.plant} ({status}); "
+                 f"guidance knew: {run_knowledge(result)}", fontsize=11)
     return _save(fig, path)
 
 
@@ -175,7 +177,8 @@ def plot_comparison(runs: Mapping[str, RunResult], path: str | Path) -> Path:
     ax_v = fig.add_subplot(gs[2, 1], sharex=ax_x)
     _draw_series(ax_v, runs, "airspeed_mps", ylabel="airspeed [m/s]")
     ax_v.set_xlabel("t [s]")
-    fig.suptitle(f"{first.scenario_name}: " + " vs ".join(runs), fontsize=11)
+    knew = "; ".join(dict.fromkeys(run_knowledge(r) for r in runs.values()))
+    fig.suptitle(f"{first.scenario_name}: " + " vs ".join(runs) + f" ({knew})", fontsize=11)
     return _save(fig, path)
 
 

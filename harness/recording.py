@@ -43,6 +43,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from harness.atomic import atomic_path
+from harness.estimation.knowledge import knowledge_label
 from harness.plots import controller_color, sample_path
 from harness.runlog import RunResult
 
@@ -195,15 +196,6 @@ def _log_knowledge(rec: rr.RecordingStream, result: RunResult, prefix: str, rgb:
     _send_scalar(rec, entity(prefix, "estimate/wind_err_mps"), t, wind_err, f"{label}wind error [m/s]",
                  [round(v + 0.55 * (255 - v)) for v in rgb])
     rec.log(entity(prefix, "info/knowledge"), rr.TextDocument(knowledge_label(result)), static=True)
-
-
-def knowledge_label(result: RunResult) -> str:
-    """One line naming what guidance knew in a run (for recordings, plots and tables)."""
-    latency = result.extras.get("latency_setting_ms", 0.0)
-    text = {"truth": "true state and true wind (idealised)",
-            "estimated": f"estimated state and wind from {result.extras.get('sensors', 'simulated')} sensors"}
-    return f"{result.controller}: guidance knew the {text.get(result.knowledge, result.knowledge)}; " \
-           f"command latency {latency} ms"
 
 
 def _send_scalar(rec: rr.RecordingStream, path: str, t: np.ndarray, values: np.ndarray,

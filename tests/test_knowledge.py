@@ -85,3 +85,13 @@ def test_est_columns_say_what_guidance_was_given(knowledge):
         assert 0.0 < np.sqrt(np.mean(pos_err**2)) < 1.5
         # the wind estimate (without the injected 2 m/s) is within 1 m/s of the truth after 5 s
         assert np.sqrt(np.mean(wind_err[c["t_s"] >= 5.0] ** 2)) < 1.0
+
+
+def test_describe_knowledge_names_mode_sensors_wind_error_and_latency():
+    from harness.estimation.knowledge import describe_knowledge
+
+    assert describe_knowledge("truth") == "truth"
+    assert describe_knowledge("estimated", "typical") == "estimated (typical)"
+    assert describe_knowledge("estimated", "ideal", (0.0, 3.0), "25.0") == \
+        "estimated (ideal), wind error 3.0 m/s, latency 25 ms"
+    assert describe_knowledge("truth", latency_ms="measured") == "truth, latency measured"

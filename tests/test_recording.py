@@ -295,4 +295,4 @@ def test_what_guidance_knew_is_recorded_beside_the_truth(run_rrd: Path, nmpc_run
     np.testing.assert_allclose(column(ents["estimate/pos_err_m"]["temporal"], "Scalars:scalars"),
                                [[0.3]] * n, rtol=1e-9)
     (text,) = column(ents["info/knowledge"]["static"], "TextDocument:text")
-    assert "true state and true wind" in text[0]
+    assert text[0] == "nmpc: guidance knew: truth"

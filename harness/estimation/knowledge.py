@@ -18,12 +18,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from harness.frames import wrap_pi
 from harness.plant.state import AircraftState
+from harness.runlog import RunResult
 from harness.scenario import Scenario
 
 
@@ -98,3 +100,34 @@ class Knowledge:
             lateral_accel_mps2=state.lateral_accel_mps2,
         )
         return Observation(est, wind)
+
+
+def describe_knowledge(knowledge: str, sensors: str = "none", wind_error_ne_mps: Sequence[float] = (0.0, 0.0),
+                       latency_ms: str | float = 0.0) -> str:
+    """Short label of what guidance knew, for tables, plots and recordings.
+
+    ``truth`` or ``estimated (typical)``, plus ``, wind error 2.0 m/s`` when a wind error
+    was injected and ``, latency 25 ms`` (or ``measured``) when the command was delayed.
+    """
+    text = str(knowledge)
+    if text == "estimated":
+        text = f"estimated ({sensors})"
+    if any(wind_error_ne_mps):
+        text += f", wind error {math.hypot(*wind_error_ne_mps):.1f} m/s"
+    if str(latency_ms) == "measured":
+        text += ", latency measured"
+    elif float(latency_ms) > 0.0:
+        text += f", latency {float(latency_ms):g} ms"
+    return text
+
+
+def run_knowledge(result: RunResult) -> str:
+    """:func:`describe_knowledge` of a finished run."""
+    return describe_knowledge(result.knowledge, str(result.extras.get("sensors", "none")),
+                              result.extras.get("wind_error_ne_mps", (0.0, 0.0)),
+                              result.extras.get("latency_setting_ms", 0.0))
+
+
+def knowledge_label(result: RunResult) -> str:
+    """One line naming the controller and what it knew (the recording's ``info/knowledge``)."""
+    return f"{result.controller}: guidance knew: {run_knowledge(result)}"
