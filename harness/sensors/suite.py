@@ -45,23 +45,22 @@ _BLOCK: int = 4096
 class _Normals:
     """Standard normals of one stream, drawn in blocks and handed out in order.
 
-    ``take(n)`` returns exactly the numbers ``n`` successive ``standard_normal`` calls of the
-    generator would (numpy's normals come off the stream in sequence), at a fraction of
-    the per-call cost."""
+    ``take(n)`` returns, as a list of Python floats, exactly the numbers ``n`` successive
+    ``standard_normal`` calls of the generator would (numpy's normals come off the stream
+    in sequence), at a fraction of the per-call cost."""
 
     def __init__(self, gen: np.random.Generator) -> None:
         self._gen = gen
-        self._buf = np.empty(0)
+        self._buf: list[float] = []
         self._i = 0
 
-    def take(self, n: int) -> np.ndarray:
-        if self._i + n > self._buf.size:
-            rest = self._buf[self._i:]
-            self._buf = np.concatenate([rest, self._gen.standard_normal(max(_BLOCK, n))])
-            self._i = 0
-        out = self._buf[self._i:self._i + n]
-        self._i += n
-        return out
+    def take(self, n: int) -> list[float]:
+        i = self._i
+        if i + n > len(self._buf):
+            self._buf = self._buf[i:] + self._gen.standard_normal(max(_BLOCK, n)).tolist()
+            i = 0
+        self._i = i + n
+        return self._buf[i:i + n]
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,11 +136,21 @@ class SensorSuite:
         self.settings = settings
         children = np.random.SeedSequence(int(seed)).spawn(len(_STREAMS))
         self._rng = {name: _Normals(np.random.Generator(np.random.PCG64(ss))) for name, ss in zip(_STREAMS, children)}
+        self._z_gnss, self._z_air = self._rng["gnss"], self._rng["airspeed"]
+        self._z_att, self._z_imu = self._rng["attitude"], self._rng["imu"]
         g = settings.gnss
-        self._drift = self._rng["gnss"].take(3) * g.pos_drift_sigma_m
+        # the noise models as plain floats (read once; the hot path works without numpy)
+        self._gnss_rate_hz, self._gnss_latency_s = g.rate_hz, g.latency_s
+        self._pos_sigma, self._vel_sigma = g.pos_sigma_m, g.vel_sigma_mps
+        self._drift_sigma, self._drift_tau = g.pos_drift_sigma_m, g.pos_drift_tau_s
+        self._as_scale, self._as_sigma = settings.airspeed.scale, settings.airspeed.sigma_mps
         a = settings.attitude
-        self._att_sigma = np.radians([a.sigma_deg, a.sigma_deg, a.heading_sigma_deg])
-        self._att_err = self._rng["attitude"].take(3) * self._att_sigma  # stationary start
+        self._att_tau = a.error_tau_s
+        self._rate_sigma_rad = math.radians(a.rate_sigma_dps)
+        self._accel_sigma = settings.imu.accel_sigma_mps2
+        self._drift = tuple(z * self._drift_sigma for z in self._z_gnss.take(3))
+        self._att_sigma = tuple(np.radians([a.sigma_deg, a.sigma_deg, a.heading_sigma_deg]).tolist())
+        self._att_err = tuple(z * sd for z, sd in zip(self._z_att.take(3), self._att_sigma))  # stationary start
         self._t_last_fix: float | None = None
         self._next_slot = 0
         self._pending: deque[tuple[float, GnssFix]] = deque()
@@ -150,33 +159,38 @@ class SensorSuite:
     # ------------------------------------------------------------------ internals
     def _take_fix(self, state: AircraftState) -> GnssFix:
         """A fix of ``state`` at ``state.t_s`` (draws 9 normals from the GNSS stream)."""
-        g = self.settings.gnss
-        z = self._rng["gnss"].take(9)
-        if self._t_last_fix is not None and g.pos_drift_sigma_m > 0.0:
-            a = math.exp(-(state.t_s - self._t_last_fix) / g.pos_drift_tau_s)
-            self._drift = a * self._drift + math.sqrt(max(1.0 - a * a, 0.0)) * g.pos_drift_sigma_m * z[6:9]
+        z0, z1, z2, z3, z4, z5, z6, z7, z8 = self._z_gnss.take(9)
+        d0, d1, d2 = self._drift
+        if self._t_last_fix is not None and self._drift_sigma > 0.0:
+            a = math.exp(-(state.t_s - self._t_last_fix) / self._drift_tau)
+            c = math.sqrt(max(1.0 - a * a, 0.0)) * self._drift_sigma
+            d0, d1, d2 = a * d0 + c * z6, a * d1 + c * z7, a * d2 + c * z8
+            self._drift = (d0, d1, d2)
         self._t_last_fix = state.t_s
-        pos = np.array([state.north_m, state.east_m, -state.alt_m]) + g.pos_sigma_m * z[0:3] + self._drift
-        vel = np.array([state.vn_mps, state.ve_mps, state.vd_mps]) + g.vel_sigma_mps * z[3:6]
+        ps, vs = self._pos_sigma, self._vel_sigma
+        pos = np.array([state.north_m + ps * z0 + d0, state.east_m + ps * z1 + d1, -state.alt_m + ps * z2 + d2])
+        vel = np.array([state.vn_mps + vs * z3, state.ve_mps + vs * z4, state.vd_mps + vs * z5])
         return GnssFix(float(state.t_s), pos, vel)
 
     def _gnss(self, state: AircraftState) -> tuple[GnssFix, ...]:
         """Schedule, take and deliver fixes for the sample at ``state.t_s``."""
-        g = self.settings.gnss
         t = state.t_s
         first = self._prev is None
         due = False
-        while self._next_slot / g.rate_hz <= t + TIME_EPS_S:
+        while self._next_slot / self._gnss_rate_hz <= t + TIME_EPS_S:
             self._next_slot += 1
             due = True
         if due:
             fix = self._take_fix(state)
             if first:
                 return (fix,)
-            self._pending.append((t + g.latency_s, fix))
+            self._pending.append((t + self._gnss_latency_s, fix))
+        pending = self._pending
+        if not pending or pending[0][0] > t + TIME_EPS_S:
+            return ()
         out = []
-        while self._pending and self._pending[0][0] <= t + TIME_EPS_S:
-            out.append(self._pending.popleft()[1])
+        while pending and pending[0][0] <= t + TIME_EPS_S:
+            out.append(pending.popleft()[1])
         return tuple(out)
 
     # ------------------------------------------------------------------ public
@@ -192,31 +206,31 @@ class SensorSuite:
         SensorSample
             the measurements at ``state.t_s`` (see :class:`SensorSample`)
         """
-        s = self.settings
         prev = self._prev
         dt = 0.0 if prev is None else state.t_s - prev.t_s
         if dt < 0.0:
             raise ValueError(f"sensor sample times must increase: {state.t_s} after {prev.t_s}")
         fixes = self._gnss(state)
-        airspeed = s.airspeed.scale * state.airspeed_mps + s.airspeed.sigma_mps * float(
-            self._rng["airspeed"].take(1)[0])
-        za = self._rng["attitude"].take(4)
-        tau = s.attitude.error_tau_s
-        a = math.exp(-dt / tau) if tau > 0.0 else 0.0  # Gauss-Markov, exact discretisation
+        airspeed = self._as_scale * state.airspeed_mps + self._as_sigma * self._z_air.take(1)[0]
+        z0, z1, z2, z3 = self._z_att.take(4)
+        e0, e1, e2 = self._att_err
         if prev is not None:
-            self._att_err = a * self._att_err + math.sqrt(max(1.0 - a * a, 0.0)) * self._att_sigma * za[:3]
-        err = self._att_err
-        roll = state.bank_rad + float(err[0])
-        pitch = state.pitch_rad + float(err[1])
-        yaw = wrap_pi(state.yaw_rad + float(err[2]))
-        roll_rate = state.bank_rate_rps + math.radians(s.attitude.rate_sigma_dps) * float(za[3])
-        zi = self._rng["imu"].take(3)
+            tau = self._att_tau
+            a = math.exp(-dt / tau) if tau > 0.0 else 0.0  # Gauss-Markov, exact discretisation
+            c = math.sqrt(max(1.0 - a * a, 0.0))
+            s0, s1, s2 = self._att_sigma
+            e0, e1, e2 = a * e0 + c * s0 * z0, a * e1 + c * s1 * z1, a * e2 + c * s2 * z2
+            self._att_err = (e0, e1, e2)
+        roll_rate = state.bank_rate_rps + self._rate_sigma_rad * z3
+        i0, i1, i2 = self._z_imu.take(3)
         if prev is None:
             dvel = np.zeros(3)
         else:
-            dvel = np.array([state.vn_mps - prev.vn_mps, state.ve_mps - prev.ve_mps, state.vd_mps - prev.vd_mps])
-            dvel = dvel + (s.imu.accel_sigma_mps2 * dt) * zi
+            c = self._accel_sigma * dt
+            dvel = np.array([state.vn_mps - prev.vn_mps + c * i0, state.ve_mps - prev.ve_mps + c * i1,
+                             state.vd_mps - prev.vd_mps + c * i2])
         self._prev = state
         return SensorSample(t_s=float(state.t_s), dt_s=float(dt), gnss=fixes, airspeed_mps=float(airspeed),
-                            roll_rad=float(roll), pitch_rad=float(pitch), yaw_rad=float(yaw),
-                            roll_rate_rps=float(roll_rate), delta_vel_ned_mps=dvel)
+                            roll_rad=float(state.bank_rad + e0), pitch_rad=float(state.pitch_rad + e1),
+                            yaw_rad=float(wrap_pi(state.yaw_rad + e2)), roll_rate_rps=float(roll_rate),
+                            delta_vel_ned_mps=dvel)
