@@ -98,7 +98,9 @@ class WindEstimator:
         self._r_tas = settings.airspeed_noise_mps ** 2
         self._r_beta = settings.sideslip_noise_rad ** 2
         self._x: list[float] | None = None
-        self._p: list[list[float]] = [[0.0] * 3 for _ in range(3)]
+        #: Covariance, the 3x3 matrix row by row as 9 floats (kept in full, not as a
+        #: triangle, so that its rounding is that of the full matrix update).
+        self._p: list[float] = [0.0] * 9
         self._tas_rejected_s = 0.0
         self._beta_rejected_s = 0.0
         #: Number of re-initialisations after persistent rejection (diagnostics).
@@ -125,58 +127,61 @@ class WindEstimator:
         dw_dk = tas / scale  # d(wind)/dk along (c, s): w = v - (V_meas / k) d
         lon = self._r_tas / (scale * scale) + dw_dk * dw_dk * scale_var
         gv = INIT_GROUND_VEL_SIGMA_MPS ** 2
-        p = self._p
-        p[0][0] = gv + lon * c * c + lat * s * s
-        p[1][1] = gv + lon * s * s + lat * c * c
-        p[0][1] = p[1][0] = (lon - lat) * c * s
-        p[0][2] = p[2][0] = dw_dk * scale_var * c
-        p[1][2] = p[2][1] = dw_dk * scale_var * s
-        p[2][2] = scale_var
+        p01 = (lon - lat) * c * s
+        p02 = dw_dk * scale_var * c
+        p12 = dw_dk * scale_var * s
+        self._p = [gv + lon * c * c + lat * s * s, p01, p02,
+                   p01, gv + lon * s * s + lat * c * c, p12,
+                   p02, p12, scale_var]
         self._tas_rejected_s = self._beta_rejected_s = 0.0
 
-    def _fuse(self, h: tuple[float, float, float], innov: float, r: float, gate: float,
+    def _fuse(self, h0: float, h1: float, h2: float, innov: float, r: float, gate: float,
               learn_scale: bool) -> bool:
-        """Scalar EKF update with Jacobian ``h``; False (and no change) if gated out.
+        """Scalar EKF update with Jacobian ``(h0, h1, h2)``; False (and no change) if gated out.
 
         With ``learn_scale`` False the scale's gain is zeroed (Schmidt "consider" update:
-        Joseph form, valid for that sub-optimal gain).
+        Joseph form, valid for that sub-optimal gain). Written out element by element in
+        plain floats (a few hundred nanoseconds instead of microseconds with numpy).
         """
-        p = self._p
-        ph = [p[i][0] * h[0] + p[i][1] * h[1] + p[i][2] * h[2] for i in range(3)]
-        s = h[0] * ph[0] + h[1] * ph[1] + h[2] * ph[2] + r
+        p00, p01, p02, p10, p11, p12, p20, p21, p22 = self._p
+        ph0 = p00 * h0 + p01 * h1 + p02 * h2  # P h
+        ph1 = p10 * h0 + p11 * h1 + p12 * h2
+        ph2 = p20 * h0 + p21 * h1 + p22 * h2
+        s = h0 * ph0 + h1 * ph1 + h2 * ph2 + r
         if not s > 0.0 or innov * innov > gate * gate * s:
             return False
         x = self._x
-        if learn_scale:
-            for i in range(3):
-                k = ph[i] / s
-                x[i] += k * innov
-                row = p[i]
-                for j in range(3):
-                    row[j] -= k * ph[j]
-            return True
-        # K = (ph0, ph1, 0) / s;  P <- P - K ph' - ph K' + K K' s  (Joseph form with this K)
-        k0, k1 = ph[0] / s, ph[1] / s
+        k0, k1 = ph0 / s, ph1 / s
         x[0] += k0 * innov
         x[1] += k1 * innov
-        kv = (k0, k1, 0.0)
-        for i in range(3):
-            row = p[i]
-            for j in range(3):
-                row[j] += -kv[i] * ph[j] - ph[i] * kv[j] + kv[i] * kv[j] * s
+        if learn_scale:  # K = P h / s;  P <- P - K (P h)'
+            k2 = ph2 / s
+            x[2] += k2 * innov
+            self._p = [p00 - k0 * ph0, p01 - k0 * ph1, p02 - k0 * ph2,
+                       p10 - k1 * ph0, p11 - k1 * ph1, p12 - k1 * ph2,
+                       p20 - k2 * ph0, p21 - k2 * ph1, p22 - k2 * ph2]
+            return True
+        # K = (ph0, ph1, 0) / s;  P <- P - K ph' - ph K' + K K' s  (Joseph form with this K;
+        # the terms of K's zero third element are left out)
+        self._p = [p00 + (-k0 * ph0 - ph0 * k0 + k0 * k0 * s), p01 + (-k0 * ph1 - ph0 * k1 + k0 * k1 * s),
+                   p02 - k0 * ph2,
+                   p10 + (-k1 * ph0 - ph1 * k0 + k1 * k0 * s), p11 + (-k1 * ph1 - ph1 * k1 + k1 * k1 * s),
+                   p12 - k1 * ph2,
+                   p20 - ph2 * k0, p21 - ph2 * k1, p22]
         return True
 
     def _sanity(self) -> None:
         """PX4's limits: bounded variances, scale in range, finite state."""
         p, x = self._p, self._x
-        for i, lim in ((0, MAX_WIND_VAR), (1, MAX_WIND_VAR), (2, MAX_SCALE_VAR)):
-            p[i][i] = min(p[i][i], lim)
+        p[0] = min(p[0], MAX_WIND_VAR)
+        p[4] = min(p[4], MAX_WIND_VAR)
+        p[8] = min(p[8], MAX_SCALE_VAR)
         x[2] = min(max(x[2], SCALE_LIMITS[0]), SCALE_LIMITS[1])
 
     def _estimate(self) -> WindEstimate:
         x, p = self._x, self._p
-        return WindEstimate(np.array([x[0], x[1]]), float(x[2]),
-                            np.array([math.sqrt(max(p[0][0], 0.0)), math.sqrt(max(p[1][1], 0.0))]))
+        return WindEstimate(np.array((x[0], x[1])), float(x[2]),
+                            np.array((math.sqrt(max(p[0], 0.0)), math.sqrt(max(p[4], 0.0)))))
 
     # ------------------------------------------------------------------ public
     def update(self, dt_s: float, vel_ned_mps: np.ndarray, airspeed_meas_mps: float,
@@ -202,9 +207,9 @@ class WindEstimator:
             self._initialise((vn, ve, vd), airspeed_meas_mps, yaw_rad, 1.0, INIT_SCALE_SIGMA ** 2)
             return self._estimate()
         p, x = self._p, self._x
-        p[0][0] += self._qw * dt_s
-        p[1][1] += self._qw * dt_s
-        p[2][2] += self._qk * dt_s
+        p[0] += self._qw * dt_s
+        p[4] += self._qw * dt_s
+        p[8] += self._qk * dt_s
         # airspeed: k |v - w|
         rn, re = vn - x[0], ve - x[1]
         a = math.sqrt(rn * rn + re * re + vd * vd)
@@ -214,7 +219,7 @@ class WindEstimator:
         if a > 1e-6:
             k = x[2]
             tas_innov = airspeed_meas_mps - k * a
-            tas_ok = self._fuse((-k * rn / a, -k * re / a, a), tas_innov, self._r_tas, AIRSPEED_GATE_SD,
+            tas_ok = self._fuse(-k * rn / a, -k * re / a, a, tas_innov, self._r_tas, AIRSPEED_GATE_SD,
                                 learn)
         # sideslip: body-y / body-x of the air-relative velocity
         cr, sr = math.cos(roll_rad), math.sin(roll_rad)
@@ -228,15 +233,15 @@ class WindEstimator:
         if bx > MIN_BODY_X_SPEED_MPS:
             beta = by / bx
             inv = 1.0 / bx
-            h = ((-r01 + beta * r00) * inv, (-r11 + beta * r10) * inv, 0.0)
             beta_innov = -beta
-            beta_ok = self._fuse(h, beta_innov, self._r_beta, SIDESLIP_GATE_SD, learn)
+            beta_ok = self._fuse((-r01 + beta * r00) * inv, (-r11 + beta * r10) * inv, 0.0, beta_innov,
+                                 self._r_beta, SIDESLIP_GATE_SD, learn)
         self._tas_rejected_s = 0.0 if tas_ok else self._tas_rejected_s + dt_s
         self._beta_rejected_s = 0.0 if beta_ok else self._beta_rejected_s + dt_s
         self.last_innovations = (tas_innov, beta_innov)
         self.last_fused = (tas_ok, beta_ok)
         if max(self._tas_rejected_s, self._beta_rejected_s) > REINIT_AFTER_S:
-            self._initialise((vn, ve, vd), airspeed_meas_mps, yaw_rad, x[2], p[2][2])
+            self._initialise((vn, ve, vd), airspeed_meas_mps, yaw_rad, x[2], self._p[8])
             self.resets += 1
         self._sanity()
         return self._estimate()
