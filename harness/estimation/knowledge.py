@@ -59,6 +59,7 @@ class Knowledge:
     def __init__(self, scn: Scenario) -> None:
         self.mode: str = scn.knowledge or "truth"
         self._wind_error = np.array([*scn.estimation.wind_error_ne_mps, 0.0], dtype=float)
+        self._wind_error_f: tuple[float, float, float] = tuple(self._wind_error.tolist())
         self.airspeed_scale: float = 1.0
         if self.mode == "estimated":
             from harness.estimation.navigation import NavigationFilter
@@ -78,23 +79,26 @@ class Knowledge:
             return Observation(state, wind)
         sample = self._sensors.sample(state)
         nav = self._nav.update(sample)
-        vn, ve, vd = (float(v) for v in nav.vel_ned_mps)
         west = self._wind.update(sample.dt_s, nav.vel_ned_mps, sample.airspeed_mps,
                                  sample.roll_rad, sample.pitch_rad, sample.yaw_rad)
+        # plain floats from here on (numpy costs about a microsecond per small-array operation)
+        north, east, down = nav.pos_ned_m.tolist()
+        vn, ve, vd = nav.vel_ned_mps.tolist()
+        w_n, w_e = west.wind_ne_mps.tolist()
+        e_n, e_e, e_d = self._wind_error_f
+        w_n, w_e, w_d = w_n + e_n, w_e + e_e, 0.0 + e_d
         self.airspeed_scale = float(west.airspeed_scale)
-        wind = np.array([west.wind_ne_mps[0], west.wind_ne_mps[1], 0.0]) + self._wind_error
         scale = self.airspeed_scale if self.airspeed_scale > 0.0 else 1.0
-        pos = nav.pos_ned_m
         yaw = wrap_pi(sample.yaw_rad)
         # built field by field (dataclasses.replace costs more than the rest of this call)
         est = AircraftState(
-            t_s=state.t_s, north_m=float(pos[0]), east_m=float(pos[1]), alt_m=-float(pos[2]),
-            airspeed_mps=float(sample.airspeed_mps) / scale, groundspeed_mps=math.hypot(vn, ve),
+            t_s=state.t_s, north_m=north, east_m=east, alt_m=-down,
+            airspeed_mps=sample.airspeed_mps / scale, groundspeed_mps=math.hypot(vn, ve),
             vn_mps=vn, ve_mps=ve, vd_mps=vd, heading_air_rad=yaw, course_rad=wrap_pi(math.atan2(ve, vn)),
-            bank_rad=float(sample.roll_rad), bank_rate_rps=float(sample.roll_rate_rps),
-            p_rps=state.p_rps, q_rps=state.q_rps, r_rps=state.r_rps, pitch_rad=float(sample.pitch_rad),
+            bank_rad=sample.roll_rad, bank_rate_rps=sample.roll_rate_rps,
+            p_rps=state.p_rps, q_rps=state.q_rps, r_rps=state.r_rps, pitch_rad=sample.pitch_rad,
             yaw_rad=yaw, alpha_rad=math.nan, beta_rad=math.nan, throttle=state.throttle,
-            wind_n_mps=float(wind[0]), wind_e_mps=float(wind[1]), wind_d_mps=0.0, climb_rate_mps=-vd,
+            wind_n_mps=w_n, wind_e_mps=w_e, wind_d_mps=0.0, climb_rate_mps=-vd,
             lateral_accel_mps2=state.lateral_accel_mps2,
         )
-        return Observation(est, wind)
+        return Observation(est, np.array((w_n, w_e, w_d)))

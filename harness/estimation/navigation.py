@@ -41,7 +41,7 @@ SIGMA_FLOOR: float = 1e-7
 HISTORY_MARGIN_S: float = 1.0
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(eq=False, slots=True)
 class NavEstimate:
     """Navigation estimate at one sample.
 
@@ -181,15 +181,17 @@ class NavigationFilter:
             self._start(sample)
         else:
             last = hist[-1]
-            dt = sample.t_s - last.t
+            t = sample.t_s
+            dt = t - last.t
             dv = sample.delta_vel_ned_mps
-            pos, vel = [], []
-            for a in range(3):
-                dva = float(dv[a])
-                pos.append(last.pos[a] + (last.vel[a] + 0.5 * dva) * dt)
-                vel.append(last.vel[a] + dva)
-            hist.append(_Entry(sample.t_s, dt, pos, vel, *self._propagate_cov(last.ppp, last.ppv, last.pvv, dt)))
-            while len(hist) > 2 and hist[1].t < sample.t_s - self._keep_s:
+            d0, d1, d2 = float(dv[0]), float(dv[1]), float(dv[2])
+            p0, p1, p2 = last.pos
+            v0, v1, v2 = last.vel
+            pos = [p0 + (v0 + 0.5 * d0) * dt, p1 + (v1 + 0.5 * d1) * dt, p2 + (v2 + 0.5 * d2) * dt]
+            vel = [v0 + d0, v1 + d1, v2 + d2]
+            hist.append(_Entry(t, dt, pos, vel, *self._propagate_cov(last.ppp, last.ppv, last.pvv, dt)))
+            keep_after = t - self._keep_s
+            while len(hist) > 2 and hist[1].t < keep_after:
                 hist.popleft()
             for fix in sample.gnss:
                 self._fuse(fix)

@@ -67,7 +67,7 @@ MIN_BODY_X_SPEED_MPS: float = 1.0
 SCALE_LEARN_MIN_BANK_RAD: float = math.radians(10.0)
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(eq=False, slots=True)
 class WindEstimate:
     """Wind estimator output.
 
@@ -173,10 +173,16 @@ class WindEstimator:
     def _sanity(self) -> None:
         """PX4's limits: bounded variances, scale in range, finite state."""
         p, x = self._p, self._x
-        p[0] = min(p[0], MAX_WIND_VAR)
-        p[4] = min(p[4], MAX_WIND_VAR)
-        p[8] = min(p[8], MAX_SCALE_VAR)
-        x[2] = min(max(x[2], SCALE_LIMITS[0]), SCALE_LIMITS[1])
+        if p[0] > MAX_WIND_VAR:
+            p[0] = MAX_WIND_VAR
+        if p[4] > MAX_WIND_VAR:
+            p[4] = MAX_WIND_VAR
+        if p[8] > MAX_SCALE_VAR:
+            p[8] = MAX_SCALE_VAR
+        if x[2] < SCALE_LIMITS[0]:
+            x[2] = SCALE_LIMITS[0]
+        if x[2] > SCALE_LIMITS[1]:
+            x[2] = SCALE_LIMITS[1]
 
     def _estimate(self) -> WindEstimate:
         x, p = self._x, self._p

@@ -63,7 +63,7 @@ class _Normals:
         return self._buf[i:i + n]
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(eq=False, slots=True)
 class GnssFix:
     """One GNSS fix.
 
@@ -79,7 +79,7 @@ class GnssFix:
     vel_ned_mps: np.ndarray
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(eq=False, slots=True)
 class SensorSample:
     """Everything the sensors deliver at one guidance step.
 
