@@ -82,3 +82,19 @@ def test_needs_a_fix_to_start():
                          yaw_rad=0.0, roll_rate_rps=0.0, delta_vel_ned_mps=np.zeros(3))
     with pytest.raises(ValueError, match="GNSS fix"):
         nav.update(empty)
+
+
+def test_short_run_pinned():
+    """200 samples of a straight line then a turn with typical sensors: the estimate equals,
+    to rounding, the one the filter gave before its arithmetic was rewritten in plain
+    floats (a regression pin)."""
+    sens = SensorSettings(preset="typical")
+    suite, nav = SensorSuite(sens, 7), NavigationFilter(NavigationSettings(), sens.gnss)
+    for s in fly(9.95, 0.05, 14.0, lambda t: 0.0 if t < 4.0 else 0.25, lambda t: (4.0, -3.0, 0.0)):
+        est = nav.update(suite.sample(s))
+    np.testing.assert_allclose(est.pos_ned_m, [152.83172553216923, 20.035493373895953, -100.13538108575015],
+                               rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(est.vel_ned_mps, [5.514122717339554, 10.937281513800315, -0.0028310959887481073],
+                               rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose([est.pos_sigma_m, est.vel_sigma_mps], [0.12925223199668115, 0.09028689867491813],
+                               rtol=1e-9, atol=1e-9)

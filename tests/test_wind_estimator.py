@@ -173,3 +173,14 @@ def test_jsbsim_flight_with_typical_sensors():
     assert _rms(np.hypot(r[late, 1], r[late, 2])) < 0.75  # the acceptance asks for 1 m/s
     assert np.abs(r[late, 5] - 1.0).max() < 0.03
     assert _rms(np.hypot(r[late, 3], r[late, 4])) < 1.0
+
+
+def test_short_run_pinned():
+    """200 samples (straight for 4 s, then a turn banked enough to learn the scale), typical
+    sensors, a 5 % airspeed scale error: the estimate equals, to rounding, the one the
+    filter gave before its arithmetic was rewritten in plain floats (a regression pin)."""
+    r, west = _run(9.95, lambda t: 0.0 if t < 4.0 else 0.25, lambda t: (4.0, -3.0, 0.0), seed=7, scale=1.05)
+    assert len(r) == 200 and west.resets == 0
+    np.testing.assert_allclose(r[-1, [1, 2, 5, 6, 7]],
+                               [3.512150761882034, -3.5191328704497935, 1.0096180848932907,
+                                0.5154703928410811, 0.49772357441576826], rtol=1e-9, atol=1e-9)
