@@ -114,11 +114,12 @@ class NavigationFilter:
     def _fuse(self, fix: GnssFix) -> None:
         """Fuse one fix against the stored estimate nearest its validity time."""
         hist = self._hist
+        t_valid = fix.t_valid_s
         j = len(hist) - 1
-        while j > 0 and abs(hist[j - 1].t - fix.t_valid_s) <= abs(hist[j].t - fix.t_valid_s):
+        while j > 0 and abs(hist[j - 1].t - t_valid) <= abs(hist[j].t - t_valid):
             j -= 1
         e = hist[j]
-        shift = e.t - fix.t_valid_s  # carry the fix to the stored time (constant velocity)
+        shift = e.t - t_valid  # carry the fix to the stored time (constant velocity)
         ppp, ppv, pvv = e.ppp, e.ppv, e.pvv
         s11, s12, s22 = ppp + self._r_pos, ppv, pvv + self._r_vel
         det = s11 * s22 - s12 * s12
@@ -129,13 +130,15 @@ class NavigationFilter:
         k21 = ppv * i11 + pvv * i12
         k22 = ppv * i12 + pvv * i22
         zp, zv = fix.pos_ned_m, fix.vel_ned_mps
-        dps, dvs = [], []
-        for a in range(3):
-            zva = float(zv[a])
-            yp = float(zp[a]) + zva * shift - e.pos[a]
-            yv = zva - e.vel[a]
-            dps.append(k11 * yp + k12 * yv)
-            dvs.append(k21 * yp + k22 * yv)
+        ep0, ep1, ep2 = e.pos
+        ev0, ev1, ev2 = e.vel
+        zv0, zv1, zv2 = float(zv[0]), float(zv[1]), float(zv[2])
+        yp0, yv0 = float(zp[0]) + zv0 * shift - ep0, zv0 - ev0  # innovations per axis
+        yp1, yv1 = float(zp[1]) + zv1 * shift - ep1, zv1 - ev1
+        yp2, yv2 = float(zp[2]) + zv2 * shift - ep2, zv2 - ev2
+        dp0, dv0 = k11 * yp0 + k12 * yv0, k21 * yp0 + k22 * yv0  # corrections per axis
+        dp1, dv1 = k11 * yp1 + k12 * yv1, k21 * yp1 + k22 * yv1
+        dp2, dv2 = k11 * yp2 + k12 * yv2, k21 * yp2 + k22 * yv2
         # (I - K) P
         n_ppp = (1.0 - k11) * ppp - k12 * ppv
         n_ppv = (1.0 - k11) * ppv - k12 * pvv
@@ -147,8 +150,10 @@ class NavigationFilter:
             el = h.t - t_j
             if i > j:
                 cov = self._propagate_cov(*cov, h.dt)
-            h.pos = [p + dp + dv * el for p, dp, dv in zip(h.pos, dps, dvs)]
-            h.vel = [v + dv for v, dv in zip(h.vel, dvs)]
+            p0, p1, p2 = h.pos
+            v0, v1, v2 = h.vel
+            h.pos = [p0 + dp0 + dv0 * el, p1 + dp1 + dv1 * el, p2 + dp2 + dv2 * el]
+            h.vel = [v0 + dv0, v1 + dv1, v2 + dv2]
             h.ppp, h.ppv, h.pvv = cov
 
     def _start(self, sample: SensorSample) -> None:
