@@ -65,7 +65,7 @@ def time_estimation(states: list[AircraftState], seed: int) -> dict[str, list[fl
         t1 = clock()
         ne = nav.update(smp)
         t2 = clock()
-        wind.update(smp.dt_s, ne.vel_ned_mps, smp.airspeed_mps, smp.roll_rad, smp.pitch_rad, smp.yaw_rad)
+        wind.update(smp.dt_s, ne.vel_ned, smp.airspeed_mps, smp.roll_rad, smp.pitch_rad, smp.yaw_rad)
         t3 = clock()
         out["sensors"].append(t1 - t0)
         out["navigation"].append(t2 - t1)

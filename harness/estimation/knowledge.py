@@ -79,12 +79,12 @@ class Knowledge:
             return Observation(state, wind)
         sample = self._sensors.sample(state)
         nav = self._nav.update(sample)
-        west = self._wind.update(sample.dt_s, nav.vel_ned_mps, sample.airspeed_mps,
+        west = self._wind.update(sample.dt_s, nav.vel_ned, sample.airspeed_mps,
                                  sample.roll_rad, sample.pitch_rad, sample.yaw_rad)
         # plain floats from here on (numpy costs about a microsecond per small-array operation)
-        north, east, down = nav.pos_ned_m.tolist()
-        vn, ve, vd = nav.vel_ned_mps.tolist()
-        w_n, w_e = west.wind_ne_mps.tolist()
+        north, east, down = nav.pos_ned
+        vn, ve, vd = nav.vel_ned
+        w_n, w_e = west.wind_ne
         e_n, e_e, e_d = self._wind_error_f
         w_n, w_e, w_d = w_n + e_n, w_e + e_e, 0.0 + e_d
         self.airspeed_scale = float(west.airspeed_scale)

@@ -19,8 +19,8 @@ fixes arrive in the order of their validity times this is exactly the filter tha
 each fix on time, seen ``latency_s`` later.
 
 The three axes have the same noise and the same measurement times, so they share one
-2x2 covariance. The filter works in plain Python floats (a few tens of microseconds per
-sample). See docs/sensors-and-estimation.md.
+2x2 covariance. The filter works in plain Python floats (a few microseconds per sample, about
+twice that at a fix). See docs/sensors-and-estimation.md.
 """
 
 from __future__ import annotations
@@ -48,17 +48,27 @@ class NavEstimate:
     Attributes
     ----------
     t_s : time (s)
-    pos_ned_m : position ``(north, east, down)`` (m, NED; down = -altitude)
-    vel_ned_mps : ground velocity ``(v_n, v_e, v_d)`` (m/s, NED)
+    pos_ned : position ``(north, east, down)`` as floats (m, NED; down = -altitude)
+    vel_ned : ground velocity ``(v_n, v_e, v_d)`` as floats (m/s, NED)
     pos_sigma_m : 1-sigma position uncertainty per horizontal axis (m)
     vel_sigma_mps : 1-sigma velocity uncertainty per horizontal axis (m/s)
     """
 
     t_s: float
-    pos_ned_m: np.ndarray
-    vel_ned_mps: np.ndarray
+    pos_ned: tuple[float, float, float]
+    vel_ned: tuple[float, float, float]
     pos_sigma_m: float
     vel_sigma_mps: float
+
+    @property
+    def pos_ned_m(self) -> np.ndarray:
+        """Position ``(north, east, down)`` as a new array (m, NED; down = -altitude)."""
+        return np.array(self.pos_ned)
+
+    @property
+    def vel_ned_mps(self) -> np.ndarray:
+        """Ground velocity ``(v_n, v_e, v_d)`` as a new array (m/s, NED)."""
+        return np.array(self.vel_ned)
 
 
 class _Entry:
@@ -66,7 +76,7 @@ class _Entry:
 
     __slots__ = ("dt", "pos", "ppp", "ppv", "pvv", "t", "vel")
 
-    def __init__(self, t: float, dt: float, pos: list[float], vel: list[float],
+    def __init__(self, t: float, dt: float, pos: tuple[float, float, float], vel: tuple[float, float, float],
                  ppp: float, ppv: float, pvv: float) -> None:
         self.t, self.dt, self.pos, self.vel = t, dt, pos, vel
         self.ppp, self.ppv, self.pvv = ppp, ppv, pvv
@@ -152,8 +162,8 @@ class NavigationFilter:
                 cov = self._propagate_cov(*cov, h.dt)
             p0, p1, p2 = h.pos
             v0, v1, v2 = h.vel
-            h.pos = [p0 + dp0 + dv0 * el, p1 + dp1 + dv1 * el, p2 + dp2 + dv2 * el]
-            h.vel = [v0 + dv0, v1 + dv1, v2 + dv2]
+            h.pos = (p0 + dp0 + dv0 * el, p1 + dp1 + dv1 * el, p2 + dp2 + dv2 * el)
+            h.vel = (v0 + dv0, v1 + dv1, v2 + dv2)
             h.ppp, h.ppv, h.pvv = cov
 
     def _start(self, sample: SensorSample) -> None:
@@ -162,8 +172,8 @@ class NavigationFilter:
             raise ValueError(f"navigation filter needs a GNSS fix in its first sample (t = {sample.t_s} s)")
         fix = sample.gnss[0]
         age = sample.t_s - fix.t_valid_s
-        vel = [float(v) for v in fix.vel_ned_mps]
-        pos = [float(p) + v * age for p, v in zip(fix.pos_ned_m, vel)]
+        vel = tuple(float(v) for v in fix.vel_ned_mps)
+        pos = tuple(float(p) + v * age for p, v in zip(fix.pos_ned_m, vel))
         self._hist.append(_Entry(sample.t_s, 0.0, pos, vel, self._r_pos, 0.0, self._r_vel))
         for extra in sample.gnss[1:]:
             self._fuse(extra)
@@ -192,8 +202,8 @@ class NavigationFilter:
             d0, d1, d2 = float(dv[0]), float(dv[1]), float(dv[2])
             p0, p1, p2 = last.pos
             v0, v1, v2 = last.vel
-            pos = [p0 + (v0 + 0.5 * d0) * dt, p1 + (v1 + 0.5 * d1) * dt, p2 + (v2 + 0.5 * d2) * dt]
-            vel = [v0 + d0, v1 + d1, v2 + d2]
+            pos = (p0 + (v0 + 0.5 * d0) * dt, p1 + (v1 + 0.5 * d1) * dt, p2 + (v2 + 0.5 * d2) * dt)
+            vel = (v0 + d0, v1 + d1, v2 + d2)
             hist.append(_Entry(t, dt, pos, vel, *self._propagate_cov(last.ppp, last.ppv, last.pvv, dt)))
             keep_after = t - self._keep_s
             while len(hist) > 2 and hist[1].t < keep_after:
@@ -201,5 +211,5 @@ class NavigationFilter:
             for fix in sample.gnss:
                 self._fuse(fix)
         cur = hist[-1]
-        return NavEstimate(cur.t, np.array(cur.pos), np.array(cur.vel),
+        return NavEstimate(cur.t, cur.pos, cur.vel,
                            math.sqrt(cur.ppp), math.sqrt(cur.pvv))

@@ -35,6 +35,7 @@ to a few percent. See docs/sensors-and-estimation.md.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,14 +74,24 @@ class WindEstimate:
 
     Attributes
     ----------
-    wind_ne_mps : horizontal wind ``(w_n, w_e)`` (m/s, NED, blowing toward)
+    wind_ne : horizontal wind ``(w_n, w_e)`` as floats (m/s, NED, blowing toward)
     airspeed_scale : estimated airspeed scale, measured / true airspeed
-    wind_sigma_ne_mps : 1-sigma of ``(w_n, w_e)`` (m/s)
+    wind_sigma_ne : 1-sigma of ``(w_n, w_e)`` as floats (m/s)
     """
 
-    wind_ne_mps: np.ndarray
+    wind_ne: tuple[float, float]
     airspeed_scale: float
-    wind_sigma_ne_mps: np.ndarray
+    wind_sigma_ne: tuple[float, float]
+
+    @property
+    def wind_ne_mps(self) -> np.ndarray:
+        """Horizontal wind ``(w_n, w_e)`` as a new array (m/s, NED, blowing toward)."""
+        return np.array(self.wind_ne)
+
+    @property
+    def wind_sigma_ne_mps(self) -> np.ndarray:
+        """1-sigma of ``(w_n, w_e)`` as a new array (m/s)."""
+        return np.array(self.wind_sigma_ne)
 
 
 class WindEstimator:
@@ -186,19 +197,19 @@ class WindEstimator:
 
     def _estimate(self) -> WindEstimate:
         x, p = self._x, self._p
-        return WindEstimate(np.array((x[0], x[1])), float(x[2]),
-                            np.array((math.sqrt(max(p[0], 0.0)), math.sqrt(max(p[4], 0.0)))))
+        return WindEstimate((x[0], x[1]), float(x[2]), (math.sqrt(max(p[0], 0.0)), math.sqrt(max(p[4], 0.0))))
 
     # ------------------------------------------------------------------ public
-    def update(self, dt_s: float, vel_ned_mps: np.ndarray, airspeed_meas_mps: float,
+    def update(self, dt_s: float, vel_ned_mps: Sequence[float] | np.ndarray, airspeed_meas_mps: float,
                roll_rad: float, pitch_rad: float, yaw_rad: float) -> WindEstimate:
         """Propagate over ``dt_s`` and fuse one airspeed and one zero-sideslip measurement.
 
         Parameters
         ----------
         dt_s : time since the previous call (s)
-        vel_ned_mps : ground velocity ``(v_n, v_e, v_d)`` (m/s, NED), e.g. the navigation
-            filter's estimate
+        vel_ned_mps : ground velocity ``(v_n, v_e, v_d)`` (m/s, NED; any sequence of three
+            numbers), e.g. the navigation filter's
+            :attr:`~harness.estimation.navigation.NavEstimate.vel_ned`
         airspeed_meas_mps : measured airspeed (m/s, before any scale correction)
         roll_rad, pitch_rad, yaw_rad : attitude, ZYX Euler angles (rad; yaw clockwise from
             north)
