@@ -19,8 +19,8 @@ fixes arrive in the order of their validity times this is exactly the filter tha
 each fix on time, seen ``latency_s`` later.
 
 The three axes have the same noise and the same measurement times, so they share one
-2x2 covariance. The filter works in plain Python floats (a few tens of microseconds per
-sample). See docs/sensors-and-estimation.md.
+2x2 covariance. The filter works in plain Python floats (a few microseconds per sample, about
+twice that at a fix). See docs/sensors-and-estimation.md.
 """
 
 from __future__ import annotations
@@ -41,24 +41,34 @@ SIGMA_FLOOR: float = 1e-7
 HISTORY_MARGIN_S: float = 1.0
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(eq=False, slots=True)
 class NavEstimate:
     """Navigation estimate at one sample.
 
     Attributes
     ----------
     t_s : time (s)
-    pos_ned_m : position ``(north, east, down)`` (m, NED; down = -altitude)
-    vel_ned_mps : ground velocity ``(v_n, v_e, v_d)`` (m/s, NED)
+    pos_ned : position ``(north, east, down)`` as floats (m, NED; down = -altitude)
+    vel_ned : ground velocity ``(v_n, v_e, v_d)`` as floats (m/s, NED)
     pos_sigma_m : 1-sigma position uncertainty per horizontal axis (m)
     vel_sigma_mps : 1-sigma velocity uncertainty per horizontal axis (m/s)
     """
 
     t_s: float
-    pos_ned_m: np.ndarray
-    vel_ned_mps: np.ndarray
+    pos_ned: tuple[float, float, float]
+    vel_ned: tuple[float, float, float]
     pos_sigma_m: float
     vel_sigma_mps: float
+
+    @property
+    def pos_ned_m(self) -> np.ndarray:
+        """Position ``(north, east, down)`` as a new array (m, NED; down = -altitude)."""
+        return np.array(self.pos_ned)
+
+    @property
+    def vel_ned_mps(self) -> np.ndarray:
+        """Ground velocity ``(v_n, v_e, v_d)`` as a new array (m/s, NED)."""
+        return np.array(self.vel_ned)
 
 
 class _Entry:
@@ -66,7 +76,7 @@ class _Entry:
 
     __slots__ = ("dt", "pos", "ppp", "ppv", "pvv", "t", "vel")
 
-    def __init__(self, t: float, dt: float, pos: list[float], vel: list[float],
+    def __init__(self, t: float, dt: float, pos: tuple[float, float, float], vel: tuple[float, float, float],
                  ppp: float, ppv: float, pvv: float) -> None:
         self.t, self.dt, self.pos, self.vel = t, dt, pos, vel
         self.ppp, self.ppv, self.pvv = ppp, ppv, pvv
@@ -114,11 +124,12 @@ class NavigationFilter:
     def _fuse(self, fix: GnssFix) -> None:
         """Fuse one fix against the stored estimate nearest its validity time."""
         hist = self._hist
+        t_valid = fix.t_valid_s
         j = len(hist) - 1
-        while j > 0 and abs(hist[j - 1].t - fix.t_valid_s) <= abs(hist[j].t - fix.t_valid_s):
+        while j > 0 and abs(hist[j - 1].t - t_valid) <= abs(hist[j].t - t_valid):
             j -= 1
         e = hist[j]
-        shift = e.t - fix.t_valid_s  # carry the fix to the stored time (constant velocity)
+        shift = e.t - t_valid  # carry the fix to the stored time (constant velocity)
         ppp, ppv, pvv = e.ppp, e.ppv, e.pvv
         s11, s12, s22 = ppp + self._r_pos, ppv, pvv + self._r_vel
         det = s11 * s22 - s12 * s12
@@ -129,13 +140,15 @@ class NavigationFilter:
         k21 = ppv * i11 + pvv * i12
         k22 = ppv * i12 + pvv * i22
         zp, zv = fix.pos_ned_m, fix.vel_ned_mps
-        dps, dvs = [], []
-        for a in range(3):
-            zva = float(zv[a])
-            yp = float(zp[a]) + zva * shift - e.pos[a]
-            yv = zva - e.vel[a]
-            dps.append(k11 * yp + k12 * yv)
-            dvs.append(k21 * yp + k22 * yv)
+        ep0, ep1, ep2 = e.pos
+        ev0, ev1, ev2 = e.vel
+        zv0, zv1, zv2 = float(zv[0]), float(zv[1]), float(zv[2])
+        yp0, yv0 = float(zp[0]) + zv0 * shift - ep0, zv0 - ev0  # innovations per axis
+        yp1, yv1 = float(zp[1]) + zv1 * shift - ep1, zv1 - ev1
+        yp2, yv2 = float(zp[2]) + zv2 * shift - ep2, zv2 - ev2
+        dp0, dv0 = k11 * yp0 + k12 * yv0, k21 * yp0 + k22 * yv0  # corrections per axis
+        dp1, dv1 = k11 * yp1 + k12 * yv1, k21 * yp1 + k22 * yv1
+        dp2, dv2 = k11 * yp2 + k12 * yv2, k21 * yp2 + k22 * yv2
         # (I - K) P
         n_ppp = (1.0 - k11) * ppp - k12 * ppv
         n_ppv = (1.0 - k11) * ppv - k12 * pvv
@@ -147,8 +160,10 @@ class NavigationFilter:
             el = h.t - t_j
             if i > j:
                 cov = self._propagate_cov(*cov, h.dt)
-            h.pos = [p + dp + dv * el for p, dp, dv in zip(h.pos, dps, dvs)]
-            h.vel = [v + dv for v, dv in zip(h.vel, dvs)]
+            p0, p1, p2 = h.pos
+            v0, v1, v2 = h.vel
+            h.pos = (p0 + dp0 + dv0 * el, p1 + dp1 + dv1 * el, p2 + dp2 + dv2 * el)
+            h.vel = (v0 + dv0, v1 + dv1, v2 + dv2)
             h.ppp, h.ppv, h.pvv = cov
 
     def _start(self, sample: SensorSample) -> None:
@@ -157,8 +172,8 @@ class NavigationFilter:
             raise ValueError(f"navigation filter needs a GNSS fix in its first sample (t = {sample.t_s} s)")
         fix = sample.gnss[0]
         age = sample.t_s - fix.t_valid_s
-        vel = [float(v) for v in fix.vel_ned_mps]
-        pos = [float(p) + v * age for p, v in zip(fix.pos_ned_m, vel)]
+        vel = tuple(float(v) for v in fix.vel_ned_mps)
+        pos = tuple(float(p) + v * age for p, v in zip(fix.pos_ned_m, vel))
         self._hist.append(_Entry(sample.t_s, 0.0, pos, vel, self._r_pos, 0.0, self._r_vel))
         for extra in sample.gnss[1:]:
             self._fuse(extra)
@@ -181,18 +196,20 @@ class NavigationFilter:
             self._start(sample)
         else:
             last = hist[-1]
-            dt = sample.t_s - last.t
+            t = sample.t_s
+            dt = t - last.t
             dv = sample.delta_vel_ned_mps
-            pos, vel = [], []
-            for a in range(3):
-                dva = float(dv[a])
-                pos.append(last.pos[a] + (last.vel[a] + 0.5 * dva) * dt)
-                vel.append(last.vel[a] + dva)
-            hist.append(_Entry(sample.t_s, dt, pos, vel, *self._propagate_cov(last.ppp, last.ppv, last.pvv, dt)))
-            while len(hist) > 2 and hist[1].t < sample.t_s - self._keep_s:
+            d0, d1, d2 = float(dv[0]), float(dv[1]), float(dv[2])
+            p0, p1, p2 = last.pos
+            v0, v1, v2 = last.vel
+            pos = (p0 + (v0 + 0.5 * d0) * dt, p1 + (v1 + 0.5 * d1) * dt, p2 + (v2 + 0.5 * d2) * dt)
+            vel = (v0 + d0, v1 + d1, v2 + d2)
+            hist.append(_Entry(t, dt, pos, vel, *self._propagate_cov(last.ppp, last.ppv, last.pvv, dt)))
+            keep_after = t - self._keep_s
+            while len(hist) > 2 and hist[1].t < keep_after:
                 hist.popleft()
             for fix in sample.gnss:
                 self._fuse(fix)
         cur = hist[-1]
-        return NavEstimate(cur.t, np.array(cur.pos), np.array(cur.vel),
+        return NavEstimate(cur.t, cur.pos, cur.vel,
                            math.sqrt(cur.ppp), math.sqrt(cur.pvv))
