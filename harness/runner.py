@@ -231,7 +231,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                     nxt = upcoming[0] if upcoming else None
                     err = tracker.errors(state.position_ne, state.course_rad)
                     seg_idx, e_t, e_chi = tracker.index, err.xtrack_m, err.course_err_rad
-                    est_e_t = tracker.errors(est.position_ne, est.course_rad).xtrack_m
+                    est_e_t = tracker.active.xtrack_m(est.north_m, est.east_m)
                 inp = GuidanceInput(t_s, est, seen.wind_ned_mps, active, nxt, upcoming)
                 if first:
                     guid.reset(inp)

@@ -179,3 +179,13 @@ def test_line_finished_past_end() -> None:
     line = Line((0.0, 0.0), (100.0, 0.0))
     assert not line.is_finished(np.array([99.0, 20.0]))
     assert line.is_finished(np.array([100.5, -20.0]))
+
+
+@settings(max_examples=200, deadline=None)
+@given(n=st.floats(-500, 500), e=st.floats(-500, 500), direction=st.sampled_from([1, -1]),
+       seg=st.sampled_from(["line", "arc"]))
+def test_xtrack_alone_equals_the_full_path_errors(n: float, e: float, direction: int, seg: str) -> None:
+    path = (Line((10.0, -20.0), (250.0, 80.0)) if seg == "line"
+            else Arc((30.0, -40.0), 70.0, direction, start_rad=0.3, sweep_rad=2.0))
+    full = path.errors(np.array([n, e]), 0.0).xtrack_m
+    assert path.xtrack_m(n, e) == pytest.approx(full, rel=1e-12, abs=1e-9)

@@ -118,6 +118,13 @@ class Line:
         chi_d = math.atan2(t[1], t[0])
         return PathErrors(d, t, float(e_t), wrap_pi(chi_d - course_rad), s)
 
+    def xtrack_m(self, north_m: float, east_m: float) -> float:
+        """Cross-track error ``e_t`` of a position alone, m (the ``errors(...).xtrack_m`` of it,
+        on plain floats: the run loop asks it every step of what guidance was given)."""
+        (a_n, a_e), (b_n, b_e) = self.start_ne, self.end_ne
+        length = math.hypot(b_n - a_n, b_e - a_e)
+        return cross2(a_n - north_m, a_e - east_m, (b_n - a_n) / length, (b_e - a_e) / length)
+
     def is_finished(self, p_ne: np.ndarray) -> bool:
         """True once the projection of ``p_ne`` is past the end point."""
         return self.along_m(p_ne) >= self.length_m
@@ -200,6 +207,12 @@ class Arc:
     def along_m(self, p_ne: np.ndarray) -> float:
         """Arc length from the start to the closest point, in [0, 2 pi R)."""
         return self.radius_m * self.swept_rad(p_ne)
+
+    def xtrack_m(self, north_m: float, east_m: float) -> float:
+        """Cross-track error ``e_t`` of a position alone, m: ``direction (R - |p - c|)`` (the
+        ``errors(...).xtrack_m`` of it, on plain floats)."""
+        c_n, c_e = self.center_ne
+        return self.direction * (self.radius_m - math.hypot(north_m - c_n, east_m - c_e))
 
     def errors(self, p_ne: np.ndarray, course_rad: float) -> PathErrors:
         """Path errors of position ``p_ne`` flying ground course ``course_rad``.
