@@ -6,7 +6,7 @@ the in-loop logging into the run log), then the run directory's writers into a t
 directory, timed in two parts: the rerun ``.rrd`` (:func:`harness.recording.record_run`),
 then the rest of the run directory (:func:`harness.outputs.write_run_dir` without the
 ``.rrd``: resolved scenario, CSV, metrics JSON and the matplotlib PNG, which is nearly
-all of that part's time). Each set-up is repeated
+all of that part's time). Each set-up is repeated, round-robin with the others,
 ``--repeats`` times; the table gives median and worst real-time factors of
 
 - ``loop + rrd``: simulation with logging and the rerun recording (the figure the target is about),
@@ -54,26 +54,41 @@ SETUPS: tuple[tuple[str, str, list[str]], ...] = (
 )
 
 
-def run_setup(scenario: Path, controller: str, overrides: list[str], repeats: int) -> dict:
-    """Time ``repeats`` complete runs of one set-up (a first short run builds and is not timed)."""
-    scn = load_scenario(scenario, overrides)
-    loop_s, whole_s, rest_s = [], [], []
+def time_run(scn, controller: str, out: Path) -> tuple[float, float]:
+    """One complete run into ``out``: (loop + rrd seconds, rest of the run directory seconds)."""
+    out.mkdir()
+    t0 = time.perf_counter()
+    result = simulate(scn, controller, options=RunOptions(progress=False))
+    record_run(result, out / "run.rrd")
+    t1 = time.perf_counter()
+    write_run_dir(result, scn, out, rrd=False)
+    t2 = time.perf_counter()
+    if not result.completed:
+        raise RuntimeError(f"{controller} run did not complete: {result.failure}")
+    return t1 - t0, t2 - t1
+
+
+def run_setups(scenario: Path, setups, repeats: int) -> dict[str, dict]:
+    """Time ``repeats`` complete runs of every set-up, round-robin (repeat i of every set-up
+    before repeat i + 1 of any), so a slow spell of the machine hits all set-ups alike and
+    the ratios stay meaningful. A first short run of each set-up builds and is not timed."""
+    scns = {label: (load_scenario(scenario, ov), ctrl, ov) for label, ctrl, ov in setups}
+    times: dict[str, list[tuple[float, float]]] = {label: [] for label in scns}
     with tempfile.TemporaryDirectory() as tmp:
-        simulate(scn, controller, options=RunOptions(progress=False, duration_s=1.0))  # build, cache
+        for scn, ctrl, _ in scns.values():
+            simulate(scn, ctrl, options=RunOptions(progress=False, duration_s=1.0))  # build, cache
         for i in range(repeats):
-            out = Path(tmp) / f"run{i}"
-            out.mkdir()
-            t0 = time.perf_counter()
-            result = simulate(scn, controller, options=RunOptions(progress=False))
-            record_run(result, out / "run.rrd")
-            t1 = time.perf_counter()
-            write_run_dir(result, scn, out, rrd=False)
-            t2 = time.perf_counter()
-            if not result.completed:
-                raise RuntimeError(f"{controller} run did not complete: {result.failure}")
-            loop_s.append(t1 - t0)
-            whole_s.append(t2 - t0)
-            rest_s.append(t2 - t1)
+            for j, (label, (scn, ctrl, _)) in enumerate(scns.items()):
+                times[label].append(time_run(scn, ctrl, Path(tmp) / f"run{j}-{i}"))
+    return {label: summarize(scn, ctrl, ov, times[label]) for label, (scn, ctrl, ov) in scns.items()}
+
+
+def summarize(scn, controller: str, overrides: list[str], times: list[tuple[float, float]]) -> dict:
+    """Real-time factors of one set-up from its ``(loop + rrd, rest)`` times."""
+    loop_s = [a for a, _ in times]
+    rest_s = [b for _, b in times]
+    whole_s = [a + b for a, b in times]
+    repeats = len(times)
     duration = scn.duration_s
     return {
         "controller": controller, "overrides": overrides, "repeats": repeats, "sim_duration_s": duration,
@@ -81,6 +96,7 @@ def run_setup(scenario: Path, controller: str, overrides: list[str], repeats: in
         "loop_rrd_rtf_worst": duration / max(loop_s),
         "whole_rtf_median": duration / statistics.median(whole_s), "whole_rtf_worst": duration / max(whole_s),
         "rest_median_s": statistics.median(rest_s), "loop_rrd_median_s": statistics.median(loop_s),
+        "loop_rrd_min_s": min(loop_s),
     }
 
 
@@ -92,7 +108,7 @@ def main() -> None:
     args = ap.parse_args()
     logging.basicConfig(level=logging.ERROR)  # the loiter's feasibility warning is expected
     path = resolve_scenario_path(args.scenario)
-    rows = {label: run_setup(path, ctrl, ov, args.repeats) for label, ctrl, ov in SETUPS}
+    rows = run_setups(path, SETUPS, args.repeats)
     base = rows["l1"]["loop_rrd_median_s"]
     for r in rows.values():
         r["wall_ratio_to_l1"] = r["loop_rrd_median_s"] / base
@@ -112,8 +128,9 @@ def main() -> None:
               f"{r['wall_ratio_to_l1']:>9.2f} >={target:>4.0f}x")
     for ctrl in ("l1", "nmpc N=40"):
         est, truth = rows[ctrl]["loop_rrd_median_s"], rows[f"{ctrl} truth"]["loop_rrd_median_s"]
+        best = rows[ctrl]["loop_rrd_min_s"] / rows[f"{ctrl} truth"]["loop_rrd_min_s"] - 1.0
         print(f"sensors + estimators, {ctrl}: {100.0 * (est - truth) / truth:+.1f} % of the loop's time "
-              f"given the truth (target: at most +10 %)")
+              f"given the truth (medians; fastest runs: {100.0 * best:+.1f} %; target: at most +10 %)")
 
 
 if __name__ == "__main__":
