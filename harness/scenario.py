@@ -318,6 +318,28 @@ Mission = Annotated[
 ]
 
 
+def fill_from_preset(data: Any, preset_key: str, presets: dict[str, dict[str, dict[str, Any]]],
+                     default: str) -> Any:
+    """A raw mapping with every section of its named preset filled in (``before`` validation).
+
+    ``presets[name]`` maps section key -> that section's values; the keys a file gives under
+    a section override the preset's. A bad preset name, or a section that is not a mapping,
+    is passed through unchanged for field validation to report.
+    """
+    if not isinstance(data, dict):
+        return data
+    preset = data.get(preset_key, default)
+    base = presets.get(preset) if isinstance(preset, str) else None
+    if base is None:
+        return data
+    out = dict(data)
+    for key, values in base.items():
+        given = data.get(key)
+        if given is None or isinstance(given, dict):
+            out[key] = {**values, **(given or {})}
+    return out
+
+
 # --------------------------------------------------------------------------- sensors and estimation
 class GnssSensor(_Model):
     """Simulated GNSS receiver: position and velocity fixes, delivered ``latency_s`` late.
@@ -424,18 +446,7 @@ class SensorSettings(_Model):
     @classmethod
     def _from_preset(cls, data: Any) -> Any:
         """Fill every sensor from the preset, then apply the keys the file gives."""
-        if not isinstance(data, dict):
-            return data
-        preset = data.get("preset", DEFAULT_SENSOR_PRESET)
-        base = SENSOR_PRESETS.get(preset) if isinstance(preset, str) else None
-        if base is None:
-            return data  # field validation reports the bad preset
-        out = dict(data)
-        for key, values in base.items():
-            given = data.get(key)
-            if given is None or isinstance(given, dict):
-                out[key] = {**values, **(given or {})}
-        return out
+        return fill_from_preset(data, "preset", SENSOR_PRESETS, DEFAULT_SENSOR_PRESET)
 
 
 class NavigationSettings(_Model):
@@ -588,14 +599,8 @@ class NmpcSettings(_Model):
     @classmethod
     def _weights_from_preset(cls, data: Any) -> Any:
         """Fill ``weights`` from the preset, then apply the keys the file gives."""
-        if not isinstance(data, dict):
-            return data
-        preset = data.get("weights_preset", DEFAULT_WEIGHTS_PRESET)
-        base = NMPC_WEIGHT_PRESETS.get(preset) if isinstance(preset, str) else None
-        given = data.get("weights")
-        if base is None or not (given is None or isinstance(given, dict)):
-            return data  # field validation reports the bad preset / weights
-        return {**data, "weights": {**base, **(given or {})}}
+        presets = {name: {"weights": w} for name, w in NMPC_WEIGHT_PRESETS.items()}
+        return fill_from_preset(data, "weights_preset", presets, DEFAULT_WEIGHTS_PRESET)
 
 
 class ScriptStep(_Model):
