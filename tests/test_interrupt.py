@@ -164,6 +164,9 @@ def test_sigkill_leaves_a_directory_marked_incomplete(tmp_path):
 
 def test_stop_request_in_process():
     assert not stop_requested()
+    # what was installed before (the default handler, or SIG_IGN when the test process was
+    # started in the background by a non-interactive shell) is what must come back
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
     with graceful_interrupt() as stop:
         assert current() is stop and not stop.requested
         os.kill(os.getpid(), signal.SIGTERM)
@@ -172,7 +175,7 @@ def test_stop_request_in_process():
             os.kill(os.getpid(), signal.SIGINT)
         assert e.value.exit_status == 130
     assert not stop_requested()
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
 
 
 def test_stopped_simulation_keeps_rows(monkeypatch):
