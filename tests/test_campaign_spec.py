@@ -12,7 +12,7 @@ import yaml
 from harness.campaign import CAMPAIGN_ROOT
 from harness.campaign.spec import flatten_value, load_campaign, override_text, run_id_of
 from harness.cli import main
-from harness.scenario import Scenario, ScenarioError, load_scenario
+from harness.scenario import ScenarioError, load_scenario
 
 from support import CAMPAIGN_24
 
@@ -167,25 +167,18 @@ def test_shipped_wind_rose_expands() -> None:
     assert all(r.resolved.wind.turbulence is not None for r in c.runs)
 
 
-def test_shipped_estimate_error_waits_for_its_key_or_expands(tmp_path: Path) -> None:
-    """The wind-estimate error key is validated against the scenario schema: until the schema
-    has ``estimation.wind_error_ne_mps`` the campaign is refused naming exactly that key (and
-    the same campaign on a 2-vector key that exists expands as intended); once it has it,
-    the campaign expands into magnitude x direction errors on both missions."""
+def test_shipped_estimate_error_expands_into_magnitude_x_direction(tmp_path: Path) -> None:
+    """The wind-estimate error campaign expands into magnitude x direction errors on both
+    missions; the same polar grid works on any 2-vector key (here a mission's centre)."""
     path = CAMPAIGN_ROOT / "estimate_error.yaml"
-    if "estimation" not in Scenario.model_fields:
-        with pytest.raises(ScenarioError) as e:
-            load_campaign(path)
-        assert e.value.field == "grid.estimation.wind_error_ne_mps"
-        assert "unknown scenario key" in str(e.value)
-        doc = yaml.safe_load(path.read_text().replace("estimation.wind_error_ne_mps", "mission.center_m"))
-        doc["scenarios"] = ["examples/circle_calm"]  # a mission with a centre
-        c = load_campaign(_write(tmp_path, yaml.safe_dump(doc)))
-        _check_polar(c, "mission.center_m", lambda r: r.resolved.mission.center_m)
-        return
     c = load_campaign(path)
     assert len({r.scenario for r in c.runs}) == 2
+    assert len(c.runs) == (1 + 3 * 8) * 3 * 2 * 2
     _check_polar(c, "estimation.wind_error_ne_mps", lambda r: r.resolved.estimation.wind_error_ne_mps)
+    doc = yaml.safe_load(path.read_text().replace("estimation.wind_error_ne_mps", "mission.center_m"))
+    doc["scenarios"] = ["examples/circle_calm"]  # a mission with a centre
+    c = load_campaign(_write(tmp_path, yaml.safe_dump(doc)))
+    _check_polar(c, "mission.center_m", lambda r: r.resolved.mission.center_m)
 
 
 def _check_polar(c, key: str, vector) -> None:
