@@ -21,6 +21,7 @@ import logging
 import multiprocessing
 import os
 import signal
+import time
 from collections import deque
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -154,9 +155,7 @@ class LocalBackend:
                 self._iso = None
                 exc = fut.exception()
                 if isinstance(exc, BrokenProcessPool):
-                    for p in self._iso_procs:
-                        p.join(timeout=2.0)
-                    codes = [p.exitcode for p in self._iso_procs if p.exitcode not in (None, 0)]
+                    codes = [c for c in (_exit_code(p) for p in self._iso_procs) if c not in (None, 0)]
                     out.append(self._died(task, "worker process died while flying this run"
                                                 + (f" (exit code {codes[0]})" if codes else "")))
                 elif exc is not None:
@@ -192,6 +191,19 @@ class LocalBackend:
         if self._pool is not None:
             self._pool.shutdown(wait=True)
             self._pool = None
+
+
+def _exit_code(proc: Any, timeout_s: float = 5.0) -> int | None:
+    """Exit code of a dead worker process, or None if it cannot be had within ``timeout_s``.
+
+    The pool's manager thread reaps its broken workers at the same time: when it wins the
+    race, this thread's ``join`` returns before the shared process object has its exit code,
+    so the code is read again until it appears."""
+    deadline = time.monotonic() + timeout_s
+    proc.join(timeout=timeout_s)
+    while proc.exitcode is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return proc.exitcode
 
 
 def _kill(pool: ProcessPoolExecutor) -> None:
