@@ -43,6 +43,17 @@ SCENARIO_ROOT: Path = DATA_ROOT / "scenarios"
 CAMPAIGN_ROOT: Path = SCENARIO_ROOT / "campaigns"
 
 
+def named_file(text: str, root: Path) -> Path | None:
+    """``text`` as an existing file path, else ``root / text`` or ``root / text.yaml``; None if neither is a file."""
+    p = Path(text)
+    if p.is_file():
+        return p
+    for cand in (root / text, root / f"{text}.yaml"):
+        if cand.is_file():
+            return cand
+    return None
+
+
 def shipped_scenarios() -> list[Path]:
     """Every shipped scenario file (``*.yaml`` under :data:`SCENARIO_ROOT`, campaigns excluded), sorted."""
     return sorted(p for p in SCENARIO_ROOT.rglob("*.yaml") if not p.is_relative_to(CAMPAIGN_ROOT))

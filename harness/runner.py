@@ -72,11 +72,12 @@ class CommandDelay:
         self.applied = 0.0
 
     def steps_for(self, solve_ms: float) -> int:
-        """Plant steps of delay for a call that took ``solve_ms`` (only used when measured)."""
+        """Plant steps of delay for a call that took ``solve_ms`` (the solve time counts only
+        when the latency is ``measured``; otherwise the fixed latency sets it)."""
         ms = solve_ms if self.measured else self._fixed_ms
         if not math.isfinite(ms) or ms <= 0.0:
             return 0
-        return max(0, math.ceil(ms / (1e3 * self._dt_s) - 1e-9))
+        return math.ceil(ms / (1e3 * self._dt_s) - 1e-9)
 
     def push(self, k: int, bank_ref: float, solve_ms: float) -> float:
         """Queue a reference computed at step ``k``; returns its delay in ms (whole plant steps)."""

@@ -28,6 +28,7 @@ from harness.resources import (
     aircraft_problem,
     anchor_aircraft_path,
     is_aircraft_name,
+    named_file,
     shipped_scenarios,
 )
 
@@ -906,16 +907,13 @@ def validate_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
 
 def resolve_scenario_path(text: str) -> Path:
     """A path, or the name of a shipped scenario (``loiter_strong_wind``, ``examples/line_calm``)."""
-    p = Path(text)
-    if p.is_file():
-        return p
-    for cand in (SCENARIO_ROOT / text, SCENARIO_ROOT / f"{text}.yaml"):
-        if cand.is_file():
-            return cand
+    found = named_file(text, SCENARIO_ROOT)
+    if found is not None:
+        return found
     hits = [h for h in shipped_scenarios() if h.name == f"{Path(text).stem}.yaml"]
     if len(hits) == 1:
         return hits[0]
-    return p  # load_scenario reports "no such scenario file" naming it
+    return Path(text)  # load_scenario reports "no such scenario file" naming it
 
 
 #: Largest scenario file read, bytes.

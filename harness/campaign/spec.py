@@ -41,6 +41,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from harness.campaign import CAMPAIGN_ROOT
+from harness.resources import named_file
 from harness.scenario import (
     Scenario,
     ScenarioError,
@@ -182,13 +183,7 @@ class _FieldProblem(ValueError):
 # --------------------------------------------------------------------------- helpers
 def resolve_campaign_path(text: str) -> Path:
     """A path, or the name of a shipped campaign (``wind_rose`` -> ``scenarios/campaigns/wind_rose.yaml``)."""
-    p = Path(text)
-    if p.is_file():
-        return p
-    for cand in (CAMPAIGN_ROOT / text, CAMPAIGN_ROOT / f"{text}.yaml"):
-        if cand.is_file():
-            return cand
-    return p
+    return named_file(text, CAMPAIGN_ROOT) or Path(text)
 
 
 def override_text(key: str, value: Any) -> str:

@@ -60,8 +60,8 @@ class Knowledge:
 
     def __init__(self, scn: Scenario) -> None:
         self.mode: str = scn.knowledge or "truth"
-        self._wind_error = np.array([*scn.estimation.wind_error_ne_mps, 0.0], dtype=float)
-        self._wind_error_f: tuple[float, float, float] = tuple(self._wind_error.tolist())
+        e_n, e_e = scn.estimation.wind_error_ne_mps
+        self._wind_error: tuple[float, float, float] = (float(e_n), float(e_e), 0.0)
         self.airspeed_scale: float = 1.0
         if self.mode == "estimated":
             from harness.estimation.navigation import NavigationFilter
@@ -74,9 +74,10 @@ class Knowledge:
 
     def observe(self, state: AircraftState) -> Observation:
         """The state and wind guidance is given for the true ``state`` (call once per guidance step)."""
+        e_n, e_e, e_d = self._wind_error
         if self.mode == "truth":
-            wind = np.array([state.wind_n_mps, state.wind_e_mps, state.wind_d_mps]) + self._wind_error
-            if self._wind_error.any():
+            wind = np.array((state.wind_n_mps + e_n, state.wind_e_mps + e_e, state.wind_d_mps + e_d))
+            if e_n or e_e:
                 state = dataclasses.replace(state, wind_n_mps=float(wind[0]), wind_e_mps=float(wind[1]))
             return Observation(state, wind)
         sample = self._sensors.sample(state)
@@ -87,7 +88,6 @@ class Knowledge:
         north, east, down = nav.pos_ned
         vn, ve, vd = nav.vel_ned
         w_n, w_e = west.wind_ne
-        e_n, e_e, e_d = self._wind_error_f
         w_n, w_e, w_d = w_n + e_n, w_e + e_e, 0.0 + e_d
         self.airspeed_scale = float(west.airspeed_scale)
         scale = self.airspeed_scale if self.airspeed_scale > 0.0 else 1.0
