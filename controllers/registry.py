@@ -19,6 +19,12 @@ def _l1(scn) -> Guidance:
     return L1Guidance.from_scenario(scn)
 
 
+def _npfg(scn) -> Guidance:
+    from controllers.guidance.npfg import NpfgGuidance
+
+    return NpfgGuidance.from_scenario(scn)
+
+
 def _nmpc(scn) -> Guidance:
     from controllers.guidance.nmpc.controller import NmpcGuidance
 
@@ -30,6 +36,7 @@ def _nmpc(scn) -> Guidance:
 REGISTRY: dict[str, Callable[..., Guidance]] = {
     "nmpc": _nmpc,
     "l1": _l1,
+    "npfg": _npfg,
     "scripted": _scripted,
 }
 

@@ -52,7 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Fly one scenario and write a run directory: scenario.yaml (resolved), "
                                    "timeseries.csv, metrics.json, summary.png, run.rrd.")
     _add_scenario_args(p)
-    p.add_argument("--controller", help="guidance law (nmpc, l1, scripted); overrides guidance.controller")
+    p.add_argument("--controller", help="guidance law (nmpc, l1, npfg, scripted); overrides guidance.controller")
     p.add_argument("--out", type=Path, metavar="DIR",
                    help="run directory (default runs/<scenario>-<controller>-<UTC timestamp>/)")
 

@@ -113,6 +113,8 @@ def compute_metrics(result: RunResult) -> dict[str, Any]:
         "bank_rms_deg": _scale(_rms(c["bank_rad"]), deg),
         "alt_err_rms_m": _rms(alt_err),
         "airspeed_err_rms_mps": _rms(tas_err),
+        "airspeed_ref_mean_mps": _mean(c["airspeed_ref_mps"]),
+        "airspeed_ref_max_mps": _max_abs(c["airspeed_ref_mps"]),
         # what guidance knew: its position and wind against the truth, and the cross-track
         # error of the position it was given (the part a guidance law can act on)
         "est_pos_err_rms_m": _rms(np.hypot(c["est_north_m"] - c["north_m"], c["est_east_m"] - c["east_m"])),

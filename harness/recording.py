@@ -14,6 +14,8 @@ right. Entities (under an optional ``prefix``, e.g. ``nmpc/world/path``):
 - ``world/aircraft``: the aircraft position (latest at the cursor)
 - ``world/wind``: arrow at the aircraft, wind velocity times :data:`WIND_ARROW_S` (metres)
 - ``world/nmpc/horizon``: the predicted path of each NMPC solve (when horizons exist)
+- ``world/<controller>/lookahead``: the point guidance steered toward (``world/npfg/lookahead``;
+  when the law returns one, ``RunResult.lookahead``)
 - ``world/estimate``: the position guidance was given (what it knew), one point per step
 - ``world/wind_estimate``: arrow of the wind guidance was given, beside the true ``world/wind``
 - ``info/knowledge``: a text naming what guidance knew (truth or estimated, sensors, latency)
@@ -21,7 +23,8 @@ right. Entities (under an optional ``prefix``, e.g. ``nmpc/world/path``):
   given), ``estimate/pos_err_m``, ``estimate/wind_err_mps``, ``errors/course_err_rad``,
   ``bank/bank_rad``, ``bank/bank_ref_rad``,
   ``bank/limit_pos_rad``, ``bank/limit_neg_rad``, ``energy/airspeed_mps``, ``energy/alt_m``,
-  ``energy/airspeed_setpoint_mps``, ``energy/alt_setpoint_m``, ``solver/solve_ms``: scalars
+  ``energy/airspeed_setpoint_mps``, ``energy/airspeed_ref_mps`` (what TECS was asked to hold),
+  ``energy/alt_setpoint_m``, ``solver/solve_ms``: scalars
 """
 
 from __future__ import annotations
@@ -71,6 +74,7 @@ SCALAR_SERIES: tuple[tuple[str, str, str, float], ...] = (
     ("bank/bank_rad", "bank_rad", "bank [rad]", 0.0),
     ("bank/bank_ref_rad", "bank_ref_rad", "bank ref [rad]", 0.55),
     ("energy/airspeed_mps", "airspeed_mps", "airspeed [m/s]", 0.0),
+    ("energy/airspeed_ref_mps", "airspeed_ref_mps", "airspeed ref (to TECS) [m/s]", 0.55),
     ("energy/alt_m", "alt_m", "altitude [m]", 0.0),
     ("solver/solve_ms", "solve_ms", "solve time [ms]", 0.0),
 )
@@ -159,6 +163,8 @@ def log_run(rec: rr.RecordingStream, result: RunResult, *, prefix: str = "", col
             with contextlib.suppress(RuntimeError):  # a live sink that lags: close_recording reports it
                 rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
 
+    _log_lookahead(rec, result, prefix, rgb, t, pos, ok, alt_sp)
+
     label = f"{prefix} " if prefix else ""
     for path, column, name, lighten in SCALAR_SERIES:
         shade = [round(v + lighten * (255 - v)) for v in rgb]
@@ -171,6 +177,20 @@ def log_run(rec: rr.RecordingStream, result: RunResult, *, prefix: str = "", col
         if key in result.setpoints:
             _send_scalar(rec, entity(prefix, path), span, np.full(2, float(result.setpoints[key])),
                          f"{label}setpoint", [90, 90, 90])
+
+
+def _log_lookahead(rec: rr.RecordingStream, result: RunResult, prefix: str, rgb: list[int], t: np.ndarray,
+                   pos: np.ndarray, ok: np.ndarray, alt_sp: float) -> None:
+    """``world/<controller>/lookahead``: the point guidance steered toward, at the aircraft's altitude."""
+    la = np.asarray(result.lookahead, dtype=float).reshape(-1, 3)
+    la = la[np.all(np.isfinite(la), axis=1)]
+    if not len(la):
+        return
+    alt = np.interp(la[:, 0], t[ok], pos[ok, 2]) if ok.any() else np.full(len(la), alt_sp)
+    path = entity(prefix, f"world/{result.controller}/lookahead")
+    rec.log(path, rr.Points3D.from_fields(colors=rgb, radii=rr.Radius.ui_points(4.0)), static=True)
+    rec.send_columns(path, indexes=[sim_time(la[:, 0])],
+                     columns=rr.Points3D.columns(positions=_enu(la[:, 1], la[:, 2], alt)))
 
 
 def _log_knowledge(rec: rr.RecordingStream, result: RunResult, prefix: str, rgb: list[int], t: np.ndarray,
@@ -254,7 +274,8 @@ def build_blueprint(runs: Mapping[str, RunResult]) -> rrb.Blueprint:
         _series_view("estimate errors [m, m/s]", ["estimate/**"], p),
         _series_view("course error [rad]", ["errors/course_err_rad"], p),
         _series_view("bank, bank ref, limits [rad]", ["bank/**"], p),
-        _series_view("airspeed [m/s]", ["energy/airspeed_mps", "energy/airspeed_setpoint_mps"], p),
+        _series_view("airspeed [m/s]", ["energy/airspeed_mps", "energy/airspeed_setpoint_mps",
+                                        "energy/airspeed_ref_mps"], p),
         _series_view("altitude [m]", ["energy/alt_m", "energy/alt_setpoint_m"], p),
         _series_view("solve time [ms]", ["solver/solve_ms"], p),
     )

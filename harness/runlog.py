@@ -25,7 +25,7 @@ COLUMNS: tuple[str, ...] = (
     "pitch_rad", "throttle", "wind_n_mps", "wind_e_mps", "wind_d_mps", "segment",
     "xtrack_m", "course_err_rad", "solve_ms",
     "est_north_m", "est_east_m", "est_wind_n_mps", "est_wind_e_mps",
-    "est_xtrack_m", "latency_ms", "bank_ref_applied_rad",
+    "est_xtrack_m", "latency_ms", "bank_ref_applied_rad", "airspeed_ref_mps",
 )
 
 
@@ -106,6 +106,7 @@ class RunLog:
         self._n_last = 0
         self.horizons_t_s = array("d")
         self.horizons_ne = HorizonStore()
+        self._lookahead = array("d")
 
     def _new_block(self) -> np.ndarray:
         return np.full((self._block_rows, len(COLUMNS)), math.nan)
@@ -125,6 +126,14 @@ class RunLog:
         """Store an NMPC predicted trajectory (shape (K, 2), ``[n, e]``)."""
         self.horizons_t_s.append(t_s)
         self.horizons_ne.append(predicted_ne)
+
+    def add_lookahead(self, t_s: float, lookahead_ne: np.ndarray) -> None:
+        """Store the point ``[n, e]`` (m) guidance steered toward at ``t_s``."""
+        self._lookahead.extend((t_s, float(lookahead_ne[0]), float(lookahead_ne[1])))
+
+    def lookahead(self) -> np.ndarray:
+        """The stored look-ahead points, shape (K, 3): ``[t_s, north_m, east_m]``."""
+        return np.frombuffer(self._lookahead, dtype=float).reshape(-1, 3).copy()
 
     def __len__(self) -> int:
         return sum(b.shape[0] for b in self._blocks[:-1]) + self._n_last
@@ -146,6 +155,8 @@ class RunResult:
     path : the mission's segments (for maps and the rerun ``world/path``), may be empty
     horizons_t_s, horizons_ne : NMPC predicted trajectories, one per solve (times in s;
         ``(K, 2)`` arrays ``[n, e]`` in m, a list or a :class:`HorizonStore`)
+    lookahead : the points guidance steered toward (``GuidanceOutput.lookahead_ne``), shape
+        (K, 3) ``[t_s, north_m, east_m]``; empty for laws that give none
     completed : True when the run reached its duration or finished its mission
     failure : None, or why the run stopped early (diverged plant, solver failure, ...)
     wall_time_s : wall-clock time of the simulation loop
@@ -165,6 +176,7 @@ class RunResult:
     path: list[Segment] = field(default_factory=list)
     horizons_t_s: Sequence[float] = field(default_factory=list)
     horizons_ne: Sequence[np.ndarray] = field(default_factory=list)
+    lookahead: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     completed: bool = True
     failure: str | None = None
     wall_time_s: float = 0.0

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from controllers.autopilot import Autopilot, load_gains
 from controllers.guidance.base import Guidance, GuidanceInput
 from controllers.registry import make_guidance
+from harness.envelope import Envelope, load_envelope
 from harness.estimation.knowledge import Knowledge
 from harness.interrupt import interrupted_failure, stop_requested
 from harness.mission.builder import MissionPath, path_for_scenario
@@ -195,6 +196,8 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     n_steps = int(round(duration_s / PLANT_DT_S))
     runlog = RunLog(capacity=n_steps // decim + 2)
     v_sp, h_sp = scn.setpoints.airspeed_mps, scn.setpoints.alt_m
+    envelope = load_envelope(scn.aircraft)
+    v_cmd = v_sp  # what TECS is asked to hold: the setpoint, or guidance's airspeed reference
     failure: str | None = None
     solver_failures = 0
     fallback_streak, max_streak = 0, max(1, math.ceil(MAX_FALLBACK_STREAK_S * scn.guidance.rate_hz))
@@ -248,6 +251,9 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                     failure = f"guidance {name} returned a non-finite bank reference at t={t_s:.2f} s"
                     break
                 latency_ms = delay.push(k, bank_ref, out.solve_ms)
+                v_cmd = airspeed_command(out.airspeed_ref_mps, v_sp, envelope)
+                if out.lookahead_ne is not None:
+                    runlog.add_lookahead(t_s, out.lookahead_ne)
                 if out.failed:
                     solver_failures += 1
                 fallback_streak = fallback_streak + 1 if out.failed else 0
@@ -259,7 +265,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                                state.throttle, state.wind_n_mps, state.wind_e_mps, state.wind_d_mps,
                                seg_idx, e_t, e_chi, out.solve_ms,
                                est.north_m, est.east_m, seen.wind_ned_mps[0], seen.wind_ned_mps[1],
-                               est_e_t, latency_ms, delay.at(k)))
+                               est_e_t, latency_ms, delay.at(k), v_cmd))
                 if bar is not None and k % (decim * 20) == 0:
                     bar.n = round(t_s, 1)
                     bar.refresh()
@@ -276,7 +282,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
             applied = delay.at(k)
             if ap is not None:
                 plant.set_wind(w)
-                c = ap.step(applied, v_sp, h_sp, *plant.measurements())
+                c = ap.step(applied, v_cmd, h_sp, *plant.measurements())
                 plant.apply(c.aileron, c.elevator, c.rudder, c.throttle)
             else:
                 plant.step(applied, w)
@@ -292,7 +298,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     return RunResult(
         scenario_name=scn.name, controller=name, plant=scn.plant, columns=runlog.columns(),
         path=list(path.segments) if path is not None else [],
-        horizons_t_s=runlog.horizons_t_s, horizons_ne=runlog.horizons_ne,
+        horizons_t_s=runlog.horizons_t_s, horizons_ne=runlog.horizons_ne, lookahead=runlog.lookahead(),
         completed=failure is None, failure=failure, wall_time_s=wall,
         solver_failures=solver_failures,
         segments_completed=tracker.segments_completed if tracker is not None else 0,
@@ -306,6 +312,15 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                 "loop": bool(path.loop) if path is not None else False,
                 "mission_finished": bool(tracker.finished) if tracker is not None else False},
     )
+
+
+def airspeed_command(airspeed_ref_mps: float, setpoint_mps: float, envelope: Envelope) -> float:
+    """The true airspeed TECS is asked to hold, m/s: guidance's reference clamped to the
+    aircraft's envelope (stall to maximum level-flight airspeed), the setpoint when guidance
+    gives none (NaN)."""
+    if not math.isfinite(airspeed_ref_mps):
+        return setpoint_mps
+    return min(envelope.max_airspeed_mps, max(envelope.stall_airspeed_mps, airspeed_ref_mps))
 
 
 def _diverged(state) -> str | None:

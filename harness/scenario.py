@@ -496,6 +496,42 @@ class L1Settings(_Model):
     """L1 damping ratio (PX4 `FW_L1_DAMPING`)."""
 
 
+class NpfgSettings(_Model):
+    """PX4 NPFG guidance parameters (PX4's names and defaults; `docs/guidance.md`). The nominal
+    airspeed is `setpoints.airspeed_mps`, the maximum the aircraft's `envelope.yaml`."""
+
+    period_s: Annotated[float, Field(ge=1, le=100)] = 10.0
+    """Nominal period, s (PX4 `NPFG_PERIOD`): larger is smoother and slower to converge."""
+    damping: Annotated[float, Field(ge=0.1, le=1)] = 0.7
+    """Damping ratio (PX4 `NPFG_DAMPING`)."""
+    roll_time_const_s: Annotated[float, Field(ge=0, le=2)] = 0.5
+    """Roll response time constant, s (PX4 `NPFG_ROLL_TC`), for the period's lower bound; 0 disables the
+    period bounds."""
+    period_safety_factor: Annotated[float, Field(ge=1, le=10)] = 1.5
+    """Factor on the lower period bounds (PX4 `NPFG_PERIOD_SF`; 1 bounds at marginal stability)."""
+    period_lb: bool = True
+    """Lower-bound the period from the roll time constant (PX4 `NPFG_LB_PERIOD`)."""
+    period_ub: bool = True
+    """Upper-bound the period on curved paths in wind for track keeping (PX4 `NPFG_UB_PERIOD`; only with
+    `period_lb`)."""
+    track_keeping: bool = True
+    """In wind the aircraft cannot hold the bearing against, raise the ground speed demand to get back to
+    the track (PX4 `NPFG_TRACK_KEEP`)."""
+    min_groundspeed: bool = True
+    """Raise the airspeed reference to hold `min_groundspeed_mps` forward (PX4 `NPFG_EN_MIN_GSP`)."""
+    wind_excess_regulation: bool = True
+    """Allow airspeed increments above the setpoint at all (PX4 `NPFG_WIND_REG`); off: always the setpoint
+    airspeed, the other excess-wind options then do nothing."""
+    min_groundspeed_mps: Annotated[float, Field(ge=0, le=40)] = 5.0
+    """Minimum forward ground speed, m/s (PX4 `FW_GND_SPD_MIN`)."""
+    track_keeping_groundspeed_max_mps: Annotated[float, Field(ge=0, le=10)] = 5.0
+    """Largest track-keeping ground speed demand, m/s, reached at half the track-error bound (PX4
+    `NPFG_GSP_MAX_TK`)."""
+    switch_distance_multiplier: Annotated[float, Field(ge=0.1, le=1)] = 0.32
+    """Times the track-error bound: behind a line's start and further from it than this, fly straight at
+    the start (PX4 `NPFG_SW_DST_MLT`)."""
+
+
 NMPC_WEIGHT_PRESETS: dict[str, dict[str, float]] = {
     # tstastny/ACADOscripts, nmptc_dubins_2D_coursefield_O2/sim_nmptc.m: the simulation
     # script of the paper's study, Q_output = QN_output = [0.1 10 0 0 0.1 0.01 10] over
@@ -639,8 +675,8 @@ class GuidanceSettings(_Model):
     """The outer loop: which guidance law commands the bank reference, how often, within which bound."""
 
     controller: Literal["nmpc", "l1", "npfg", "scripted"] = "nmpc"
-    """Guidance law (`--controller` overrides): `nmpc` (the lateral NMPC), `l1` (PX4 L1), `scripted` (the
-    bank schedule of `guidance.scripted`); `npfg` is reserved and not available yet."""
+    """Guidance law (`--controller` overrides): `nmpc` (the lateral NMPC), `l1` (PX4 L1), `npfg` (PX4 NPFG,
+    which also sets the airspeed reference), `scripted` (the bank schedule of `guidance.scripted`)."""
     rate_hz: Annotated[float, Field(gt=0, le=120)] = 20.0
     """Guidance rate, Hz; guidance runs every round(120 / rate_hz) plant steps of 1/120 s (20 Hz:
     every 6) and its bank reference is held in between."""
@@ -653,6 +689,8 @@ class GuidanceSettings(_Model):
     """Settings of the `nmpc` controller."""
     l1: L1Settings = Field(default_factory=L1Settings)
     """Settings of the `l1` controller."""
+    npfg: NpfgSettings = Field(default_factory=NpfgSettings)
+    """Settings of the `npfg` controller."""
     scripted: ScriptedSettings = Field(default_factory=ScriptedSettings)
     """Settings of the `scripted` controller."""
 

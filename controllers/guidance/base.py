@@ -53,6 +53,12 @@ class GuidanceOutput:
     failed : True when the controller had to fall back (solver failure, NaN)
     cost : objective value of an optimising controller, else NaN
     predicted_ne : predicted horizontal trajectory, shape (K, 2), or None
+    airspeed_ref_mps : true airspeed the law asks TECS to hold, m/s; NaN (default): the
+        scenario's airspeed setpoint. The run loop clamps it to the aircraft's envelope
+        (``docs/guidance.md``)
+    lookahead_ne : the point ``[n, e]`` (m) the law steers toward, drawn on the rerun map as
+        ``world/<controller>/lookahead``, or None
+    extras : free-form diagnostics of the call (not recorded)
     """
 
     bank_ref_rad: float
@@ -61,6 +67,8 @@ class GuidanceOutput:
     failed: bool = False
     cost: float = math.nan
     predicted_ne: np.ndarray | None = None
+    airspeed_ref_mps: float = math.nan
+    lookahead_ne: np.ndarray | None = None
     extras: dict = field(default_factory=dict)
 
 
