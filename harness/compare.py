@@ -60,6 +60,7 @@ KEY_METRICS: tuple[KeyMetric, ...] = (
     KeyMetric("bank_ref_step_mean_deg", "bank ref mean step [deg]", "min", ".3f"),
     KeyMetric("alt_err_rms_m", "altitude error rms [m]", "min"),
     KeyMetric("airspeed_err_rms_mps", "airspeed error rms [m/s]", "min"),
+    KeyMetric("airspeed_ref_max_mps", "airspeed ref (to TECS) max [m/s]", None),
     KeyMetric("solve_ms.mean", "solve time mean [ms]", "min", ".3f"),
     KeyMetric("solve_ms.max", "solve time max [ms]", "min", ".3f"),
     KeyMetric("solver_failures", "solver failures", "min", "d"),

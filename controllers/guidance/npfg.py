@@ -38,7 +38,12 @@ track error ``e = T x (p - d)`` (m, + right of the path, as ``docs/conventions.m
    (w x T)^2)) kappa_d max(v_g.T, 0)`` at the closest point, scaled by ``feas feas_on_track`` and
    the track proximity; ``kappa_d = kappa / max(1 - kappa e, |kappa| 0.5 m)``.
 
-The bank reference is ``clamp(atan(a / g), +-bank_limit)``. Differences from PX4: no roll
+The bank reference is ``clamp(atan(a / g), +-bank_limit)``. Differences from PX4: in the
+excess-wind branch reached only with both ``min_groundspeed`` and ``track_keeping`` off (not
+PX4's defaults), PX4's ``refAirVelocity`` returns the wind vector itself as the air velocity
+reference ("regulate, but not overcome, excess wind ... a zero ground velocity configuration"),
+which points the nose downwind; here it is the negated wind, the zero-ground-velocity
+configuration its comment describes (PX4 1.17 dropped the branch). No roll
 slew-rate limit (``FW_PN_R_SLEW_MAX``; the harness's inner loop has its own dynamics, as for
 L1) and no "fly back to the end waypoint" branch: the harness's mission tracker switches
 segments at the end point, and past the end of a finished mission the last line is followed
@@ -319,8 +324,10 @@ def ref_air_velocity(p: NpfgParams, w_n: float, w_e: float, b_n: float, b_e: flo
                                    b_n, b_e)
     if p.wind_excess_regulation and bearing_is_feasible(wind_cross_bearing, wind_dot_bearing, v_max, wind_speed_mps):
         if wind_dot_bearing <= 0.0:
-            # regulate, not overcome, the excess wind: zero ground velocity in the limit
-            return (w_n, w_e)
+            # regulate, not overcome, the excess wind: zero ground velocity in the limit, i.e. an
+            # air velocity of -w (PX4's code returns +w here, which heads downwind, against its
+            # own comment; see the module docstring)
+            return (-w_n, -w_e)
         # at right angles to the bearing: the least airspeed that holds it
         return solve_wind_triangle(wind_cross_bearing, 0.0, b_n, b_e)
     return infeasible_air_vel_ref(w_n, w_e, b_n, b_e, wind_speed_mps,
