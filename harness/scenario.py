@@ -111,7 +111,8 @@ class Setpoints(_Model):
     """Airspeed and altitude held by TECS."""
 
     airspeed_mps: Annotated[float, Field(gt=5, le=40)] = 14.0
-    """True airspeed held by TECS, m/s; also the airspeed the guidance laws plan with."""
+    """True airspeed held by TECS, m/s; also the airspeed the guidance laws plan with (NPFG's nominal airspeed;
+    TECS holds NPFG's airspeed reference instead, within the aircraft's envelope)."""
     alt_m: float = 100.0
     """Altitude above home held by TECS, m (positive up)."""
 
