@@ -310,3 +310,22 @@ def test_compare_and_a_campaign_fly_npfg_beside_the_others(tmp_path):
     assert {r["status"] for r in rows} == {"completed"}
     npfg = next(r for r in rows if r["controller"] == "npfg")
     assert float(npfg["airspeed_ref_max_mps"]) == pytest.approx(14.0)  # 8 m/s crosswind: the nominal airspeed suffices
+
+
+class _Overspeed(NpfgGuidance):
+    """NPFG asking for more airspeed than the aircraft has (to see the run loop's clamp)."""
+
+    def step(self, inp):
+        out = super().step(inp)
+        out.airspeed_ref_mps = 30.0
+        return out
+
+
+def test_an_airspeed_reference_beyond_the_envelope_reaches_tecs_clamped():
+    scn = load_scenario(resolve_scenario_path("line_calm"), ["guidance.controller=npfg", "duration_s=20"])
+    res = simulate(scn, guidance=_Overspeed.from_scenario(scn), options=RunOptions(progress=False))
+    assert res.completed, res.failure
+    c = res.columns
+    np.testing.assert_array_equal(c["airspeed_ref_mps"], 22.0)  # envelope.yaml max_airspeed_mps
+    assert c["airspeed_mps"][0] == pytest.approx(14.0, abs=0.1) and c["airspeed_mps"][-1] > 19.0
+    assert np.max(c["airspeed_mps"]) < 22.5
