@@ -23,7 +23,7 @@ from harness.cli import main, resolve_scenario_path
 from harness.envelope import load_envelope
 from harness.frames import G_MPS2
 from harness.metrics import compute_metrics
-from harness.mission.geometry import CW, Arc, Line
+from harness.mission.geometry import CCW, CW, Arc, Line
 from harness.outputs import read_timeseries_csv
 from harness.plant.state import AircraftState
 from harness.runner import RunOptions, airspeed_command, simulate
@@ -210,6 +210,105 @@ def test_behind_a_line_start_it_flies_at_the_start_first():
     assert out.extras["mode"] == "point"  # 510 m behind, beyond the switch distance 0.32 * 212.13 m
     to_start = np.array([500.0, -100.0]) / math.hypot(500.0, 100.0)
     np.testing.assert_allclose(out.lookahead_ne, [-500.0, 100.0] + 14.0 * TC * to_start, atol=1e-9)
+
+
+def test_the_switch_distance_comes_from_the_previous_calls_track_error_bound():
+    # PX4 navigateWaypoints asks switchDistance(500) = min(500, NPFG_SW_DST_MLT * track_error_bound_)
+    # before guideToPath runs: the bound of the previous call (212.13 m before the first one)
+    g = NpfgGuidance(math.radians(35.0), params())
+    st = state(-40.0, 30.0, (14.0, 0.0))  # 50 m from the start, behind it and 30 m right of the line
+    inp = GuidanceInput(0.0, st, np.zeros(3), NORTH_LINE, None)
+    g.reset(inp)
+    assert g.switch_distance_m() == pytest.approx(0.32 * 212.13)
+    first = g.step(inp)
+    assert first.extras["mode"] == "line"  # 50 m < 67.9 m: the line itself, e = +30 m
+    nte = 30.0 / (14.0 * TC)
+    la = math.pi / 2.0 * (nte - 1.0) ** 2
+    bearing = math.cos(la) * np.array([0.0, -1.0]) + math.sin(la) * np.array([1.0, 0.0])
+    np.testing.assert_allclose(first.lookahead_ne, np.array([-40.0, 30.0]) + 14.0 * TC * bearing, atol=1e-9)
+    assert g.switch_distance_m() == pytest.approx(0.32 * 14.0 * TC)  # 31.4 m now
+    second = g.step(inp)
+    assert second.extras["mode"] == "point"  # 50 m > 31.4 m: straight at the start, (40, -30) / 50
+    np.testing.assert_allclose(second.lookahead_ne, np.array([-40.0, 30.0]) + 14.0 * TC * np.array([0.8, -0.6]),
+                               atol=1e-9)
+
+
+def test_a_counter_clockwise_loiter_turns_left_and_the_curvature_follows_the_offset():
+    # PX4 navigateLoiter: tangent = dir * (-u_e, u_n), curvature dir / R, dir = -1 counter-clockwise
+    ccw = Arc((0.0, 0.0), 60.0, CCW)
+    out = step(ccw, state(60.0, 0.0, (0.0, -14.0)))  # north of the centre, flying west
+    accel = -14.0 * 14.0 / 60.0
+    assert out.extras["lateral_accel_mps2"] == pytest.approx(accel, rel=1e-9)
+    assert out.bank_ref_rad == pytest.approx(math.atan(accel / G_MPS2), rel=1e-9)
+    assert math.degrees(out.bank_ref_rad) == pytest.approx(-18.42, abs=0.01)  # banks left
+    # lateralAccelFF at the closest point: kappa / max(1 - kappa e, |kappa| 0.5 m), e = T x (p - d)
+    g = NpfgGuidance(math.radians(35.0), params())
+    for arc, n, v_e, e_expected, radius_there in [
+            (Arc((0.0, 0.0), 60.0, CW), 70.0, 14.0, -10.0, 70.0),  # outside a clockwise circle: left of it
+            (Arc((0.0, 0.0), 60.0, CW), 50.0, 14.0, 10.0, 50.0),  # inside: right of it
+            (ccw, 70.0, -14.0, 10.0, 70.0)]:  # outside a counter-clockwise circle: right of it
+        p, v = np.array([n, 0.0]), np.array([0.0, v_e])
+        t, d, kappa, mode = g.path_point(arc, p, v)
+        assert mode == "loiter" and kappa == arc.direction / 60.0
+        np.testing.assert_allclose(t, [0.0, arc.direction * 1.0], atol=1e-12)
+        np.testing.assert_allclose(d, [60.0, 0.0], atol=1e-12)
+        r = guide_to_path(params(), p, v, np.zeros(2), t, d, kappa)
+        assert r.signed_track_error_m == pytest.approx(e_expected)
+        assert r.lateral_accel_ff_mps2 == pytest.approx(arc.direction * 14.0 * 14.0 / radius_there, rel=1e-9)
+
+
+def test_at_a_loiter_centre_the_closest_point_is_ahead_of_the_ground_velocity():
+    g = NpfgGuidance(math.radians(35.0), params())
+    arc = Arc((0.0, 0.0), 60.0, CW)
+    t, d, _, _ = g.path_point(arc, np.array([0.05, 0.0]), np.array([0.0, 14.0]))  # moving east
+    np.testing.assert_allclose(d, [0.0, 60.0], atol=1e-12)
+    np.testing.assert_allclose(t, [-1.0, 0.0], atol=1e-12)  # clockwise at the east point: south
+    _, d, _, _ = g.path_point(arc, np.array([0.05, 0.0]), np.array([0.0, 0.05]))  # (almost) still
+    np.testing.assert_allclose(d, [60.0, 0.0], atol=1e-12)  # PX4: the north point
+
+
+def test_the_period_lower_bound_blends_with_on_track_feasibility_and_track_proximity():
+    # 13.25 m/s across the tangent of a clockwise 60 m circle: feas_on_track = sin^2(pi/4) = 0.5
+    w = np.array([13.25, 0.0])
+    air_e = math.sqrt(14.0**2 - 13.25**2)
+    v = np.array([0.0, air_e])  # nose crabbed into the wind, ground velocity along the tangent (east)
+    tau, sf = 0.5, 1.5
+    lb_straight = sf * math.pi * tau / ZETA
+    lb_curved = sf * (4.0 * math.pi * tau * ZETA * 0.5 + 0.5 * math.pi * tau / ZETA)  # periodLowerBound
+    r = guide_to_path(params(period_s=1.0), np.array([60.0, 0.0]), v, w, np.array([0.0, 1.0]),
+                      np.array([60.0, 0.0]), 1.0 / 60.0)
+    assert r.feas_on_track == pytest.approx(0.5)
+    assert r.adapted_period_s == pytest.approx(lb_curved, rel=1e-9)  # on the track: the curved bound
+    # 5 m outside: the curved part ramped in with the track proximity at the straight bound's time constant
+    r5 = guide_to_path(params(period_s=1.0), np.array([65.0, 0.0]), v, w, np.array([0.0, 1.0]),
+                       np.array([60.0, 0.0]), 1.0 / 60.0)
+    nte = 5.0 / (air_e * lb_straight * ZETA)
+    prox = math.sin(math.pi / 2.0 * (nte - 1.0) ** 2) ** 2
+    assert 0.0 < prox < 1.0
+    assert r5.adapted_period_s == pytest.approx(lb_curved * prox + (1.0 - prox) * lb_straight, rel=1e-9)
+
+
+def test_a_crosswind_beyond_the_airspeed_with_a_tailwind_part_takes_the_least_airspeed():
+    # w = (6, -16) on a north line: w x b = 16 > 14 (infeasible at nominal, feasible at 22), w . b = 6
+    # above the 5 m/s minimum: refAirVelocity's "right angle to the bearing" air velocity (0, 16)
+    out = step(NORTH_LINE, state(0.0, 0.0, (14.0 + 6.0, -16.0), (6.0, -16.0)), bank_limit_deg=60.0)
+    ref = np.array([0.0, 16.0])
+    assert out.airspeed_ref_mps == pytest.approx(16.0)
+    assert out.extras["feas"] == 0.0
+    assert out.extras["lateral_accel_mps2"] == pytest.approx(K_P * (14.0 * ref[1] - 0.0 * ref[0]) / 16.0, rel=1e-9)
+
+
+def test_the_track_keeping_demand_grows_with_the_track_error_up_to_half_the_bound():
+    # 2 m left of the line in a 15.4 m/s headwind, |v_g| = 1.4 m/s: bound 1.4 * 7 = 9.8 m, e_n = 0.204;
+    # infeasible bearing (feas 0): demand NPFG_GSP_MAX_TK * e_n / 0.5
+    r = guide_to_path(params(min_groundspeed_mps=0.0), np.array([0.0, -2.0]), np.array([-1.4, 0.0]),
+                      np.array([-15.4, 0.0]), np.array([1.0, 0.0]), np.zeros(2), 0.0)
+    assert r.feas == 0.0 and r.normalized_track_error == pytest.approx(2.0 / 9.8)
+    assert r.min_groundspeed_ref_mps == pytest.approx(5.0 * (2.0 / 9.8) / 0.5)
+    # and the airspeed for it along the bearing: hypot(demand - w.b, w x b)
+    b = np.asarray(r.bearing_ne)
+    w_dot_b, w_cross_b = -15.4 * b[0] + 0.0 * b[1], -15.4 * b[1] - 0.0 * b[0]  # w_n b_e - w_e b_n
+    assert r.airspeed_ref_mps == pytest.approx(math.hypot(r.min_groundspeed_ref_mps - w_dot_b, w_cross_b))
 
 
 def test_airspeed_command_is_clamped_to_the_envelope():
