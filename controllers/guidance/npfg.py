@@ -14,9 +14,10 @@ track error ``e = T x (p - d)`` (m, + right of the path, as ``docs/conventions.m
 
 1. on-track bearing feasibility ``feas_on_track`` of ``T`` in the wind;
 2. the adapted period: lower bounds ``pi tau / zeta`` (straight or calm) and ``4 pi tau zeta``
-   (curved path in wind, ``zeta >= 0.5``), both times the safety factor, with ``tau`` the roll
-   time constant; an upper bound ``4 pi zeta / (omega_air * wind factor * feas_on_track)`` for
-   track keeping on curves, both ramped in with the track proximity;
+   (curved path in wind, ``zeta >= 0.5``; blended back to ``pi tau / zeta`` as ``feas_on_track``
+   falls), both times the safety factor, with ``tau`` the roll time constant; an upper bound
+   ``4 pi zeta / (omega_air * wind factor * feas_on_track)`` for track keeping on curves, both
+   ramped in with the track proximity;
 3. gains ``k_p = 4 pi zeta / T_adapted`` (rad/s), time constant ``T_adapted zeta`` (s) and the
    track-error bound ``|v_g| * time constant`` (m; ``0.5 tc (|v_g|^2 + 1)`` below 1 m/s);
 4. look-ahead angle ``pi/2 (e_n - 1)^2`` of the normalised track error ``e_n = |e| / bound``
