@@ -305,8 +305,10 @@ def test_the_track_keeping_demand_grows_with_the_track_error_up_to_half_the_boun
                       np.array([-15.4, 0.0]), np.array([1.0, 0.0]), np.zeros(2), 0.0)
     assert r.feas == 0.0 and r.normalized_track_error == pytest.approx(2.0 / 9.8)
     assert r.min_groundspeed_ref_mps == pytest.approx(5.0 * (2.0 / 9.8) / 0.5)
-    # and the airspeed for it along the bearing: hypot(demand - w.b, w x b)
-    b = np.asarray(r.bearing_ne)
+    # and the airspeed for it along the bearing (east toward the path, north along it): hypot(demand - w.b, w x b)
+    la = math.pi / 2.0 * (2.0 / 9.8 - 1.0) ** 2
+    b = np.array([math.sin(la), math.cos(la)])
+    np.testing.assert_allclose(r.bearing_ne, b, atol=1e-12)
     w_dot_b, w_cross_b = -15.4 * b[0] + 0.0 * b[1], -15.4 * b[1] - 0.0 * b[0]  # w_n b_e - w_e b_n
     assert r.airspeed_ref_mps == pytest.approx(math.hypot(r.min_groundspeed_ref_mps - w_dot_b, w_cross_b))
 
