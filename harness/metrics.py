@@ -137,6 +137,7 @@ def compute_metrics(result: RunResult) -> dict[str, Any]:
         "sensors": str(result.extras.get("sensors", "none")),
         "latency_setting_ms": str(result.extras.get("latency_setting_ms", 0.0)),
         "wind_error_ne_mps": [float(v) for v in result.extras.get("wind_error_ne_mps", (0.0, 0.0))],
+        "guidance_gains": guidance_gains(result.extras.get("guidance_gains")),
         "completed": bool(result.completed),
         "failure": None if result.failure is None else str(result.failure),
         "sim_duration_s": sim_duration_s,
@@ -157,6 +158,14 @@ def compute_metrics(result: RunResult) -> dict[str, Any]:
         "no_data": no_data,
     })
     return metrics
+
+
+def guidance_gains(gains: Any) -> dict[str, Any]:
+    """``{period_s, damping, source}`` of a tunable guidance law's gains; nulls and source
+    ``none`` for the other laws (docs/tuning.md)."""
+    if not gains:
+        return {"period_s": None, "damping": None, "source": "none"}
+    return {"period_s": float(gains["period_s"]), "damping": float(gains["damping"]), "source": str(gains["source"])}
 
 
 def _scale(v: float | None, f: Any) -> float | None:

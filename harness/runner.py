@@ -303,6 +303,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
         extras={"sensors": scn.sensors.preset if knowledge.mode == "estimated" else "none",
                 "latency_setting_ms": scn.guidance.latency_ms,
                 "wind_error_ne_mps": tuple(scn.estimation.wind_error_ne_mps),
+                "guidance_gains": scn.guidance.gains_of(name),
                 "loop": bool(path.loop) if path is not None else False,
                 "mission_finished": bool(tracker.finished) if tracker is not None else False},
     )

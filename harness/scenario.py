@@ -17,12 +17,13 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, Optional, Union
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator, model_validator
 
 from harness import SCENARIO_ROOT
 from harness.atomic import write_text_atomic
 from harness.envelope import MAX_DURATION_S, altitude_problem, load_envelope
 from harness.frames import min_turn_radius_m, wind_from_speed_dir
+from harness.guidance_gains import TUNABLE, GainsFileError, resolve_gains
 from harness.resources import (
     aircraft_dir,
     aircraft_problem,
@@ -488,12 +489,14 @@ class EstimationSettings(_Model):
 
 # --------------------------------------------------------------------------- guidance
 class L1Settings(_Model):
-    """PX4 L1 guidance parameters."""
+    """PX4 L1 guidance parameters. A key not set here comes from `guidance.baseline_gains`: the
+    aircraft's tuned `guidance.yaml` (default) or PX4's default shown (docs/tuning.md)."""
 
     period_s: PosFloat = 20.0
-    """L1 period, s (PX4 `FW_L1_PERIOD`): larger is smoother and slower to converge."""
+    """L1 period, s (PX4 `FW_L1_PERIOD`, default 20): larger is smoother and slower to converge. Not set:
+    from `guidance.baseline_gains`."""
     damping: Annotated[float, Field(gt=0, le=2)] = 0.75
-    """L1 damping ratio (PX4 `FW_L1_DAMPING`)."""
+    """L1 damping ratio (PX4 `FW_L1_DAMPING`, default 0.75). Not set: from `guidance.baseline_gains`."""
 
 
 NMPC_WEIGHT_PRESETS: dict[str, dict[str, float]] = {
@@ -646,6 +649,11 @@ class GuidanceSettings(_Model):
     every 6) and its bank reference is held in between."""
     bank_limit_deg: Annotated[float, Field(gt=0, lt=80)] = 35.0
     """Bound on the bank reference, deg (a hard constraint of the NMPC, a clamp for the others)."""
+    baseline_gains: Literal["tuned", "px4"] = "tuned"
+    """Where the period and damping of the baseline laws (`l1`, `npfg`) come from when their keys are not
+    set: `tuned`, the aircraft's `guidance.yaml` written by `harness tune` (PX4's defaults if it has none);
+    `px4`, PX4's parameter defaults. A key set under `guidance.l1`/`guidance.npfg` always wins
+    (docs/tuning.md)."""
     latency_ms: Union[Annotated[float, Field(ge=0, le=1000)], Literal["measured"]] = 0.0
     """Delay from the state a bank reference was computed from to the autopilot receiving it, ms (rounded up to
     plant steps), or `measured`: the guidance call's own solve time."""
@@ -655,10 +663,22 @@ class GuidanceSettings(_Model):
     """Settings of the `l1` controller."""
     scripted: ScriptedSettings = Field(default_factory=ScriptedSettings)
     """Settings of the `scripted` controller."""
+    _gain_sources: dict[str, str] = PrivateAttr(default_factory=dict)
 
     @property
     def bank_limit_rad(self) -> float:
         return math.radians(self.bank_limit_deg)
+
+    def gains_of(self, controller: str) -> dict[str, float | str] | None:
+        """``{period_s, damping, source}`` a tunable controller flies with (None for the others);
+        ``source`` as in :func:`harness.guidance_gains.resolve_gains` (``scenario`` when the
+        scenario was never resolved against an aircraft)."""
+        settings = getattr(self, controller, None) if controller in TUNABLE else None
+        if settings is None:
+            return None
+        out: dict[str, float | str] = {k: float(getattr(settings, k)) for k in TUNABLE[controller]}
+        out["source"] = self._gain_sources.get(controller, "scenario")
+        return out
 
 
 class MetricsSettings(_Model):
@@ -726,6 +746,10 @@ class Scenario(_Model):
         problem = aircraft_problem(self.aircraft, needs_jsbsim=self.plant == "jsbsim")
         if problem:
             raise _FieldError("aircraft", problem)
+        try:
+            self.guidance._gain_sources = resolve_gains(self.guidance, self.aircraft)
+        except GainsFileError as e:
+            raise _FieldError("guidance.baseline_gains", str(e)) from None
         if self.mission is None and self.guidance.controller != "scripted":
             raise _FieldError("mission", "a mission is required unless guidance.controller is scripted")
         self._check_envelope()

@@ -1,0 +1,172 @@
+"""Baseline guidance gains: PX4's parameter defaults or the aircraft's tuned values (docs/tuning.md).
+
+The period and damping of the baseline guidance laws (L1, NPFG) come, for each key a
+scenario does not set itself, from one of two sources chosen by
+``guidance.baseline_gains``:
+
+- ``tuned`` (default): ``<aircraft folder>/guidance.yaml``, written by ``harness tune``;
+  an aircraft without tuned values for a controller falls back to PX4's defaults and
+  says so (source ``px4``);
+- ``px4``: PX4's parameter defaults, the defaults of the settings models
+  (``FW_L1_PERIOD`` 20 s, ``FW_L1_DAMPING`` 0.75; ``NPFG_PERIOD`` 10 s,
+  ``NPFG_DAMPING`` 0.7).
+
+A key the scenario gives explicitly always wins. The source of the values a run flew is
+one of ``tuned``, ``px4``, ``scenario`` (both keys given), ``scenario+tuned`` or
+``scenario+px4`` (one given, the other from the source); it is kept on the validated
+scenario (:meth:`harness.scenario.GuidanceSettings.gains_of`) and written to
+``metrics.json`` as ``guidance_gains``. The resolved ``scenario.yaml`` holds the numbers,
+so flying it again gives the same values (then reported as ``scenario``).
+
+``guidance.yaml`` layout::
+
+    l1:
+      period_s: 14.0
+      damping: 0.8
+      tuning: {...}      # provenance written by harness tune (free form, not read)
+"""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from harness.resources import aircraft_dir
+
+#: Controllers whose gains ``harness tune`` searches, and the keys it tunes.
+TUNABLE: dict[str, tuple[str, ...]] = {"l1": ("period_s", "damping"), "npfg": ("period_s", "damping")}
+#: The tuned-values file of an aircraft folder.
+GUIDANCE_FILE = "guidance.yaml"
+#: ``guidance.baseline_gains`` values.
+TUNED, PX4 = "tuned", "px4"
+SCENARIO = "scenario"
+#: Section of a controller's entry in ``guidance.yaml`` holding the provenance (not read).
+PROVENANCE_KEY = "tuning"
+
+
+class GainsFileError(ValueError):
+    """``guidance.yaml`` cannot be used: the message names the file and the field."""
+
+
+def guidance_file(aircraft: str) -> Path:
+    """``<aircraft folder>/guidance.yaml`` (not checked to exist)."""
+    return aircraft_dir(aircraft) / GUIDANCE_FILE
+
+
+def tunable_settings(guidance: Any) -> dict[str, BaseModel]:
+    """Controller name -> its settings model on ``guidance`` for every tunable controller
+    that exists in this build (``guidance.npfg`` only once NPFG is present)."""
+    out = {}
+    for ctrl in TUNABLE:
+        settings = getattr(guidance, ctrl, None)
+        if isinstance(settings, BaseModel):
+            out[ctrl] = settings
+    return out
+
+
+def px4_defaults(settings_type: type[BaseModel], ctrl: str) -> dict[str, float]:
+    """PX4's parameter defaults of a controller: the defaults of its settings model."""
+    return {k: float(settings_type.model_fields[k].default) for k in TUNABLE[ctrl]}
+
+
+def tuned_gains(aircraft: str, settings_types: dict[str, type[BaseModel]]) -> dict[str, dict[str, float]]:
+    """The tuned values of ``aircraft`` (controller -> {key: value}); empty without a file.
+
+    Each section is validated by the controller's own settings model
+    (``settings_types[ctrl]``), so a tuned value obeys the same bounds as one written in a
+    scenario. Sections of tunable controllers absent from this build are ignored.
+
+    Raises
+    ------
+    GainsFileError
+        the file is not YAML, not a mapping, names an unknown controller, or a value is
+        missing or out of bounds (the message names the file and the field)
+    """
+    path = guidance_file(aircraft)
+    if not path.is_file():
+        return {}
+    st = path.stat()
+    doc = _read_gains_file(str(path), st.st_mtime_ns, st.st_size)
+    out: dict[str, dict[str, float]] = {}
+    for ctrl, section in doc.items():
+        if ctrl not in TUNABLE:
+            raise GainsFileError(f"{path}: {ctrl}: unknown controller section; tunable: {', '.join(TUNABLE)}")
+        if ctrl not in settings_types:
+            continue  # e.g. an npfg section read by a build without NPFG
+        if not isinstance(section, dict):
+            raise GainsFileError(f"{path}: {ctrl}: expected a mapping with {', '.join(TUNABLE[ctrl])}")
+        values = {k: v for k, v in section.items() if k != PROVENANCE_KEY}
+        for k in TUNABLE[ctrl]:
+            if k not in values:
+                raise GainsFileError(f"{path}: {ctrl}.{k}: required key is missing")
+        extra = sorted(set(values) - set(TUNABLE[ctrl]))
+        if extra:
+            raise GainsFileError(f"{path}: {ctrl}.{extra[0]}: unknown key")
+        try:
+            model = settings_types[ctrl].model_validate(values)
+        except ValidationError as e:
+            err = e.errors()[0]
+            field = ".".join(str(p) for p in err["loc"])
+            raise GainsFileError(f"{path}: {ctrl}.{field}: {err['msg']} (got {err.get('input')!r})") from None
+        out[ctrl] = {k: float(getattr(model, k)) for k in TUNABLE[ctrl]}
+    return out
+
+
+@functools.lru_cache(maxsize=32)
+def _read_gains_file(path: str, mtime_ns: int, size: int) -> dict[str, Any]:  # noqa: ARG001 - cache key
+    try:
+        with open(path) as f:
+            doc = yaml.safe_load(f)
+    except yaml.YAMLError as e:
+        raise GainsFileError(f"{path}: not valid YAML: {e}") from None
+    if doc is None:
+        return {}
+    if not isinstance(doc, dict):
+        raise GainsFileError(f"{path}: expected a mapping of controller -> {{period_s, damping}}")
+    return doc
+
+
+def resolve_gains(guidance: Any, aircraft: str) -> dict[str, str]:
+    """Fill the tunable keys a scenario did not set, in place; return controller -> source.
+
+    Parameters
+    ----------
+    guidance : the validated ``guidance`` section (``baseline_gains`` and one settings
+        model per tunable controller present in this build)
+    aircraft : the scenario's aircraft (name or folder)
+
+    Returns
+    -------
+    dict
+        controller -> ``tuned``, ``px4``, ``scenario``, ``scenario+tuned`` or ``scenario+px4``
+
+    Raises
+    ------
+    GainsFileError
+        the aircraft's ``guidance.yaml`` is needed and cannot be used
+    """
+    present = tunable_settings(guidance)
+    tuned: dict[str, dict[str, float]] = {}
+    if guidance.baseline_gains == TUNED and any(
+            set(TUNABLE[c]) - s.model_fields_set for c, s in present.items()):
+        tuned = tuned_gains(aircraft, {c: type(s) for c, s in present.items()})
+    sources: dict[str, str] = {}
+    for ctrl, settings in present.items():
+        keys = TUNABLE[ctrl]
+        given = [k for k in keys if k in settings.model_fields_set]
+        if len(given) == len(keys):
+            sources[ctrl] = SCENARIO
+            continue
+        values = tuned.get(ctrl)
+        base = TUNED if values is not None else PX4
+        if values is None:
+            values = px4_defaults(type(settings), ctrl)
+        for k in keys:
+            if k not in given:
+                setattr(settings, k, values[k])
+        sources[ctrl] = f"{SCENARIO}+{base}" if given else base
+    return sources
