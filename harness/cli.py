@@ -1,4 +1,4 @@
-"""Command line: ``harness run | compare | sysid | reproduce | list | schema | sweep`` (README "Command line").
+"""Command line: ``harness run | compare | sysid | reproduce | list | schema | sweep | tune`` (README "Command line").
 
 Exit status 0 on success, 2 on bad input (one message naming file and field, nothing
 written), 1 on a failed run (partial outputs written, the reason in ``metrics.json``),
@@ -112,6 +112,18 @@ def build_parser() -> argparse.ArgumentParser:
                               "130/143 stopped by SIGINT/SIGTERM (tables of the finished runs written; --resume "
                               "finishes).")
     add_sweep_arguments(p)
+
+    from harness.campaign.cli import add_tune_arguments
+
+    p = sub.add_parser("tune", help="tune a baseline guidance law's period and damping on the training scenarios",
+                       description="Search the period x damping of a baseline guidance law (l1, npfg) on the "
+                                   "training scenarios of scenarios/tuning/ as a campaign (local processes or a "
+                                   "Dask cluster), score every candidate against PX4's defaults and write "
+                                   "tuning.csv/json/md and objective.png; --write installs the choice as the "
+                                   "aircraft's guidance.yaml (docs/tuning.md).",
+                       epilog="Exit status: 0 a choice was made, 1 no choice possible (failed runs), 2 bad input "
+                              "(nothing written), 130/143 stopped (run again with --out DIR to finish).")
+    add_tune_arguments(p)
     return parser
 
 
@@ -212,6 +224,12 @@ def _cmd_sweep(args) -> int:
     return run_sweep(args)
 
 
+def _cmd_tune(args) -> int:
+    from harness.campaign.cli import run_tune
+
+    return run_tune(args)
+
+
 def _check_controller(name: str) -> None:
     from controllers.registry import available
 
@@ -220,7 +238,8 @@ def _check_controller(name: str) -> None:
 
 
 COMMANDS = {"run": _cmd_run, "compare": _cmd_compare, "sysid": _cmd_sysid,
-            "reproduce": _cmd_reproduce, "list": _cmd_list, "schema": _cmd_schema, "sweep": _cmd_sweep}
+            "reproduce": _cmd_reproduce, "list": _cmd_list, "schema": _cmd_schema, "sweep": _cmd_sweep,
+            "tune": _cmd_tune}
 
 
 def main(argv: list[str] | None = None) -> int:

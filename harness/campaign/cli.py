@@ -1,4 +1,6 @@
-"""``harness sweep CAMPAIGN [--jobs K] [--scheduler ADDR] [--out DIR] [--resume]``.
+"""``harness sweep CAMPAIGN [--jobs K] [--scheduler ADDR] [--out DIR] [--resume]`` and
+``harness tune l1|npfg [--campaign FILE] [--write] [--jobs N] [--scheduler ADDR] [--out DIR]``
+(the tuning itself is :mod:`harness.campaign.tune`).
 
 Order of work, so that bad input writes nothing: load and validate the campaign (every
 run), check the output directory, reach the scheduler, and only then create files.
@@ -62,19 +64,23 @@ def _out_dir(args, name: str) -> Path:
     return DEFAULT_RUNS_ROOT / f"{SWEEP_PREFIX}-{name}-{utc_stamp()}"
 
 
+def make_backend(jobs: int | None, scheduler: str | None):
+    """The backend of ``--jobs K`` (local processes, default :func:`default_jobs`) or
+    ``--scheduler ADDR`` (Dask); raises :class:`~harness.campaign.backends.BackendError`
+    when the scheduler cannot be reached."""
+    from harness.campaign.backends import DaskBackend, LocalBackend
+    from harness.campaign.execute import execute_run, failed_outcome, interrupted_outcome
+
+    if scheduler:
+        return DaskBackend(scheduler, execute_run, failed_outcome, interrupted_outcome)
+    return LocalBackend(jobs if jobs is not None else default_jobs(), execute_run, failed_outcome)
+
+
 def run_sweep(args) -> int:
     """``harness sweep``; a bad campaign file raises :class:`~harness.scenario.ScenarioError`
     (reported by the caller with exit 2), other bad input is reported here."""
-    from harness.campaign.backends import BackendError, DaskBackend, LocalBackend
-    from harness.campaign.execute import (
-        CampaignDirError,
-        check_campaign_dir,
-        execute_run,
-        failed_outcome,
-        finalize,
-        interrupted_outcome,
-        run_campaign,
-    )
+    from harness.campaign.backends import BackendError
+    from harness.campaign.execute import CampaignDirError, check_campaign_dir, finalize, run_campaign
     from harness.campaign.spec import load_campaign, resolve_campaign_path
 
     campaign = load_campaign(resolve_campaign_path(args.campaign))
@@ -83,10 +89,7 @@ def run_sweep(args) -> int:
             raise _BadInput("give either --jobs (local processes) or --scheduler (Dask), not both")
         out = _out_dir(args, campaign.name)
         check_campaign_dir(out, campaign, must_exist=args.resume)
-        if args.scheduler:
-            backend = DaskBackend(args.scheduler, execute_run, failed_outcome, interrupted_outcome)
-        else:
-            backend = LocalBackend(args.jobs if args.jobs is not None else default_jobs(), execute_run, failed_outcome)
+        backend = make_backend(args.jobs, args.scheduler)
     except (_BadInput, CampaignDirError, BackendError) as e:
         print(f"harness sweep: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -111,3 +114,99 @@ def run_sweep(args) -> int:
               f"run again with --resume --out {out} to finish", file=sys.stderr)
         return cr.stopped_by.exit_status
     return EXIT_OK if doc["failed"] == 0 else EXIT_FAILED
+
+
+def add_tune_arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``harness tune``."""
+    from harness.guidance_gains import GUIDANCE_FILE, TUNABLE
+
+    p.add_argument("controller", help=f"baseline guidance law to tune ({', '.join(TUNABLE)})")
+    p.add_argument("--campaign", metavar="FILE",
+                   help="tuning campaign file (default: the shipped scenarios/campaigns/tune_<controller>.yaml)")
+    p.add_argument("--write", action="store_true",
+                   help=f"write the chosen values to <aircraft folder>/{GUIDANCE_FILE} (used by default by "
+                        "every scenario of that aircraft)")
+    p.add_argument("--jobs", type=int, default=None, metavar="N", help="local worker processes (default: the cores)")
+    p.add_argument("--scheduler", metavar="ADDR", help="run on a Dask distributed scheduler, e.g. tcp://host:8786")
+    p.add_argument("--out", type=Path, metavar="DIR",
+                   help="tuning directory (default runs/tune-<controller>-<UTC timestamp>/); one holding the "
+                        "same tuning is resumed")
+    p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
+
+
+# --------------------------------------------------------------------------- harness tune
+def run_tune(args) -> int:
+    """``harness tune``. Bad input raises :class:`~harness.errors.BadInput` or
+    :class:`~harness.scenario.ScenarioError` before anything is written (the CLI exits 2).
+    Exit status 0 when a choice was made (failed candidates are only not eligible), 1 when
+    no choice could be made (PX4's defaults or every candidate failed), 128 + signal when
+    stopped (the tables of the finished runs are written; running again resumes)."""
+    import time
+
+    from harness.campaign.backends import BackendError
+    from harness.campaign.execute import CampaignDirError, check_campaign_dir, finalize, run_campaign
+    from harness.campaign.spec import load_campaign, resolve_campaign_path
+    from harness.campaign.tune import (
+        OBJECTIVE_TEXT,
+        TUNE_PREFIX,
+        check_controller,
+        check_tuning_campaign,
+        existing_gains,
+        write_tuning,
+    )
+    from harness.errors import BadInput
+    from harness.guidance_gains import guidance_file
+    from harness.outputs import DEFAULT_RUNS_ROOT, utc_stamp
+
+    ctrl = args.controller
+    settings_type = check_controller(ctrl)
+    path = resolve_campaign_path(args.campaign or f"tune_{ctrl}")
+    campaign = load_campaign(path)
+    aircraft = check_tuning_campaign(campaign, ctrl, settings_type)
+    target = guidance_file(aircraft)
+    existing = existing_gains(target) if args.write else {}
+    if args.write and not os.access(target.parent, os.W_OK):
+        raise BadInput(f"--write: cannot write into the aircraft folder {target.parent}")
+    if args.scheduler and args.jobs is not None:
+        raise BadInput("give either --jobs (local processes) or --scheduler (Dask), not both")
+    out = args.out or DEFAULT_RUNS_ROOT / f"{TUNE_PREFIX}-{ctrl}-{utc_stamp()}"
+    try:
+        check_campaign_dir(out, campaign)
+        backend = make_backend(args.jobs, args.scheduler)
+    except (CampaignDirError, BackendError) as e:
+        raise BadInput(str(e)) from None
+
+    where = args.scheduler or f"{backend.jobs} local process{'es' if backend.jobs != 1 else ''}"
+    print(f"tuning {ctrl} for aircraft {aircraft}: {len(campaign.runs)} runs of campaign {campaign.name} "
+          f"on {where} into {out}")
+    print(f"objective: {OBJECTIVE_TEXT}")
+    t0 = time.perf_counter()
+    cr = run_campaign(campaign, out, backend, progress=False if args.no_progress else None)
+    summary = finalize(cr)
+    if cr.stopped_by is not None:
+        print(f"stopped by signal {cr.stopped_by.signum}; run again with --out {out} to finish", file=sys.stderr)
+        return cr.stopped_by.exit_status
+    try:
+        doc = write_tuning(out, campaign, ctrl, settings_type, aircraft, failed_runs=int(summary["failed"]),
+                           wall_time_s=time.perf_counter() - t0, write_to=target if args.write else None,
+                           existing=existing)
+    except ValueError as e:
+        print(f"harness tune: {e}; nothing chosen (see {out / 'runs.csv'})", file=sys.stderr)
+        return EXIT_FAILED
+    _print_tuning(doc)
+    print(f"wrote {target}" if args.write else f"not written (add --write to install the values as {target})")
+    print(f"tuning directory: {out}")
+    return EXIT_OK
+
+
+def _print_tuning(doc) -> None:
+    from harness.campaign.tune import fmt
+
+    ch, px4 = doc["chosen"], doc["px4_default"]
+    best = sorted((c for c in doc["candidates"] if c["objective"] is not None), key=lambda c: c["objective"])[:5]
+    print("best candidates (period s, damping: J):")
+    for rec in best:
+        print(f"  {rec['period_s']:g}, {rec['damping']:g}: {rec['objective']:.3f}")
+    print(f"chosen: period {ch['period_s']:g} s, damping {ch['damping']:g}, J = {fmt(ch['objective'])}; "
+          f"PX4 defaults {px4['period_s']:g} s / {px4['damping']:g}: J = {fmt(px4['objective'])} "
+          f"({doc['runs']} runs, {doc['failed_runs']} failed, {doc['wall_time_s']:.0f} s)")

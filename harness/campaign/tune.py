@@ -1,0 +1,354 @@
+"""``harness tune l1|npfg``: the baseline tuning of period and damping (docs/tuning.md).
+
+A tuning is a campaign (:mod:`harness.campaign.spec`) whose grid is
+``guidance.<controller>.period_s`` x ``guidance.<controller>.damping`` over training
+scenarios (shipped: ``scenarios/tuning/``, flown by ``scenarios/campaigns/tune_<controller>.yaml``)
+and seeds, flown by the campaign driver on local processes or a Dask cluster. The grid
+must hold PX4's defaults, because the objective is measured against them:
+
+- per run, the score ``s = xtrack_rms_settled_m + 0.25 xtrack_max_settled_m +
+  1 m/deg x bank_ref_step_mean_deg`` (metres: the settled tracking error, its worst
+  excursion, and a charge for a bank reference that jumps between guidance calls);
+- per candidate, the objective ``J = mean over training (scenario, seed) of
+  s(candidate) / s(PX4 defaults)``: every training scenario weighs the same whatever its
+  error scale, and PX4's defaults score exactly 1. A candidate with a failed run is not
+  eligible (``J`` is null in the tables).
+
+The chosen values are the eligible candidate of least ``J`` (ties: the longer period,
+then the higher damping). The tuning directory holds the campaign files
+(``plan.json``, ``runs.csv``, ``runs.parquet``, ``summary.*``, ``figures/``) and
+``tuning.csv`` (one row per candidate), ``tuning.json``, ``tuning.md`` and
+``objective.png``; ``--write`` also writes ``<aircraft folder>/guidance.yaml`` with the
+provenance. Bad input (a controller that cannot be tuned, a campaign file that is not a
+tuning) exits 2 before anything is written.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from harness.campaign.spec import Campaign
+from harness.guidance_gains import PROVENANCE_KEY, TUNABLE, px4_defaults
+from harness.scenario import ScenarioError
+
+log = logging.getLogger(__name__)
+
+#: Weight of the settled maximum cross-track error in the run score.
+MAX_WEIGHT: float = 0.25
+#: Charge for the mean bank-reference step, metres per degree.
+BANK_STEP_WEIGHT_M_PER_DEG: float = 1.0
+#: The metrics the score reads (``metrics.json`` keys, docs/metrics.md).
+SCORE_METRICS: tuple[str, ...] = ("xtrack_rms_settled_m", "xtrack_max_settled_m", "bank_ref_step_mean_deg")
+OBJECTIVE_TEXT: str = (
+    f"J = mean over the training runs (scenario, seed) of s / s_px4, where s = xtrack_rms_settled_m + "
+    f"{MAX_WEIGHT:g} * xtrack_max_settled_m + {BANK_STEP_WEIGHT_M_PER_DEG:g} m/deg * bank_ref_step_mean_deg "
+    "(metres, from each run's metrics.json) and s_px4 is the score of PX4's default gains on the same "
+    "scenario and seed; PX4's defaults score 1, lower is better; a candidate with a failed run is not eligible")
+TUNE_PREFIX = "tune"
+TUNING_CSV = "tuning.csv"
+TUNING_JSON = "tuning.json"
+TUNING_MD = "tuning.md"
+OBJECTIVE_PNG = "objective.png"
+#: Grid values closer than this to PX4's default count as the default.
+DEFAULT_MATCH_TOL: float = 1e-9
+
+
+# --------------------------------------------------------------------------- checks
+def tunable_controllers() -> dict[str, type]:
+    """Controller -> its settings model, for the tunable controllers of this build."""
+    from controllers.registry import available
+    from harness.scenario import GuidanceSettings
+
+    out = {}
+    for ctrl in TUNABLE:
+        field = GuidanceSettings.model_fields.get(ctrl)
+        if field is not None and ctrl in available():
+            out[ctrl] = field.annotation
+    return out
+
+
+def check_controller(ctrl: str) -> type:
+    """The settings model of a tunable controller; :class:`~harness.errors.BadInput` otherwise."""
+    from harness.errors import BadInput
+
+    have = tunable_controllers()
+    if ctrl not in have:
+        missing = [c for c in TUNABLE if c not in have]
+        note = f" ({', '.join(missing)} not in this build)" if missing else ""
+        raise BadInput(f"controller {ctrl!r} cannot be tuned; tunable: {', '.join(have)}{note}")
+    return have[ctrl]
+
+
+def grid_keys(ctrl: str) -> dict[str, str]:
+    """Tuned key (``period_s``) -> its dotted scenario key (``guidance.l1.period_s``)."""
+    return {k: f"guidance.{ctrl}.{k}" for k in TUNABLE[ctrl]}
+
+
+def check_tuning_campaign(campaign: Campaign, ctrl: str, settings_type: type) -> str:
+    """Check that a loaded campaign is a tuning of ``ctrl``; return the aircraft it trains on.
+
+    Raises
+    ------
+    ScenarioError
+        naming the campaign file and the field: other controllers, grid keys other than
+        the tuned ones (or one missing), random draws, a grid without PX4's defaults,
+        training scenarios of different aircraft
+    """
+    spec, source = campaign.spec, str(campaign.source)
+    if spec.controllers != [ctrl]:
+        raise ScenarioError(source, "controllers", f"a tuning of {ctrl} flies exactly [{ctrl}], got {spec.controllers}")
+    if spec.random is not None:
+        raise ScenarioError(source, "random", "a tuning searches a grid; random draws are not allowed")
+    keys = grid_keys(ctrl)
+    for key in spec.grid:
+        if key not in keys.values():
+            raise ScenarioError(source, f"grid.{key}", f"a tuning of {ctrl} varies only {', '.join(keys.values())}")
+    defaults = px4_defaults(settings_type, ctrl)
+    for k, dotted in keys.items():
+        if dotted not in spec.grid:
+            raise ScenarioError(source, f"grid.{dotted}", "required key is missing")
+        values = spec.grid[dotted]
+        if not isinstance(values, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                   for v in values):
+            raise ScenarioError(source, f"grid.{dotted}", "expected a list of numbers")
+        if not any(abs(float(v) - defaults[k]) <= DEFAULT_MATCH_TOL for v in values):
+            raise ScenarioError(source, f"grid.{dotted}", f"must hold PX4's default {defaults[k]:g}: the "
+                                "objective is measured against PX4's defaults")
+    aircraft = {r.resolved.aircraft for r in campaign.runs}
+    if len(aircraft) != 1:
+        raise ScenarioError(source, "scenarios", f"the training scenarios fly different aircraft "
+                            f"({', '.join(sorted(aircraft))}); a tuning is for one aircraft")
+    return aircraft.pop()
+
+
+# --------------------------------------------------------------------------- objective
+def run_score(metrics: Mapping[str, Any]) -> float:
+    """The score ``s`` of one run from its metrics, m (see the module docstring)."""
+    return (float(metrics["xtrack_rms_settled_m"]) + MAX_WEIGHT * float(metrics["xtrack_max_settled_m"])
+            + BANK_STEP_WEIGHT_M_PER_DEG * float(metrics["bank_ref_step_mean_deg"]))
+
+
+def objective_table(runs: pd.DataFrame, ctrl: str, settings_type: type) -> pd.DataFrame:
+    """One row per candidate (``period_s``, ``damping``): ``objective`` (null when not
+    eligible), ``runs``, ``failed``, ``mean_score_m`` and ``ratio.<scenario>`` (the mean
+    of s / s_px4 over that scenario's seeds), computed from the campaign's run table.
+
+    Raises
+    ------
+    ValueError
+        a run of PX4's defaults failed (there is nothing to measure against)
+    """
+    keys = grid_keys(ctrl)
+    df = pd.DataFrame({
+        "period_s": runs[keys["period_s"]].astype(float), "damping": runs[keys["damping"]].astype(float),
+        "scenario": runs["scenario"].astype(str), "seed": runs["seed"].astype(int),
+        "ok": runs["status"].astype(str) == "completed"})
+    df["score_m"] = [run_score(r) if ok else math.nan
+                     for r, ok in zip(runs[list(SCORE_METRICS)].to_dict("records"), df["ok"])]
+    defaults = px4_defaults(settings_type, ctrl)
+    is_px4 = ((df["period_s"] - defaults["period_s"]).abs() <= DEFAULT_MATCH_TOL) & \
+             ((df["damping"] - defaults["damping"]).abs() <= DEFAULT_MATCH_TOL)
+    base = df[is_px4].set_index(["scenario", "seed"])["score_m"]
+    if base.isna().any() or base.empty:
+        bad = ", ".join(f"{s} seed {k}" for s, k in base[base.isna()].index) or "all"
+        raise ValueError(f"PX4's default gains failed on {bad}: no reference to measure the candidates against")
+    df["ratio"] = df["score_m"].to_numpy() / base.loc[list(zip(df["scenario"], df["seed"]))].to_numpy()
+    rows = []
+    for (p, d), g in df.groupby(["period_s", "damping"], sort=True):
+        failed = int((~g["ok"]).sum())
+        row: dict[str, Any] = {"period_s": float(p), "damping": float(d),
+                               "objective": float(g["ratio"].mean()) if failed == 0 else None,
+                               "runs": int(len(g)), "failed": failed,
+                               "mean_score_m": float(g["score_m"].mean()) if failed == 0 else None}
+        for scn, gs in g.groupby("scenario", sort=True):
+            row[f"ratio.{scn}"] = float(gs["ratio"].mean()) if gs["ok"].all() else None
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def choose(table: pd.DataFrame) -> dict[str, Any]:
+    """The eligible candidate of least objective (ties: longer period, then higher damping)."""
+    ok = table[table["objective"].notna()]
+    if ok.empty:
+        raise ValueError("no candidate completed every training run")
+    best = ok.sort_values(["objective", "period_s", "damping"], ascending=[True, False, False]).iloc[0]
+    return {k: (None if v is None or (isinstance(v, float) and math.isnan(v)) else v) for k, v in best.items()}
+
+
+def candidate(table: pd.DataFrame, period_s: float, damping: float) -> dict[str, Any]:
+    hit = table[((table["period_s"] - period_s).abs() <= DEFAULT_MATCH_TOL)
+                & ((table["damping"] - damping).abs() <= DEFAULT_MATCH_TOL)]
+    return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in hit.iloc[0].items()}
+
+
+# --------------------------------------------------------------------------- outputs
+def plot_objective(table: pd.DataFrame, chosen: Mapping[str, Any], px4: Mapping[str, Any], ctrl: str,
+                   path: Path) -> Path:
+    """``objective.png``: the objective against the period, one line per damping; the
+    chosen candidate and PX4's defaults marked."""
+    from matplotlib.figure import Figure
+
+    from harness.plots import _save as save_figure
+
+    fig = Figure(figsize=(8, 5))
+    ax = fig.add_subplot(1, 1, 1)
+    for d, g in table.groupby("damping", sort=True):
+        g = g.sort_values("period_s")
+        y = pd.to_numeric(g["objective"], errors="coerce")
+        ax.plot(g["period_s"], y, marker="o", ms=3, label=f"damping {d:g}")
+    ax.plot([px4["period_s"]], [px4["objective"]], "ks", ms=9, mfc="none", label="PX4 defaults")
+    ax.plot([chosen["period_s"]], [chosen["objective"]], "r*", ms=14, label="chosen")
+    ax.axhline(1.0, color="0.6", lw=0.8, ls="--")
+    ax.set_xlabel("period [s]")
+    ax.set_ylabel("objective J (PX4 defaults = 1)")
+    ax.set_title(f"harness tune {ctrl}: J = mean s / s_px4 over the training runs")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.subplots_adjust(left=0.1, right=0.97, bottom=0.11, top=0.92)
+    return save_figure(fig, path)
+
+
+def table_csv(table: pd.DataFrame) -> str:
+    cols = list(table.columns)
+    lines = [",".join(cols)]
+    for rec in table.to_dict("records"):
+        lines.append(",".join("" if v is None or (isinstance(v, float) and math.isnan(v)) else repr(v)
+                              if isinstance(v, float) else str(v) for v in (rec[c] for c in cols)))
+    return "\n".join(lines) + "\n"
+
+
+def fmt(v: Any, fmt: str = ".3f") -> str:
+    return "n/a" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
+
+
+def tuning_markdown(doc: Mapping[str, Any], table: pd.DataFrame) -> str:
+    """``tuning.md``: objective, training set, the objective matrix, chosen vs PX4 per scenario."""
+    ctrl, ch, px4 = doc["controller"], doc["chosen"], doc["px4_default"]
+    periods = sorted(table["period_s"].unique())
+    damps = sorted(table["damping"].unique())
+    lines = [f"# harness tune {ctrl}", "",
+             f"Aircraft `{doc['aircraft']}`, {doc['runs']} runs ({doc['failed_runs']} failed), "
+             f"{doc['wall_time_s']:.0f} s wall; campaign `{doc['campaign']}`.", "",
+             f"**Chosen: period {ch['period_s']:g} s, damping {ch['damping']:g}, J = {fmt(ch['objective'])}** "
+             f"(PX4 defaults {px4['period_s']:g} s / {px4['damping']:g}: J = {fmt(px4['objective'])}).", "",
+             f"Objective: {doc['objective']}.", "",
+             f"Training scenarios: {', '.join(f'`{s}`' for s in doc['training'])}; seeds {doc['seeds']}.", "",
+             "## J per candidate (rows: period [s], columns: damping)", "",
+             "| period | " + " | ".join(f"{d:g}" for d in damps) + " |",
+             "| ---: | " + " | ".join("---:" for _ in damps) + " |"]
+    for p in periods:
+        cells = []
+        for d in damps:
+            hit = table[(table["period_s"] == p) & (table["damping"] == d)]
+            v = fmt(hit["objective"].iloc[0]) if len(hit) else ""
+            if p == ch["period_s"] and d == ch["damping"]:
+                v = f"**{v}**"
+            cells.append(v)
+        lines.append(f"| {p:g} | " + " | ".join(cells) + " |")
+    lines += ["", "## s / s_px4 per training scenario", "",
+              "| scenario | chosen | PX4 defaults |", "| --- | ---: | ---: |"]
+    for s in doc["training"]:
+        lines.append(f"| {s} | {fmt(ch.get(f'ratio.{s}'))} | {fmt(px4.get(f'ratio.{s}'))} |")
+    return "\n".join(lines) + "\n"
+
+
+def guidance_yaml_text(existing: Mapping[str, Any], ctrl: str, chosen: Mapping[str, Any],
+                       provenance: Mapping[str, Any]) -> str:
+    """The new ``guidance.yaml``: ``existing`` with the section of ``ctrl`` replaced."""
+    doc = {k: v for k, v in existing.items() if k != ctrl}
+    doc[ctrl] = {k: float(chosen[k]) for k in TUNABLE[ctrl]}
+    doc[ctrl][PROVENANCE_KEY] = dict(provenance)
+    doc = {k: doc[k] for k in [c for c in TUNABLE if c in doc] + [c for c in doc if c not in TUNABLE]}
+    header = ("# Tuned baseline guidance gains of this aircraft, written by `harness tune` (docs/tuning.md).\n"
+              "# Scenarios that do not set guidance.<controller>.period_s/damping fly these values unless\n"
+              "# guidance.baseline_gains is px4. Each section's `tuning` entry records how they were found.\n")
+    return header + yaml.safe_dump(doc, sort_keys=False, width=100)
+
+
+def existing_gains(path: Path) -> dict[str, Any]:
+    if not path.is_file():
+        return {}
+    from harness.errors import BadInput
+
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        raise BadInput(f"{path}: not valid YAML: {e}") from None
+    if doc is None:
+        return {}
+    if not isinstance(doc, dict):
+        raise BadInput(f"{path}: expected a mapping of controller -> {{period_s, damping}}")
+    return doc
+
+
+def write_tuning(out: Path, campaign: Campaign, ctrl: str, settings_type: type, aircraft: str, *,
+                 failed_runs: int, wall_time_s: float, write_to: Path | None = None,
+                 existing: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Score the finished tuning campaign in ``out`` and write ``tuning.csv``, ``tuning.json``,
+    ``tuning.md``, ``objective.png`` and, when ``write_to`` is given, the aircraft's
+    ``guidance.yaml`` (``existing`` sections of other controllers kept). Returns the
+    ``tuning.json`` document.
+
+    Raises
+    ------
+    ValueError
+        no choice can be made (a run of PX4's defaults failed, or every candidate has a
+        failed run); nothing is written then
+    """
+    from datetime import UTC, datetime
+
+    from harness.atomic import write_text_atomic
+    from harness.outputs import write_json
+    from harness.reproduce.report import git_commit
+
+    runs = pd.read_parquet(out / "runs.parquet")
+    table = objective_table(runs, ctrl, settings_type)
+    chosen = choose(table)
+    defaults = px4_defaults(settings_type, ctrl)
+    px4 = candidate(table, defaults["period_s"], defaults["damping"])
+    grid = {k: [float(v) for v in campaign.spec.grid[d]] for k, d in grid_keys(ctrl).items()}
+    training = list(dict.fromkeys(r.scenario for r in campaign.runs))
+    seeds = sorted({r.seed for r in campaign.runs})
+    doc = json_ready({
+        "controller": ctrl, "aircraft": aircraft, "campaign": campaign.name, "campaign_file": str(campaign.source),
+        "objective": OBJECTIVE_TEXT, "score_metrics": list(SCORE_METRICS),
+        "weights": {"xtrack_max_settled_m": MAX_WEIGHT, "bank_ref_step_mean_deg_m_per_deg": BANK_STEP_WEIGHT_M_PER_DEG},
+        "grid": grid, "training": training, "seeds": seeds, "runs": len(campaign.runs), "failed_runs": failed_runs,
+        "wall_time_s": wall_time_s, "date_utc": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "commit": git_commit(), "chosen": chosen, "px4_default": px4, "candidates": table.to_dict("records"),
+        "written": str(write_to) if write_to is not None else None})
+    write_json(doc, out / TUNING_JSON)
+    write_text_atomic(out / TUNING_CSV, table_csv(table))
+    write_text_atomic(out / TUNING_MD, tuning_markdown(doc, table))
+    plot_objective(table, doc["chosen"], doc["px4_default"], ctrl, out / OBJECTIVE_PNG)
+    if write_to is not None:
+        provenance = {"date_utc": doc["date_utc"], "commit": doc["commit"], "objective": OBJECTIVE_TEXT,
+                      "objective_value": doc["chosen"]["objective"],
+                      "px4_default": {**defaults, "objective_value": doc["px4_default"]["objective"]},
+                      "grid": grid, "training": training, "seeds": seeds, "campaign": campaign.name,
+                      "runs": len(campaign.runs), "failed_runs": failed_runs, "wall_time_s": round(wall_time_s, 1)}
+        write_text_atomic(write_to, guidance_yaml_text(existing or {}, ctrl, doc["chosen"], json_ready(provenance)))
+    return doc
+
+
+def json_ready(obj: Any) -> Any:
+    """numpy scalars to Python, NaN to None (strict JSON and plain YAML)."""
+    if isinstance(obj, Mapping):
+        return {str(k): json_ready(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_ready(v) for v in obj]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
