@@ -119,7 +119,8 @@ def comparison_markdown(by_controller: Mapping[str, Mapping[str, Any]]) -> str:
              "| metric | " + " | ".join(ctrls) + " |",
              "| --- | " + " | ".join("---:" for _ in ctrls) + " |",
              "| status | " + " | ".join(_status(by_controller[c]).replace("|", "\\|") for c in ctrls) + " |",
-             "| guidance knew | " + " | ".join(knowledge_text(by_controller[c]) for c in ctrls) + " |"]
+             "| guidance knew | " + " | ".join(knowledge_text(by_controller[c]) for c in ctrls) + " |",
+             "| guidance gains | " + " | ".join(gains_text(by_controller[c]) for c in ctrls) + " |"]
     for km in KEY_METRICS:
         cells = []
         for c in ctrls:
@@ -134,7 +135,8 @@ def comparison_text(by_controller: Mapping[str, Mapping[str, Any]]) -> str:
     ctrls = list(by_controller)
     best = best_controllers(by_controller)
     rows = [["metric", *ctrls], ["status", *(_status(by_controller[c]) for c in ctrls)],
-            ["guidance knew", *(knowledge_text(by_controller[c]) for c in ctrls)]]
+            ["guidance knew", *(knowledge_text(by_controller[c]) for c in ctrls)],
+            ["guidance gains", *(gains_text(by_controller[c]) for c in ctrls)]]
     for km in KEY_METRICS:
         rows.append([km.label, *(_cell(by_controller[c], km) + ("*" if c in best.get(km.key, ()) else " ")
                                  for c in ctrls)])
@@ -154,6 +156,15 @@ def knowledge_text(metrics: Mapping[str, Any]) -> str:
                               metrics.get("latency_setting_ms", 0.0))
 
 
+def gains_text(metrics: Mapping[str, Any]) -> str:
+    """The period and damping a baseline law flew with and their source (``metrics["guidance_gains"]``,
+    docs/tuning.md), e.g. ``period 14 s, damping 0.8 (tuned)``; ``-`` for the other laws."""
+    g = metrics.get("guidance_gains") or {}
+    if g.get("period_s") is None:
+        return "-"
+    return f"period {g['period_s']:g} s, damping {g['damping']:g} ({g.get('source', '?')})"
+
+
 def format_summary(metrics: Mapping[str, Any]) -> str:
     """A few lines summarising one run for the terminal."""
     def num(key: str, fmt: str = ".2f") -> str:
@@ -164,8 +175,10 @@ def format_summary(metrics: Mapping[str, Any]) -> str:
     solve_txt = (f"solve mean {num('solve_ms.mean', '.3f')} / p99 {num('solve_ms.p99', '.3f')} / "
                  f"max {num('solve_ms.max', '.3f')} ms over {solve.get('count', 0)} calls, "
                  f"{metrics.get('solver_failures', 0)} failures")
+    gains = gains_text(metrics)
     return "\n".join([
-        f"{metrics.get('scenario')} / {metrics.get('controller')} / {metrics.get('plant')}: {_status(metrics)}",
+        f"{metrics.get('scenario')} / {metrics.get('controller')} / {metrics.get('plant')}: {_status(metrics)}"
+        + ("" if gains == "-" else f"; {gains}"),
         f"  guidance knew: {knowledge_text(metrics)}; position error rms {num('est_pos_err_rms_m')} m, "
         f"wind error rms {num('est_wind_err_rms_mps')} m/s, latency max {num('latency_ms_max', '.1f')} ms",
         f"  simulated {num('sim_duration_s', '.1f')} s in {num('wall_time_s', '.2f')} s wall "

@@ -141,12 +141,11 @@ def run_tune(args) -> int:
     Exit status 0 when a choice was made (failed candidates are only not eligible), 1 when
     no choice could be made (PX4's defaults or every candidate failed), 128 + signal when
     stopped (the tables of the finished runs are written; running again resumes)."""
-    import time
-
     from harness.campaign.backends import BackendError
     from harness.campaign.execute import CampaignDirError, check_campaign_dir, finalize, run_campaign
     from harness.campaign.spec import load_campaign, resolve_campaign_path
     from harness.campaign.tune import (
+        CHOICE_TEXT,
         OBJECTIVE_TEXT,
         TUNE_PREFIX,
         check_controller,
@@ -180,7 +179,7 @@ def run_tune(args) -> int:
     print(f"tuning {ctrl} for aircraft {aircraft}: {len(campaign.runs)} runs of campaign {campaign.name} "
           f"on {where} into {out}")
     print(f"objective: {OBJECTIVE_TEXT}")
-    t0 = time.perf_counter()
+    print(f"choice: {CHOICE_TEXT}")
     cr = run_campaign(campaign, out, backend, progress=False if args.no_progress else None)
     summary = finalize(cr)
     if cr.stopped_by is not None:
@@ -188,7 +187,7 @@ def run_tune(args) -> int:
         return cr.stopped_by.exit_status
     try:
         doc = write_tuning(out, campaign, ctrl, settings_type, aircraft, failed_runs=int(summary["failed"]),
-                           wall_time_s=time.perf_counter() - t0, write_to=target if args.write else None,
+                           wall_time_s=float(summary["wall_time_s"]), write_to=target if args.write else None,
                            existing=existing)
     except ValueError as e:
         print(f"harness tune: {e}; nothing chosen (see {out / 'runs.csv'})", file=sys.stderr)

@@ -14,8 +14,9 @@ must hold PX4's defaults, because the objective is measured against them:
   error scale, and PX4's defaults score exactly 1. A candidate with a failed run is not
   eligible (``J`` is null in the tables).
 
-The chosen values are the eligible candidate of least ``J`` (ties: the longer period,
-then the higher damping). The tuning directory holds the campaign files
+The candidates within 1 % of the least ``J`` count as equally good (a different
+sensor-noise seed moves ``J`` about that much); of those the longest period is chosen
+(the gentlest law that does as well), then the least ``J``. The tuning directory holds the campaign files
 (``plan.json``, ``runs.csv``, ``runs.parquet``, ``summary.*``, ``figures/``) and
 ``tuning.csv`` (one row per candidate), ``tuning.json``, ``tuning.md`` and
 ``objective.png``; ``--write`` also writes ``<aircraft folder>/guidance.yaml`` with the
@@ -52,6 +53,12 @@ OBJECTIVE_TEXT: str = (
     f"{MAX_WEIGHT:g} * xtrack_max_settled_m + {BANK_STEP_WEIGHT_M_PER_DEG:g} m/deg * bank_ref_step_mean_deg "
     "(metres, from each run's metrics.json) and s_px4 is the score of PX4's default gains on the same "
     "scenario and seed; PX4's defaults score 1, lower is better; a candidate with a failed run is not eligible")
+#: Candidates within this relative margin of the least objective count as equally good: one
+#: sensor-noise seed moves J of a candidate by about this much (docs/tuning.md).
+TIE_RTOL: float = 0.01
+CHOICE_TEXT: str = (
+    f"the candidates within {100 * TIE_RTOL:g} % of the least J count as equally good (one sensor-noise seed moves J "
+    "about that much); of those the longest period is chosen, then the least J")
 TUNE_PREFIX = "tune"
 TUNING_CSV = "tuning.csv"
 TUNING_JSON = "tuning.json"
@@ -174,12 +181,19 @@ def objective_table(runs: pd.DataFrame, ctrl: str, settings_type: type) -> pd.Da
     return pd.DataFrame(rows)
 
 
-def choose(table: pd.DataFrame) -> dict[str, Any]:
-    """The eligible candidate of least objective (ties: longer period, then higher damping)."""
+def near_best(table: pd.DataFrame) -> pd.DataFrame:
+    """The eligible candidates whose objective is within :data:`TIE_RTOL` of the least."""
     ok = table[table["objective"].notna()]
     if ok.empty:
         raise ValueError("no candidate completed every training run")
-    best = ok.sort_values(["objective", "period_s", "damping"], ascending=[True, False, False]).iloc[0]
+    return ok[ok["objective"] <= ok["objective"].min() * (1.0 + TIE_RTOL)]
+
+
+def choose(table: pd.DataFrame) -> dict[str, Any]:
+    """The chosen candidate: among :func:`near_best`, the longest period (the gentlest law
+    that is as good), then the least objective, then the higher damping."""
+    near = near_best(table)
+    best = near.sort_values(["period_s", "objective", "damping"], ascending=[False, True, False]).iloc[0]
     return {k: (None if v is None or (isinstance(v, float) and math.isnan(v)) else v) for k, v in best.items()}
 
 
@@ -239,7 +253,7 @@ def tuning_markdown(doc: Mapping[str, Any], table: pd.DataFrame) -> str:
              f"{doc['wall_time_s']:.0f} s wall; campaign `{doc['campaign']}`.", "",
              f"**Chosen: period {ch['period_s']:g} s, damping {ch['damping']:g}, J = {fmt(ch['objective'])}** "
              f"(PX4 defaults {px4['period_s']:g} s / {px4['damping']:g}: J = {fmt(px4['objective'])}).", "",
-             f"Objective: {doc['objective']}.", "",
+             f"Objective: {doc['objective']}.", "", f"Choice: {doc['choice_rule']}.", "",
              f"Training scenarios: {', '.join(f'`{s}`' for s in doc['training'])}; seeds {doc['seeds']}.", "",
              "## J per candidate (rows: period [s], columns: damping)", "",
              "| period | " + " | ".join(f"{d:g}" for d in damps) + " |",
@@ -323,7 +337,9 @@ def write_tuning(out: Path, campaign: Campaign, ctrl: str, settings_type: type, 
         "weights": {"xtrack_max_settled_m": MAX_WEIGHT, "bank_ref_step_mean_deg_m_per_deg": BANK_STEP_WEIGHT_M_PER_DEG},
         "grid": grid, "training": training, "seeds": seeds, "runs": len(campaign.runs), "failed_runs": failed_runs,
         "wall_time_s": wall_time_s, "date_utc": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
-        "commit": git_commit(), "chosen": chosen, "px4_default": px4, "candidates": table.to_dict("records"),
+        "commit": git_commit(), "choice_rule": CHOICE_TEXT, "chosen": chosen, "px4_default": px4,
+        "near_best": near_best(table)[["period_s", "damping", "objective"]].to_dict("records"),
+        "candidates": table.to_dict("records"),
         "written": str(write_to) if write_to is not None else None})
     write_json(doc, out / TUNING_JSON)
     write_text_atomic(out / TUNING_CSV, table_csv(table))
@@ -334,7 +350,8 @@ def write_tuning(out: Path, campaign: Campaign, ctrl: str, settings_type: type, 
                       "objective_value": doc["chosen"]["objective"],
                       "px4_default": {**defaults, "objective_value": doc["px4_default"]["objective"]},
                       "grid": grid, "training": training, "seeds": seeds, "campaign": campaign.name,
-                      "runs": len(campaign.runs), "failed_runs": failed_runs, "wall_time_s": round(wall_time_s, 1)}
+                      "choice_rule": CHOICE_TEXT, "runs": len(campaign.runs), "failed_runs": failed_runs,
+                      "wall_time_s": round(wall_time_s, 1)}
         write_text_atomic(write_to, guidance_yaml_text(existing or {}, ctrl, doc["chosen"], json_ready(provenance)))
     return doc
 

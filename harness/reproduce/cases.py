@@ -10,6 +10,11 @@ Groups (see :func:`paper_cases`):
   comparison, not a paper claim).
 - ``calm``: flight-test-like calm-air loiter, box and Dubins missions on the JSBSim
   Techpod, NMPC and L1; the full suite adds the NMPC with the paper's flight weights.
+
+The baseline laws (L1, and NPFG when this build has it: the list comes from the
+controller registry) fly with the aircraft's tuned gains (the harness default,
+docs/tuning.md); in the calm group each also flies with PX4's parameter defaults
+(``guidance.baseline_gains=px4``), so claim C7 can be judged with both.
 """
 
 from __future__ import annotations
@@ -29,6 +34,23 @@ SIM_SCENARIO = "loiter_strong_wind_model"
 STRONG_WIND_SCENARIO = "loiter_strong_wind"
 CALM_SCENARIOS: tuple[str, ...] = ("calm_loiter", "calm_box", "calm_dubins")
 HORIZONS: tuple[int, ...] = (40, 80)
+#: The baseline guidance laws the reproduction compares with the NMPC, in this order.
+BASELINES: tuple[str, ...] = ("l1", "npfg")
+#: The override that flies a baseline with PX4's parameter defaults instead of the tuned gains.
+PX4_GAINS_OVERRIDE = "guidance.baseline_gains=px4"
+
+
+def baselines() -> list[str]:
+    """The baseline laws of :data:`BASELINES` that this build's controller registry has."""
+    from controllers.registry import available
+
+    have = set(available())
+    return [c for c in BASELINES if c in have]
+
+
+def flies_px4_gains(case: Case) -> bool:
+    """Whether a baseline case flies PX4's default gains (else the aircraft's tuned ones)."""
+    return PX4_GAINS_OVERRIDE in case.overrides
 
 
 @dataclass(frozen=True)
@@ -78,17 +100,17 @@ def paper_cases(quick: bool = False) -> list[Case]:
     cases = simulation_cases("paper_table")
     if not quick:
         cases += simulation_cases("acado_sim")
-    cases += [
-        Case(case_id="strong-wind-nmpc", group=STRONG_WIND, scenario=STRONG_WIND_SCENARIO, controller="nmpc",
-             label="nmpc"),
-        Case(case_id="strong-wind-l1", group=STRONG_WIND, scenario=STRONG_WIND_SCENARIO, controller="l1",
-             label="l1"),
-    ]
+    base = baselines()
+    cases.append(Case(case_id="strong-wind-nmpc", group=STRONG_WIND, scenario=STRONG_WIND_SCENARIO,
+                      controller="nmpc", label="nmpc"))
+    cases += [Case(case_id=f"strong-wind-{c}", group=STRONG_WIND, scenario=STRONG_WIND_SCENARIO, controller=c,
+                   label=c) for c in base]
     for scn in CALM_SCENARIOS:
-        cases += [
-            Case(case_id=f"{scn}-nmpc", group=CALM, scenario=scn, controller="nmpc", label="nmpc"),
-            Case(case_id=f"{scn}-l1", group=CALM, scenario=scn, controller="l1", label="l1"),
-        ]
+        cases.append(Case(case_id=f"{scn}-nmpc", group=CALM, scenario=scn, controller="nmpc", label="nmpc"))
+        for c in base:
+            cases += [Case(case_id=f"{scn}-{c}", group=CALM, scenario=scn, controller=c, label=f"{c} tuned"),
+                      Case(case_id=f"{scn}-{c}-px4", group=CALM, scenario=scn, controller=c,
+                           overrides=(PX4_GAINS_OVERRIDE,), label=f"{c} PX4 defaults")]
         if not quick:
             cases.append(Case(case_id=f"{scn}-nmpc-paper_flight", group=CALM, scenario=scn, controller="nmpc",
                               overrides=("guidance.nmpc.weights_preset=paper_flight",),

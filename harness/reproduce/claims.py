@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from harness.frames import G_MPS2
-from harness.reproduce.cases import CALM, CALM_SCENARIOS, SIMULATION, STRONG_WIND, CaseOutcome
+from harness.reproduce.cases import CALM, CALM_SCENARIOS, SIMULATION, STRONG_WIND, CaseOutcome, flies_px4_gains
 from harness.sysid import SysidResult
 
 HOLDS = "holds"
@@ -347,30 +347,64 @@ def claim_calm_accuracy(outcomes: Mapping[str, CaseOutcome]) -> Claim:
     return c
 
 
+def _gains_cell(o: CaseOutcome) -> str:
+    g = o.metrics.get("guidance_gains") or {}
+    if g.get("period_s") is None:
+        return "-"
+    return f"{g['period_s']:g} s / {g['damping']:g} ({g.get('source', '?')})"
+
+
 def claim_l1_similar(outcomes: Mapping[str, CaseOutcome]) -> Claim:
     c = Claim("C7", "In calm air L1 tracks about as well",
               "The same trajectories flown with L1 guidance in calm conditions give similar path "
               "tracking; the paper does not claim the NMPC beats L1 in general.",
               f"Per calm mission, L1 counts as similar when its settled RMS is within {SIMILAR_FACTOR:g}x the "
-              f"NMPC's or itself within {SIMILAR_ABS_M:.0f} m. holds: every mission; partly: some.",
-              header=("mission", "NMPC settled RMS [m]", "L1 settled RMS [m]", "similar"))
+              f"NMPC's or itself within {SIMILAR_ABS_M:.0f} m. holds: every mission; partly: some. The verdict "
+              "is judged on L1 with the aircraft's tuned gains (`harness tune l1`, the harness default): the "
+              "paper's flights compared the NMPC with an L1 set up for their aircraft, not with PX4's "
+              "airframe-independent defaults. The same test with PX4's defaults (period 20 s, damping 0.75) "
+              "is reported beside it and named in the evidence; it does not change the verdict. NPFG, when "
+              "present, is listed for reference.",
+              header=("mission", "NMPC settled RMS [m]", "L1 tuned: period / damping", "L1 tuned settled RMS [m]",
+                      "similar (tuned)", "L1 PX4 defaults settled RMS [m]", "similar (PX4 defaults)",
+                      "NPFG tuned / PX4 defaults settled RMS [m]"))
     nmpc = {o.scenario.name: o for o in _group(outcomes, CALM, "nmpc") if not o.case.overrides}
-    l1 = {o.scenario.name: o for o in _group(outcomes, CALM, "l1")}
-    why = _missing(list(nmpc.values()) + list(l1.values()))
+    l1 = {o.scenario.name: o for o in _group(outcomes, CALM, "l1") if not flies_px4_gains(o.case)}
+    l1_px4 = {o.scenario.name: o for o in _group(outcomes, CALM, "l1") if flies_px4_gains(o.case)}
+    npfg = {(o.scenario.name, flies_px4_gains(o.case)): o for o in _group(outcomes, CALM, "npfg")}
+    why = _missing(list(nmpc.values()) + list(l1.values()) + list(l1_px4.values()) + list(npfg.values()))
     if why:
         c.evidence = why
         return c
-    ok = []
+
+    def similar(a: float, b: float) -> bool:
+        return b <= SIMILAR_ABS_M or b <= SIMILAR_FACTOR * a
+
+    ok, ok_px4 = [], []
     for name in CALM_SCENARIOS:
         if name not in nmpc or name not in l1:
             continue
-        a, b = float(nmpc[name].metrics["xtrack_rms_settled_m"]), float(l1[name].metrics["xtrack_rms_settled_m"])
-        similar = b <= SIMILAR_ABS_M or b <= SIMILAR_FACTOR * a
-        ok.append(similar)
-        c.rows.append((name, fmt_number(a), fmt_number(b), "yes" if similar else "no"))
-        c.data.append({"mission": name, "nmpc_rms_settled_m": a, "l1_rms_settled_m": b, "similar": similar})
+        a = float(nmpc[name].metrics["xtrack_rms_settled_m"])
+        b = float(l1[name].metrics["xtrack_rms_settled_m"])
+        ok.append(similar(a, b))
+        p = float(l1_px4[name].metrics["xtrack_rms_settled_m"]) if name in l1_px4 else None
+        if p is not None:
+            ok_px4.append(similar(a, p))
+        n_t, n_p = npfg.get((name, False)), npfg.get((name, True))
+        npfg_cell = ("-" if n_t is None and n_p is None else
+                     f"{fmt_number(n_t.metrics['xtrack_rms_settled_m'] if n_t else None)} / "
+                     f"{fmt_number(n_p.metrics['xtrack_rms_settled_m'] if n_p else None)}")
+        c.rows.append((name, fmt_number(a), _gains_cell(l1[name]), fmt_number(b), "yes" if ok[-1] else "no",
+                       fmt_number(p), "-" if p is None else ("yes" if ok_px4[-1] else "no"), npfg_cell))
+        c.data.append({"mission": name, "nmpc_rms_settled_m": a, "l1_rms_settled_m": b, "similar": ok[-1],
+                       "l1_gains": l1[name].metrics.get("guidance_gains"),
+                       "l1_px4_rms_settled_m": p, "similar_px4": ok_px4[-1] if p is not None else None,
+                       "npfg_rms_settled_m": n_t.metrics["xtrack_rms_settled_m"] if n_t else None,
+                       "npfg_px4_rms_settled_m": n_p.metrics["xtrack_rms_settled_m"] if n_p else None})
     c.verdict = _count_verdict(ok)
-    c.evidence = f"similar on {sum(ok)} of {len(ok)} missions"
+    sources = sorted({str((o.metrics.get("guidance_gains") or {}).get("source")) for o in l1.values()})
+    c.evidence = (f"tuned L1 (gains source: {', '.join(sources)}) similar on {sum(ok)} of {len(ok)} missions; "
+                  f"with PX4's defaults similar on {sum(ok_px4)} of {len(ok_px4)}")
     return c
 
 
@@ -402,8 +436,10 @@ def comparison_strong_wind(outcomes: Mapping[str, CaseOutcome]) -> Claim:
     c = Claim("E1", "Harness comparison: NMPC vs L1 in the strong-wind loiter on JSBSim",
               "Not a claim of the paper (its strong-wind results are simulations of its own model, and "
               "it does not claim the NMPC beats L1); reported because users ask.",
-              "holds when the NMPC's settled RMS cross-track is below L1's.",
-              header=("controller", "settled RMS [m]", "settled max [m]", "bank ref max [deg]"),
+              "holds when the NMPC's settled RMS cross-track is below L1's (tuned gains); NPFG, when present, "
+              "is listed for reference.",
+              header=("controller", "gains: period / damping", "settled RMS [m]", "settled max [m]",
+                      "bank ref max [deg]"),
               figure="strong_wind_jsbsim.png")
     runs = _group(outcomes, STRONG_WIND)
     why = _missing(runs)
@@ -413,8 +449,8 @@ def comparison_strong_wind(outcomes: Mapping[str, CaseOutcome]) -> Claim:
     by = {o.case.controller: o for o in runs}
     for name, o in by.items():
         m = o.metrics
-        c.rows.append((name, fmt_number(m["xtrack_rms_settled_m"]), fmt_number(m["xtrack_max_settled_m"]),
-                       fmt_number(m["bank_ref_max_abs_deg"], ".1f")))
+        c.rows.append((name, _gains_cell(o), fmt_number(m["xtrack_rms_settled_m"]),
+                       fmt_number(m["xtrack_max_settled_m"]), fmt_number(m["bank_ref_max_abs_deg"], ".1f")))
         c.data.append({"controller": name, "rms_settled_m": m["xtrack_rms_settled_m"],
                        "max_settled_m": m["xtrack_max_settled_m"]})
     if "nmpc" in by and "l1" in by:

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from harness.atomic import write_text_atomic
-from harness.compare import knowledge_text
+from harness.compare import gains_text, knowledge_text
 from harness.outputs import write_json
 from harness.plots import plot_comparison, plot_map_panels, plot_series_panels
 from harness.reproduce.cases import CALM, SIMULATION, STRONG_WIND, CaseOutcome
@@ -47,6 +47,9 @@ SETUP_DIFFERENCES: tuple[str, ...] = (
     "(+-250 deg/s); only the bank reference is bounded, as a hard constraint.",
     "Flight tests: replaced by the JSBSim Techpod with a Pixhawk-like inner loop in calm air; the paper's "
     "flight missions' geometry is not published, so loiter, box and Dubins missions of similar size stand in.",
+    "Baselines: L1 (and NPFG when present) fly with gains tuned for the Techpod by `harness tune` on "
+    "training scenarios distinct from these missions (docs/tuning.md); the paper does not publish its L1 gains. "
+    "The calm missions also fly them with PX4's parameter defaults.",
     "What guidance knows: the simulation study gives the NMPC the true state and wind, as the paper did; the "
     "JSBSim cases give every controller estimates from simulated PX4-class sensors (navigation filter and "
     "wind EKF), as a flight would, and the NMPC predicts with its offset-free disturbance estimate, which the "
@@ -55,7 +58,7 @@ SETUP_DIFFERENCES: tuple[str, ...] = (
 
 #: Metrics copied per case into ``report.json`` and the case table.
 CASE_METRICS: tuple[str, ...] = (
-    "completed", "failure", "knowledge", "sensors", "xtrack_rms_settled_m", "xtrack_max_settled_m",
+    "completed", "failure", "knowledge", "sensors", "guidance_gains", "xtrack_rms_settled_m", "xtrack_max_settled_m",
     "bank_ref_max_abs_deg",
     "bank_ref_limit_violations", "bank_ref_step_mean_deg", "solver_failures", "segments_completed",
     "realtime_factor", "solve_ms",
@@ -169,10 +172,11 @@ def report_markdown(claims: Sequence[Claim], outcomes: Mapping[str, CaseOutcome]
         rel = o.run_dir.relative_to(out_dir)
         status = "completed" if o.completed else f"FAILED: {o.result.failure}"
         rows.append((o.case.case_id, o.scenario.name, o.scenario.plant, knowledge_text(m), o.case.controller,
-                     " ".join(f"`{x}`" for x in o.case.overrides) or "-", status,
+                     gains_text(m), " ".join(f"`{x}`" for x in o.case.overrides) or "-", status,
                      fmt_number(m.get("xtrack_rms_settled_m")), fmt_number(m.get("xtrack_max_settled_m")),
                      fmt_number(m.get("realtime_factor"), ".0f"), f"[{rel}]({rel}/)"))
-    lines += _md_table(("case", "scenario", "plant", "guidance knew", "controller", "overrides", "status",
+    lines += _md_table(("case", "scenario", "plant", "guidance knew", "controller", "guidance gains", "overrides",
+                        "status",
                         "settled RMS [m]",
                         "settled max [m]", "real-time factor", "run directory"), rows)
     rrd_note = ("and `run.rrd` (open with `rerun <dir>/run.rrd`)" if header.get("rrd", True)

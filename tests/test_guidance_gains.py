@@ -1,0 +1,111 @@
+"""Where the baseline laws' period and damping come from (harness/guidance_gains.py, docs/tuning.md):
+the aircraft's tuned guidance.yaml, PX4's defaults, or the scenario itself."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+import yaml
+
+from harness.guidance_gains import GUIDANCE_FILE, guidance_file, tuned_gains
+from harness.resources import AIRCRAFT_ROOT
+from harness.scenario import L1Settings, ScenarioError, load_scenario, validate_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+PX4_L1 = {"period_s": 20.0, "damping": 0.75}
+
+
+@pytest.fixture
+def aircraft(tmp_path: Path) -> Path:
+    """A copy of the Techpod without tuned values (its folder, to name in ``aircraft``)."""
+    dest = tmp_path / "ac" / "techpod"
+    shutil.copytree(AIRCRAFT_ROOT / "techpod", dest, ignore=shutil.ignore_patterns(GUIDANCE_FILE))
+    return dest
+
+
+def _scn(aircraft: Path, **guidance) -> dict:
+    return {"name": "g", "duration_s": 5, "aircraft": str(aircraft), "mission": {"type": "circle", "radius_m": 60},
+            "guidance": {"controller": "l1", **guidance}}
+
+
+def _gains(doc: dict) -> dict:
+    return validate_scenario(doc).guidance.gains_of("l1")
+
+
+def test_without_a_guidance_file_px4_defaults_are_flown_and_said(aircraft):
+    assert _gains(_scn(aircraft)) == {**PX4_L1, "source": "px4"}
+
+
+def test_tuned_values_come_from_the_aircraft_folder(aircraft):
+    (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: 13.5, damping: 0.82, tuning: {objective: x}}\n")
+    assert _gains(_scn(aircraft)) == {"period_s": 13.5, "damping": 0.82, "source": "tuned"}
+    assert _gains(_scn(aircraft, baseline_gains="px4")) == {**PX4_L1, "source": "px4"}
+
+
+def test_an_explicit_key_wins_and_the_source_says_so(aircraft):
+    (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: 13.5, damping: 0.82}\n")
+    assert _gains(_scn(aircraft, l1={"period_s": 17})) == {"period_s": 17.0, "damping": 0.82,
+                                                          "source": "scenario+tuned"}
+    assert _gains(_scn(aircraft, l1={"damping": 0.7}, baseline_gains="px4")) == {
+        "period_s": 20.0, "damping": 0.7, "source": "scenario+px4"}
+    # PX4's default values written out explicitly are the scenario's, not the tuned ones
+    assert _gains(_scn(aircraft, l1=dict(PX4_L1))) == {**PX4_L1, "source": "scenario"}
+
+
+def test_the_resolved_scenario_flies_the_same_values_again(aircraft, tmp_path):
+    (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: 13.5, damping: 0.82}\n")
+    scn = validate_scenario(_scn(aircraft))
+    again = validate_scenario(scn.resolved_dict())
+    assert scn.resolved_dict()["guidance"]["l1"] == {"period_s": 13.5, "damping": 0.82}
+    # the file changes afterwards: the resolved scenario keeps what it flew
+    (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: 9, damping: 0.6}\n")
+    later = validate_scenario(scn.resolved_dict())
+    assert again.guidance.gains_of("l1") == later.guidance.gains_of("l1") == {
+        "period_s": 13.5, "damping": 0.82, "source": "scenario"}
+    assert _gains(_scn(aircraft))["period_s"] == 9.0  # a fresh scenario reads the new file
+
+
+@pytest.mark.parametrize("text, field", [
+    ("l1: {period_s: 12, damping: 5}\n", "l1.damping"),
+    ("l1: {period_s: -1, damping: 0.7}\n", "l1.period_s"),
+    ("l1: {period_s: 12}\n", "l1.damping"),
+    ("l1: {period_s: 12, damping: 0.7, gain: 3}\n", "l1.gain"),
+    ("l2: {period_s: 12, damping: 0.7}\n", "l2"),
+    ("l1: [12, 0.7]\n", "l1"),
+    ("- 1\n", GUIDANCE_FILE),
+    ("l1: {period_s: [\n", "not valid YAML"),
+])
+def test_a_bad_guidance_file_is_bad_input_naming_file_and_field(aircraft, tmp_path, text, field):
+    (aircraft / GUIDANCE_FILE).write_text(text)
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(_scn(aircraft)))
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(path)
+    msg = str(e.value)
+    assert str(path) in msg and str(aircraft / GUIDANCE_FILE) in msg and field in msg
+
+
+def test_a_bad_guidance_file_is_not_read_when_every_key_is_given(aircraft):
+    (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: -1, damping: 0.7}\n")
+    assert _gains(_scn(aircraft, l1=dict(PX4_L1)))["source"] == "scenario"
+
+
+def test_laws_without_tunable_gains_report_none(aircraft):
+    g = validate_scenario(_scn(aircraft)).guidance
+    assert g.gains_of("nmpc") is None and g.gains_of("scripted") is None
+
+
+def test_the_shipped_techpod_has_tuned_l1_values_that_shipped_scenarios_fly():
+    tuned = tuned_gains("techpod", {"l1": L1Settings})
+    assert set(tuned["l1"]) == {"period_s", "damping"}
+    doc = yaml.safe_load(guidance_file("techpod").read_text())
+    prov = doc["l1"]["tuning"]
+    for key in ("date_utc", "objective", "objective_value", "px4_default", "grid", "training", "commit"):
+        assert key in prov, key
+    assert prov["px4_default"]["period_s"] == 20.0 and prov["px4_default"]["objective_value"] == 1.0
+    assert prov["objective_value"] <= 1.0
+    for name in ("calm_box", "calm_dubins"):
+        scn = load_scenario(ROOT / "scenarios" / "paper" / f"{name}.yaml", ["guidance.controller=l1"])
+        assert scn.guidance.gains_of("l1") == {**tuned["l1"], "source": "tuned"}
