@@ -1,0 +1,52 @@
+# Tuned baseline guidance gains of this aircraft, written by `harness tune` (docs/tuning.md).
+# Scenarios that do not set guidance.<controller>.period_s/damping fly these values unless
+# guidance.baseline_gains is px4. Each section's `tuning` entry records how they were found.
+l1:
+  period_s: 14.0
+  damping: 0.8
+  tuning:
+    date_utc: '2026-12-15T03:56:10Z'
+    commit: 69684d5
+    objective: J = mean over the training runs (scenario, seed) of s / s_px4, where s = xtrack_rms_settled_m
+      + 0.25 * xtrack_max_settled_m + 1 m/deg * bank_ref_step_mean_deg (metres, from each run's metrics.json)
+      and s_px4 is the score of PX4's default gains on the same scenario and seed; PX4's defaults score
+      1, lower is better; a candidate with a failed run is not eligible
+    objective_value: 0.8546512261224655
+    px4_default:
+      period_s: 20.0
+      damping: 0.75
+      objective_value: 1.0
+    grid:
+      period_s:
+      - 8.0
+      - 10.0
+      - 12.0
+      - 14.0
+      - 16.0
+      - 18.0
+      - 20.0
+      - 22.0
+      - 25.0
+      damping:
+      - 0.6
+      - 0.7
+      - 0.75
+      - 0.8
+      - 0.9
+    training:
+    - tune_line_calm
+    - tune_line_wind
+    - tune_circle_calm
+    - tune_circle_wind
+    - tune_box_calm
+    - tune_box_wind
+    - tune_dubins_calm
+    - tune_dubins_wind
+    seeds:
+    - 1
+    campaign: tune_l1
+    choice_rule: the candidates within 1 % of the least J count as equally good (one sensor-noise seed
+      moves J about that much); of those the longest period is chosen, then the least J
+    runs: 360
+    failed_runs: 0
+    wall_time_s: 224.9
