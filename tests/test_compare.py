@@ -70,8 +70,9 @@ def test_markdown_table_marks_best(compare_dir: tuple[Path, dict]) -> None:
     solve = next(line for line in md.splitlines() if line.startswith("| solve time mean"))
     assert solve.endswith("| n/a |")
     table = [line for line in md.splitlines() if line.startswith("| ")]
-    assert len(table) == len(KEY_METRICS) + 4  # header, rule, status, guidance knew
+    assert len(table) == len(KEY_METRICS) + 5  # header, rule, status, guidance knew, guidance gains
     assert "| guidance knew | truth | truth |" in md
+    assert "| guidance gains | - | - |" in md  # these synthetic runs carry no gains
 
 
 def test_rrd_has_both_prefixes(compare_dir: tuple[Path, dict]) -> None:
@@ -120,5 +121,14 @@ def test_run_comparison_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture
         assert yaml.safe_load((out / c / "scenario.yaml").read_text())["guidance"]["controller"] == c
         assert check_run_dir(out / c, want_rrd=False) == []
     assert not (out / "compare.rrd").exists()
+    # L1 flies the aircraft's tuned gains by default, and the comparison says so
+    from harness.guidance_gains import tuned_gains
+    from harness.scenario import L1Settings
+
+    tuned = tuned_gains("techpod", {"l1": L1Settings})["l1"]
+    assert doc["metrics"]["l1"]["guidance_gains"] == {**tuned, "source": "tuned"}
+    assert doc["metrics"]["nmpc"]["guidance_gains"]["source"] == "none"
+    assert (f"| guidance gains | - | period {tuned['period_s']:g} s, damping {tuned['damping']:g} (tuned) |"
+            in (out / "compare.md").read_text())
     with pytest.raises(OutputExistsError):
         run_comparison(scn, ["l1"], out)

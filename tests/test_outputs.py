@@ -79,7 +79,10 @@ def test_metrics_recomputed_from_csv_agree(run_dir: tuple[Path, RunResult, dict]
             assert again[k] == pytest.approx(v, rel=1e-9, abs=1e-6), k
         elif isinstance(v, dict):
             for kk, vv in v.items():
-                assert again[k][kk] == pytest.approx(vv, rel=1e-9, abs=1e-6), f"{k}.{kk}"
+                if isinstance(vv, float):
+                    assert again[k][kk] == pytest.approx(vv, rel=1e-9, abs=1e-6), f"{k}.{kk}"
+                else:  # counts, and guidance_gains' nulls and source (not from the CSV: equal by construction)
+                    assert again[k][kk] == vv, f"{k}.{kk}"
         else:
             assert again[k] == v, k
 

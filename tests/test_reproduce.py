@@ -12,10 +12,11 @@ import pytest
 from harness.cli import main
 from harness.outputs import read_timeseries_csv
 from harness.reproduce import HOLDS, NOT_EVALUATED, NOT_HELD, PARTLY, VERDICTS, Case, CaseOutcome, paper_cases
-from harness.reproduce.cases import CALM, SIMULATION
+from harness.reproduce.cases import CALM, CALM_SCENARIOS, PX4_GAINS_OVERRIDE, SIMULATION, baselines
 from harness.reproduce.claims import (
     claim_bank_bound,
     claim_horizon,
+    claim_l1_similar,
     claim_plan_change,
     claim_real_time,
     required_downwind_bank_deg,
@@ -121,6 +122,48 @@ def test_suite_cases_are_unique_and_load() -> None:
     assert {c.scenario for c in quick if c.group == CALM} == {"calm_loiter", "calm_box", "calm_dubins"}
 
 
+def calm_outcome(name: str, controller: str, rms: float, *, px4: bool = False) -> CaseOutcome:
+    """A synthetic calm-mission case (``px4``: flown with PX4's default gains)."""
+    o = outcome(f"{name}-{controller}{'-px4' if px4 else ''}", group=CALM, controller=controller, rms=rms)
+    o.scenario = validate_scenario({**BASE, "name": name})
+    o.case = Case(o.case.case_id, CALM, name, controller, overrides=(PX4_GAINS_OVERRIDE,) if px4 else ())
+    if controller == "l1":
+        o.metrics["guidance_gains"] = ({"period_s": 20.0, "damping": 0.75, "source": "px4"} if px4 else
+                                       {"period_s": 14.0, "damping": 0.8, "source": "tuned"})
+    return o
+
+
+@pytest.mark.parametrize("tuned_rms, px4_rms, verdict, px4_similar", [
+    (0.7, 2.5, HOLDS, 0),      # tuned similar everywhere, PX4 defaults nowhere: judged on tuned
+    (2.5, 0.7, NOT_HELD, 2),   # the other way round: PX4's defaults do not rescue the claim
+    (0.9, 0.9, HOLDS, 2),
+])
+def test_l1_claim_is_judged_on_tuned_l1_with_px4_defaults_beside(tuned_rms, px4_rms, verdict, px4_similar):
+    names = ("calm_box", "calm_dubins")
+    runs = [o for n in names for o in (calm_outcome(n, "nmpc", 0.5), calm_outcome(n, "l1", tuned_rms),
+                                       calm_outcome(n, "l1", px4_rms, px4=True))]
+    c = claim_l1_similar(by_id(*runs))
+    assert c.verdict == verdict
+    assert f"similar on {px4_similar} of 2" in c.evidence and "gains source: tuned" in c.evidence
+    assert [d["mission"] for d in c.data] == list(names)
+    for d in c.data:
+        assert (d["l1_rms_settled_m"], d["l1_px4_rms_settled_m"]) == (tuned_rms, px4_rms)
+        assert d["l1_gains"] == {"period_s": 14.0, "damping": 0.8, "source": "tuned"}
+    assert c.rows[0][2] == "14 s / 0.8 (tuned)"
+
+
+def test_every_baseline_flies_tuned_and_with_px4_defaults_on_the_calm_missions() -> None:
+    for quick in (True, False):
+        calm = {(c.scenario, c.controller, PX4_GAINS_OVERRIDE in c.overrides) for c in paper_cases(quick)
+                if c.group == CALM}
+        assert "l1" in baselines()
+        for name in CALM_SCENARIOS:
+            for ctrl in baselines():
+                assert {(name, ctrl, False), (name, ctrl, True)} <= calm
+        strong = {c.controller for c in paper_cases(quick) if c.group != CALM and c.group != SIMULATION}
+        assert strong == {"nmpc", *baselines()}
+
+
 # --------------------------------------------------------------------------- the real suite
 @pytest.fixture(scope="module")
 def quick_report(tmp_path_factory) -> Path:
@@ -165,6 +208,21 @@ def test_quick_suite_numbers_come_from_the_run_directories(quick_report: Path) -
             rms = float(np.sqrt(np.mean(cols["xtrack_m"][settled] ** 2)))
             assert row[f"rms_n{n}_m"] == pytest.approx(rms, rel=1e-12)
             assert json.loads((run_dir / "metrics.json").read_text())["xtrack_rms_settled_m"] == pytest.approx(rms)
+
+
+def test_quick_suite_reports_c7_with_tuned_and_px4_default_l1(quick_report: Path) -> None:
+    report = json.loads((quick_report / "report.json").read_text())
+    c7 = next(c for c in report["claims"] if c["claim_id"] == "C7")
+    assert [d["mission"] for d in c7["data"]] == list(CALM_SCENARIOS)
+    for d in c7["data"]:
+        tuned = json.loads((quick_report / "cases" / f"{d['mission']}-l1" / "metrics.json").read_text())
+        px4 = json.loads((quick_report / "cases" / f"{d['mission']}-l1-px4" / "metrics.json").read_text())
+        assert tuned["guidance_gains"]["source"] == "tuned" and d["l1_gains"] == tuned["guidance_gains"]
+        assert px4["guidance_gains"] == {"period_s": 20.0, "damping": 0.75, "source": "px4"}
+        assert d["l1_rms_settled_m"] == tuned["xtrack_rms_settled_m"]
+        assert d["l1_px4_rms_settled_m"] == px4["xtrack_rms_settled_m"]
+    assert "with PX4's defaults similar on" in c7["evidence"]
+    assert "guidance gains" in (quick_report / "REPORT.md").read_text()
 
 
 def test_reproduce_refuses_an_existing_report(quick_report: Path, capsys) -> None:
