@@ -160,6 +160,26 @@ def test_running_the_same_tuning_again_resumes_without_flying(tuned, capsys):
     assert "chosen: period" in text and "not written" in text
 
 
+def test_a_tuning_on_a_dask_cluster_chooses_the_same(tuned, tmp_path):
+    """The same tuning sent to a real Dask scheduler (2 worker processes) gives the same table."""
+    import os
+
+    from distributed import LocalCluster
+
+    root = Path(__file__).resolve().parent.parent
+    env_path = os.environ.get("PYTHONPATH", "")
+    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(root), env_path) if p)  # the workers import harness
+    try:
+        with LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None,
+                          host="127.0.0.1") as cluster:
+            out = tmp_path / "dask"
+            assert main(["tune", "l1", "--campaign", str(tuned["root"] / "tune.yaml"), "--out", str(out),
+                         "--scheduler", cluster.scheduler_address, "--no-progress"]) == 0
+    finally:
+        os.environ["PYTHONPATH"] = env_path
+    assert (out / "tuning.csv").read_text() == (tuned["out"] / "tuning.csv").read_text()
+
+
 # --------------------------------------------------------------------------- bad input
 def _refused(tmp_path: Path, capsys, argv: list[str], *needles: str) -> None:
     out = tmp_path / "out"
