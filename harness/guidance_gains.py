@@ -28,6 +28,7 @@ so flying it again gives the same values (then reported as ``scenario``).
 
 from __future__ import annotations
 
+import copy
 import functools
 from pathlib import Path
 from typing import Any
@@ -87,10 +88,7 @@ def tuned_gains(aircraft: str, settings_types: dict[str, type[BaseModel]]) -> di
         missing or out of bounds (the message names the file and the field)
     """
     path = guidance_file(aircraft)
-    if not path.is_file():
-        return {}
-    st = path.stat()
-    doc = _read_gains_file(str(path), st.st_mtime_ns, st.st_size)
+    doc = read_gains_file(path)
     out: dict[str, dict[str, float]] = {}
     for ctrl, section in doc.items():
         if ctrl not in TUNABLE:
@@ -114,6 +112,21 @@ def tuned_gains(aircraft: str, settings_types: dict[str, type[BaseModel]]) -> di
             raise GainsFileError(f"{path}: {ctrl}.{field}: {err['msg']} (got {err.get('input')!r})") from None
         out[ctrl] = {k: float(getattr(model, k)) for k in TUNABLE[ctrl]}
     return out
+
+
+def read_gains_file(path: Path) -> dict[str, Any]:
+    """The mapping in a ``guidance.yaml`` as written (empty when there is none), parsed once per
+    version on disk; a copy, free to change.
+
+    Raises
+    ------
+    GainsFileError
+        not YAML, or not a mapping
+    """
+    if not path.is_file():
+        return {}
+    st = path.stat()
+    return copy.deepcopy(_read_gains_file(str(path), st.st_mtime_ns, st.st_size))
 
 
 @functools.lru_cache(maxsize=32)

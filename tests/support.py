@@ -4,9 +4,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import math
+import os
 import re
 from pathlib import Path
 
@@ -130,3 +132,20 @@ grid:
   wind.steady: [{speed_mps: 0, from_deg: 0}, {speed_mps: 4, from_deg: 90}, {speed_mps: 6, from_deg: 200}]
 seeds: [1, 2]
 """
+
+
+@contextlib.contextmanager
+def local_dask_cluster(n_workers: int = 2):
+    """A real Dask ``LocalCluster`` of worker processes on 127.0.0.1 whose workers import this
+    checkout (``PYTHONPATH`` set for them); yields the scheduler address."""
+    from distributed import LocalCluster
+
+    root = str(Path(__file__).resolve().parent.parent)
+    env_path = os.environ.get("PYTHONPATH", "")
+    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (root, env_path) if p)  # the workers import harness
+    try:
+        with LocalCluster(n_workers=n_workers, processes=True, threads_per_worker=1, dashboard_address=None,
+                          host="127.0.0.1") as cluster:
+            yield cluster.scheduler_address
+    finally:
+        os.environ["PYTHONPATH"] = env_path

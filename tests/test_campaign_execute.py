@@ -20,7 +20,7 @@ from harness.campaign.spec import load_campaign
 from harness.campaign.table import RUNS_CSV, WALL_TIME_COLUMNS, metric_dtypes, read_rows
 from harness.cli import main
 
-from support import CAMPAIGN_24
+from support import CAMPAIGN_24, local_dask_cluster
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -77,17 +77,9 @@ def test_jobs_2_gives_identical_metrics(jobs1: Path, campaign_file: Path, tmp_pa
 
 
 def test_dask_local_cluster_gives_identical_metrics(jobs1: Path, campaign_file: Path, tmp_path: Path) -> None:
-    from distributed import LocalCluster
-
-    env_path = os.environ.get("PYTHONPATH", "")
-    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env_path) if p)  # the workers import harness
-    try:
-        with LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None,
-                          host="127.0.0.1") as cluster:
-            out = tmp_path / "dask"
-            assert _sweep([str(campaign_file), "--scheduler", cluster.scheduler_address, "--out", str(out)]) == 0
-    finally:
-        os.environ["PYTHONPATH"] = env_path
+    with local_dask_cluster() as address:
+        out = tmp_path / "dask"
+        assert _sweep([str(campaign_file), "--scheduler", address, "--out", str(out)]) == 0
     assert _deterministic(_rows(out)) == _deterministic(_rows(jobs1))
 
 

@@ -21,6 +21,8 @@ from harness.guidance_gains import GUIDANCE_FILE
 from harness.resources import AIRCRAFT_ROOT, SCENARIO_ROOT
 from harness.scenario import L1Settings
 
+from support import local_dask_cluster
+
 PERIODS, DAMPINGS = [12, 20], [0.75, 0.9]
 LINE = """name: tiny_line
 duration_s: 30
@@ -162,21 +164,10 @@ def test_running_the_same_tuning_again_resumes_without_flying(tuned, capsys):
 
 def test_a_tuning_on_a_dask_cluster_chooses_the_same(tuned, tmp_path):
     """The same tuning sent to a real Dask scheduler (2 worker processes) gives the same table."""
-    import os
-
-    from distributed import LocalCluster
-
-    root = Path(__file__).resolve().parent.parent
-    env_path = os.environ.get("PYTHONPATH", "")
-    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(root), env_path) if p)  # the workers import harness
-    try:
-        with LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None,
-                          host="127.0.0.1") as cluster:
-            out = tmp_path / "dask"
-            assert main(["tune", "l1", "--campaign", str(tuned["root"] / "tune.yaml"), "--out", str(out),
-                         "--scheduler", cluster.scheduler_address, "--no-progress"]) == 0
-    finally:
-        os.environ["PYTHONPATH"] = env_path
+    with local_dask_cluster() as address:
+        out = tmp_path / "dask"
+        assert main(["tune", "l1", "--campaign", str(tuned["root"] / "tune.yaml"), "--out", str(out),
+                     "--scheduler", address, "--no-progress"]) == 0
     assert (out / "tuning.csv").read_text() == (tuned["out"] / "tuning.csv").read_text()
 
 

@@ -37,7 +37,7 @@ import pandas as pd
 import yaml
 
 from harness.campaign.spec import Campaign
-from harness.guidance_gains import PROVENANCE_KEY, TUNABLE, px4_defaults
+from harness.guidance_gains import PROVENANCE_KEY, TUNABLE, GainsFileError, px4_defaults, read_gains_file
 from harness.scenario import ScenarioError
 
 log = logging.getLogger(__name__)
@@ -288,19 +288,14 @@ def guidance_yaml_text(existing: Mapping[str, Any], ctrl: str, chosen: Mapping[s
 
 
 def existing_gains(path: Path) -> dict[str, Any]:
-    if not path.is_file():
-        return {}
+    """The ``guidance.yaml`` that ``--write`` will update (empty when there is none);
+    :class:`~harness.errors.BadInput` when it is not a YAML mapping."""
     from harness.errors import BadInput
 
     try:
-        doc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as e:
-        raise BadInput(f"{path}: not valid YAML: {e}") from None
-    if doc is None:
-        return {}
-    if not isinstance(doc, dict):
-        raise BadInput(f"{path}: expected a mapping of controller -> {{period_s, damping}}")
-    return doc
+        return read_gains_file(path)
+    except GainsFileError as e:
+        raise BadInput(str(e)) from None
 
 
 def write_tuning(out: Path, campaign: Campaign, ctrl: str, settings_type: type, aircraft: str, *,
