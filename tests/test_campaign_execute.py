@@ -70,6 +70,20 @@ def test_one_row_per_run_all_completed(jobs1: Path, campaign_file: Path) -> None
     assert by[("circle_calm", "l1", "4", "1")]["xtrack_rms_m"] != by[("circle_calm", "l1", "4", "2")]["xtrack_rms_m"]
 
 
+def test_rows_carry_the_gains_each_run_flew(jobs1: Path) -> None:
+    """Campaign runs fly the aircraft's tuned L1 gains by default, and the table says so."""
+    from harness.guidance_gains import tuned_gains
+    from harness.scenario import L1Settings
+
+    tuned = tuned_gains("techpod", {"l1": L1Settings})["l1"]
+    for r in _rows(jobs1):
+        if r["controller"] == "l1":
+            assert (float(r["guidance_gains.period_s"]), float(r["guidance_gains.damping"]),
+                    r["guidance_gains.source"]) == (tuned["period_s"], tuned["damping"], "tuned")
+        else:
+            assert (r["guidance_gains.period_s"], r["guidance_gains.source"]) == ("", "none")
+
+
 def test_jobs_2_gives_identical_metrics(jobs1: Path, campaign_file: Path, tmp_path: Path) -> None:
     out = tmp_path / "jobs2"
     assert _sweep([str(campaign_file), "--jobs", "2", "--out", str(out)]) == 0

@@ -109,3 +109,28 @@ def test_the_shipped_techpod_has_tuned_l1_values_that_shipped_scenarios_fly():
     for name in ("calm_box", "calm_dubins"):
         scn = load_scenario(ROOT / "scenarios" / "paper" / f"{name}.yaml", ["guidance.controller=l1"])
         assert scn.guidance.gains_of("l1") == {**tuned["l1"], "source": "tuned"}
+
+
+def test_every_tunable_law_present_is_resolved_the_same_way(aircraft):
+    """A second tunable law (NPFG's settings: period_s, damping with PX4's defaults) is
+    resolved by the same code the moment its settings exist."""
+    from pydantic import BaseModel
+
+    from harness.guidance_gains import resolve_gains
+
+    class NpfgLike(BaseModel):
+        period_s: float = 10.0
+        damping: float = 0.7
+
+    class Guidance(BaseModel):
+        baseline_gains: str = "tuned"
+        l1: L1Settings = L1Settings()
+        npfg: NpfgLike = NpfgLike()
+
+    assert resolve_gains(Guidance(), str(aircraft)) == {"l1": "px4", "npfg": "px4"}
+    (aircraft / GUIDANCE_FILE).write_text("npfg: {period_s: 7, damping: 0.8}\n")
+    g = Guidance.model_validate({"l1": {"period_s": 15}})
+    assert resolve_gains(g, str(aircraft)) == {"l1": "scenario+px4", "npfg": "tuned"}
+    assert (g.npfg.period_s, g.npfg.damping, g.l1.period_s, g.l1.damping) == (7.0, 0.8, 15.0, 0.75)
+    # a scenario reads the file's npfg section only for npfg (ignored by a build without NPFG)
+    assert _gains(_scn(aircraft)) == {**PX4_L1, "source": "px4"}
