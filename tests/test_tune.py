@@ -215,6 +215,22 @@ def test_training_scenarios_of_two_aircraft_are_refused(tmp_path, capsys):
     _refused(tmp_path, capsys, ["l1", "--campaign", str(path)], str(path), "scenarios", "different aircraft")
 
 
+def test_a_corrupt_guidance_file_to_update_exits_2(tmp_path, capsys):
+    aircraft, path = _setup(tmp_path)
+    (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: [\n")
+    _refused(tmp_path, capsys, ["l1", "--campaign", str(path)], str(aircraft / GUIDANCE_FILE), "not valid YAML")
+
+
+def test_an_output_directory_holding_something_else_exits_2(tmp_path, capsys):
+    _, path = _setup(tmp_path)
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    rc = main(["tune", "l1", "--campaign", str(path), "--out", str(other), "--no-progress"])
+    assert rc == 2 and "holds no campaign" in capsys.readouterr().err
+    assert [p.name for p in other.iterdir()] == ["notes.txt"]
+
+
 def test_a_missing_campaign_file_exits_2(tmp_path, capsys):
     _refused(tmp_path, capsys, ["l1", "--campaign", str(tmp_path / "nope.yaml")], "nope.yaml")
 
