@@ -9,7 +9,9 @@ any dotted scenario key, and seeds, with statistics (``harness sweep``, docs/cam
 - :mod:`harness.campaign.table`: the column layout and dtypes of ``runs.csv``/``runs.parquet``.
 - :mod:`harness.campaign.stats`: per-group statistics and paired controller comparisons.
 - :mod:`harness.campaign.figures`: metric-vs-key plots, polar maps, box plots.
-- :mod:`harness.campaign.cli`: ``harness sweep``.
+- :mod:`harness.campaign.tune`: the baseline tuning (a campaign over period x damping, its
+  objective, choice and outputs; docs/tuning.md).
+- :mod:`harness.campaign.cli`: ``harness sweep`` and ``harness tune``.
 """
 
 from harness.resources import CAMPAIGN_ROOT
