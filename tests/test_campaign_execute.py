@@ -20,7 +20,7 @@ from harness.campaign.spec import load_campaign
 from harness.campaign.table import RUNS_CSV, WALL_TIME_COLUMNS, metric_dtypes, read_rows
 from harness.cli import main
 
-from support import CAMPAIGN_24
+from support import CAMPAIGN_24, local_dask_cluster
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -70,6 +70,20 @@ def test_one_row_per_run_all_completed(jobs1: Path, campaign_file: Path) -> None
     assert by[("circle_calm", "l1", "4", "1")]["xtrack_rms_m"] != by[("circle_calm", "l1", "4", "2")]["xtrack_rms_m"]
 
 
+def test_rows_carry_the_gains_each_run_flew(jobs1: Path) -> None:
+    """Campaign runs fly the aircraft's tuned L1 gains by default, and the table says so."""
+    from harness.guidance_gains import tuned_gains
+    from harness.scenario import L1Settings
+
+    tuned = tuned_gains("techpod", {"l1": L1Settings})["l1"]
+    for r in _rows(jobs1):
+        if r["controller"] == "l1":
+            assert (float(r["guidance_gains.period_s"]), float(r["guidance_gains.damping"]),
+                    r["guidance_gains.source"]) == (tuned["period_s"], tuned["damping"], "tuned")
+        else:
+            assert (r["guidance_gains.period_s"], r["guidance_gains.source"]) == ("", "none")
+
+
 def test_jobs_2_gives_identical_metrics(jobs1: Path, campaign_file: Path, tmp_path: Path) -> None:
     out = tmp_path / "jobs2"
     assert _sweep([str(campaign_file), "--jobs", "2", "--out", str(out)]) == 0
@@ -77,17 +91,9 @@ def test_jobs_2_gives_identical_metrics(jobs1: Path, campaign_file: Path, tmp_pa
 
 
 def test_dask_local_cluster_gives_identical_metrics(jobs1: Path, campaign_file: Path, tmp_path: Path) -> None:
-    from distributed import LocalCluster
-
-    env_path = os.environ.get("PYTHONPATH", "")
-    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env_path) if p)  # the workers import harness
-    try:
-        with LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None,
-                          host="127.0.0.1") as cluster:
-            out = tmp_path / "dask"
-            assert _sweep([str(campaign_file), "--scheduler", cluster.scheduler_address, "--out", str(out)]) == 0
-    finally:
-        os.environ["PYTHONPATH"] = env_path
+    with local_dask_cluster() as address:
+        out = tmp_path / "dask"
+        assert _sweep([str(campaign_file), "--scheduler", address, "--out", str(out)]) == 0
     assert _deterministic(_rows(out)) == _deterministic(_rows(jobs1))
 
 
