@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from controllers.guidance.nmpc.model import (
     IP_KCHI,
+    IP_SEG_CUR,
     IX_SW,
     NP,
     NX,
@@ -172,4 +173,4 @@ def test_segment_params_layout() -> None:
         segment_params("line")  # type: ignore[arg-type]
     p = params(LINE)  # a missing next segment repeats the current one
     assert p.shape == (NP,)
-    np.testing.assert_array_equal(p[8:8 + SEG_LEN], p[8 + SEG_LEN:])
+    np.testing.assert_array_equal(p[IP_SEG_CUR:IP_SEG_CUR + SEG_LEN], p[IP_SEG_CUR + SEG_LEN:])

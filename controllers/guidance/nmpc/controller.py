@@ -144,7 +144,8 @@ class NmpcGuidance(Guidance):
         if segs != self._segments:
             model_params(inp.state.airspeed_mps, wind, rm.b0, rm.a1, rm.a0,
                          s.course_field_gain, s.switch_distance_m, segs[0], segs[1],
-                         out=self._p_model)
+                         out=self._p_model,
+                         excess_wind_bound_m=s.excess_wind_bound_m if s.excess_wind else 0.0)
             self._segments = segs
         else:  # only airspeed and wind change between calls
             update_model_params(self._p_model, inp.state.airspeed_mps, wind)

@@ -68,8 +68,8 @@ SEG_ARC: int = 1
 SEG_LOITER: int = 2
 
 # model parameter layout
-IP_V, IP_WN, IP_WE, IP_B0, IP_A1, IP_A0, IP_KCHI, IP_DSW = range(8)
-IP_SEG_CUR: int = 8
+IP_V, IP_WN, IP_WE, IP_B0, IP_A1, IP_A0, IP_KCHI, IP_DSW, IP_XS_BOUND = range(9)
+IP_SEG_CUR: int = 9
 IP_SEG_NEXT: int = IP_SEG_CUR + SEG_LEN
 NP: int = IP_SEG_NEXT + SEG_LEN
 
@@ -79,6 +79,14 @@ ALIGN_MIN: float = 0.8
 """Arc switch: minimum of ``T_end . v_g / |v_g|``."""
 _EPS_NORM: float = 1e-10
 _MIN_AIRSPEED_MPS: float = 1.0
+XS_RATIO_START: float = 0.9
+"""Wind-to-airspeed ratio at which the excess-wind terms start to blend in (below: the
+paper's formulation exactly)."""
+XS_RATIO_FULL: float = 1.0
+"""Wind-to-airspeed ratio from which the excess-wind terms apply fully."""
+COURSE_FADE_GROUNDSPEED_MPS: float = 1.0
+"""Below this predicted ground speed (m/s) the course error fades to zero (smoothstep in
+``|v_g|``): the course of a ground velocity near zero is undefined."""
 
 
 @dataclass(frozen=True)
@@ -90,11 +98,13 @@ class LateralModel:
     x, u, p : SX symbols, shapes (NX,), (NU,), (NP,)
     f_expl : SX, explicit ODE right-hand side ``x_dot(x, u, p)``
     y, y_e : SX, stage outputs ``[e_t, e_chi, mu, q_mu, mu_r]`` and terminal outputs
-        ``[e_t, e_chi, mu, q_mu]``
+        ``[e_t, e_chi, mu, q_mu]`` (the cost's terms: ``e_t`` is bounded in excess wind)
+    e_t : SX, the cross-track error itself, m
     switch : SX, 1 when the switch condition holds at ``x`` (against the current segment)
     f_dyn : Function ``(x, u, p) -> x_dot``
     f_out : Function ``(x, u, p) -> y``
     f_out_e : Function ``(x, p) -> y_e``
+    f_e_t : Function ``(x, p) -> e_t``
     """
 
     x: ca.SX
@@ -103,10 +113,12 @@ class LateralModel:
     f_expl: ca.SX
     y: ca.SX
     y_e: ca.SX
+    e_t: ca.SX
     switch: ca.SX
     f_dyn: ca.Function
     f_out: ca.Function
     f_out_e: ca.Function
+    f_e_t: ca.Function
     name: str = "fw_lateral"
 
 
@@ -149,7 +161,7 @@ def segment_params(seg: Optional[Segment], current: Optional[Segment] = None) ->
 def model_params(airspeed_mps: float, wind_ne_mps: np.ndarray, roll_b0: float, roll_a1: float,
                  roll_a0: float, course_field_gain: float, switch_distance_m: float,
                  active: Segment, next_seg: Optional[Segment], out: Optional[np.ndarray] = None,
-                 ) -> np.ndarray:
+                 excess_wind_bound_m: float = 0.0) -> np.ndarray:
     """Fill the model parameter vector (``NP``,).
 
     Parameters
@@ -161,12 +173,15 @@ def model_params(airspeed_mps: float, wind_ne_mps: np.ndarray, roll_b0: float, r
     switch_distance_m : switch acceptance distance to the segment end, m
     active, next_seg : current and next path segment (None next repeats the current)
     out : optional preallocated array to fill
+    excess_wind_bound_m : track-error bound of the excess-wind terms, m (module
+        docstring; 0 turns them off: the paper's formulation in every wind)
     """
     p = np.empty(NP) if out is None else out
     update_model_params(p, airspeed_mps, wind_ne_mps)
     p[IP_B0], p[IP_A1], p[IP_A0] = roll_b0, roll_a1, roll_a0
     p[IP_KCHI] = course_field_gain
     p[IP_DSW] = switch_distance_m
+    p[IP_XS_BOUND] = max(float(excess_wind_bound_m), 0.0)
     p[IP_SEG_CUR:IP_SEG_CUR + SEG_LEN] = segment_params(active)
     p[IP_SEG_NEXT:IP_SEG_NEXT + SEG_LEN] = segment_params(next_seg, active)
     return p
@@ -228,6 +243,106 @@ def switch_condition_sym(pos_n: ca.SX, pos_e: ca.SX, vg_n: ca.SX, vg_e: ca.SX, s
     return ca.if_else(seg_type < 0.5, line_ok, ca.if_else(seg_type < 1.5, arc_ok, 0))
 
 
+def excess_wind_blend_sym(w_n: ca.SX, w_e: ca.SX, airspeed: ca.SX, enabled: ca.SX) -> ca.SX:
+    """Weight ``sigma`` in [0, 1] of the excess-wind terms from the wind-to-airspeed ratio.
+
+    ``sigma = 0`` for ``|w| / V <= XS_RATIO_START`` (and when not ``enabled``), 1 from
+    ``XS_RATIO_FULL`` on, a smoothstep between. It depends on parameters only, so it
+    adds no nonlinearity in the states.
+    """
+    ratio = ca.sqrt(w_n * w_n + w_e * w_e) / airspeed
+    z = (ratio - XS_RATIO_START) / (XS_RATIO_FULL - XS_RATIO_START)
+    smooth = ca.if_else(z <= 0.0, 0.0, ca.if_else(z >= 1.0, 1.0, z * z * (3.0 - 2.0 * z)))
+    return ca.if_else(enabled, smooth, 0.0)
+
+
+def desired_air_velocity_sym(b_n: ca.SX, b_e: ca.SX, w_n: ca.SX, w_e: ca.SX,
+                             airspeed: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """Air velocity (heading times airspeed) that best flies the desired bearing ``b``.
+
+    PX4 NPFG's reference air velocity at constant airspeed. A ground velocity along the
+    unit bearing ``b`` exists when the wind ``w`` is slower than the airspeed ``V``, or
+    when ``|w x b| < V`` and ``w . b > 0`` (NPFG's bearing feasibility); then the air
+    velocity solves the wind triangle, ``a = s b - w`` with the ground speed
+    ``s = w . b + sqrt(V^2 - (w x b)^2)``. Otherwise (only when ``|w| > V``) it is NPFG's
+    excess-wind air velocity ``a = V unit(sqrt(|w|^2 - V^2) b - w)``: straight into the
+    wind when ``b`` points upwind, the least drift there is, and equal to the wind
+    triangle's solution where ``b`` leaves the reachable cone (continuous across the
+    feasibility boundary).
+
+    Parameters
+    ----------
+    b_n, b_e : unit desired bearing, NE
+    w_n, w_e : wind (blowing toward), NE, m/s
+    airspeed : V, m/s (> 0)
+
+    Returns
+    -------
+    (a_n, a_e) : air velocity, NE, m/s, of length ``V``
+    """
+    w2 = w_n * w_n + w_e * w_e
+    v2 = airspeed * airspeed
+    w_cross_b = _cross(w_n, w_e, b_n, b_e)
+    w_dot_b = w_n * b_n + w_e * b_e
+    feasible = ca.logic_or(w2 <= v2, ca.logic_and(w_cross_b * w_cross_b < v2, w_dot_b > 0))
+    s = w_dot_b + ca.sqrt(ca.fmax(v2 - w_cross_b * w_cross_b, 0.0))
+    k = ca.sqrt(ca.fmax(w2 - v2, 0.0))
+    x_n, x_e = k * b_n - w_n, k * b_e - w_e
+    x_norm = ca.sqrt(x_n * x_n + x_e * x_e + _EPS_NORM)
+    return (ca.if_else(feasible, s * b_n - w_n, airspeed * x_n / x_norm),
+            ca.if_else(feasible, s * b_e - w_e, airspeed * x_e / x_norm))
+
+
+def paper_course_error_sym(vg_n: ca.SX, vg_e: ca.SX, chi_d: ca.SX) -> ca.SX:
+    """``wrap(chi_d - atan2(v_e, v_n))``: the paper's course error, rad."""
+    dchi = chi_d - ca.atan2(vg_e, vg_n)
+    return ca.atan2(ca.sin(dchi), ca.cos(dchi))
+
+
+def heading_error_sym(xi: ca.SX, a_n: ca.SX, a_e: ca.SX) -> ca.SX:
+    """``2 sin(theta / 2)`` of the angle ``theta`` from the heading ``xi`` to the air velocity ``a``.
+
+    ``theta`` to first order (``2 sin(theta/2) = theta - theta^3/24``); its square
+    ``2 (1 - cos theta)`` and the Gauss-Newton gradient and Hessian terms ``sin theta`` and
+    ``cos^2(theta/2)`` are smooth through ``theta = +-pi``, so the linearisation does not
+    flip where the heading passes opposite the reference. Defined for every heading (the
+    airspeed is never zero), unlike a course at zero ground speed.
+    """
+    h_n, h_e = ca.cos(xi), ca.sin(xi)
+    theta = ca.atan2(_cross(h_n, h_e, a_n, a_e), h_n * a_n + h_e * a_e)
+    return 2.0 * ca.sin(0.5 * theta)
+
+
+def direction_error_sym(vg_n: ca.SX, vg_e: ca.SX, xi: ca.SX, chi_d: ca.SX, w_n: ca.SX, w_e: ca.SX,
+                        airspeed: ca.SX, sigma: ca.SX) -> ca.SX:
+    """The direction term ``e_chi`` of the cost, rad.
+
+    ``e_chi = (1 - sigma) g(|v_g|) e_course + sigma e_heading``, with ``e_course`` the
+    paper's course error (:func:`paper_course_error_sym`), ``e_heading`` the heading
+    error to the air velocity that best flies ``chi_d`` (:func:`heading_error_sym`,
+    :func:`desired_air_velocity_sym`) and ``sigma`` the excess-wind weight
+    (:func:`excess_wind_blend_sym`). ``g`` fades the course error to zero below
+    :data:`COURSE_FADE_GROUNDSPEED_MPS` of ground speed while ``sigma > 0`` (a smoothstep
+    in ``|v_g|``; ``g = 1`` otherwise). With ``sigma = 0`` (wind below 0.9x the
+    airspeed) this is the paper's course error exactly.
+
+    Parameters
+    ----------
+    vg_n, vg_e : predicted ground velocity, NE, m/s
+    xi : heading, rad
+    chi_d : desired course, rad
+    w_n, w_e : wind (blowing toward), NE, m/s
+    airspeed : V, m/s
+    sigma : excess-wind weight in [0, 1]
+    """
+    e_course = paper_course_error_sym(vg_n, vg_e, chi_d)
+    speed = ca.sqrt(vg_n * vg_n + vg_e * vg_e + _EPS_NORM) / COURSE_FADE_GROUNDSPEED_MPS
+    fade = ca.if_else(ca.logic_or(sigma <= 0.0, speed >= 1.0), 1.0, speed * speed * (3.0 - 2.0 * speed))
+    a_n, a_e = desired_air_velocity_sym(ca.cos(chi_d), ca.sin(chi_d), w_n, w_e, airspeed)
+    e_heading = heading_error_sym(xi, a_n, a_e)
+    return ca.if_else(sigma <= 0.0, e_course, (1.0 - sigma) * fade * e_course + sigma * e_heading)
+
+
 def export_lateral_model() -> LateralModel:
     """Build the symbolic lateral model (see the module docstring)."""
     x = ca.SX.sym("x", NX)
@@ -249,16 +364,20 @@ def export_lateral_model() -> LateralModel:
 
     seg = ca.if_else(x_sw < SWITCH_THRESHOLD, seg_cur, seg_next)
     e_t, t_n, t_e = path_errors_sym(pos_n, pos_e, seg)
-    chi_d = ca.atan2(t_e, t_n) - ca.atan(p[IP_KCHI] * e_t)
-    chi = ca.atan2(e_dot, n_dot)
-    dchi = chi_d - chi
-    e_chi = ca.atan2(ca.sin(dchi), ca.cos(dchi))
-    y_e = ca.vertcat(e_t, e_chi, mu, q_mu)
+    xs_bound = p[IP_XS_BOUND]
+    xs_on = xs_bound > 0
+    sigma = excess_wind_blend_sym(p[IP_WN], p[IP_WE], airspeed, xs_on)
+    bound = ca.fmax(xs_bound, 1e-3)
+    chi_d = ca.atan2(t_e, t_n) - ca.atan((p[IP_KCHI] + sigma / bound) * e_t)
+    e_chi = direction_error_sym(n_dot, e_dot, xi, chi_d, p[IP_WN], p[IP_WE], airspeed, sigma)
+    e_t_cost = e_t * ((1.0 - sigma) + sigma / ca.sqrt(1.0 + (e_t / bound) ** 2))
+    y_e = ca.vertcat(e_t_cost, e_chi, mu, q_mu)
     y = ca.vertcat(y_e, mu_r)
 
     return LateralModel(
-        x=x, u=u, p=p, f_expl=f_expl, y=y, y_e=y_e, switch=switch,
+        x=x, u=u, p=p, f_expl=f_expl, y=y, y_e=y_e, e_t=e_t, switch=switch,
         f_dyn=ca.Function("fw_lateral_dyn", [x, u, p], [f_expl], ["x", "u", "p"], ["xdot"]),
         f_out=ca.Function("fw_lateral_y", [x, u, p], [y], ["x", "u", "p"], ["y"]),
         f_out_e=ca.Function("fw_lateral_y_e", [x, p], [y_e], ["x", "p"], ["y_e"]),
+        f_e_t=ca.Function("fw_lateral_e_t", [x, p], [e_t], ["x", "p"], ["e_t"]),
     )

@@ -191,11 +191,11 @@ class LateralOcp:
         y_k = m.f_out(xs, us, ps)
         r_k = ca.vertcat(ca.sqrt(w_st) * y_k, ca.sqrt(w_pc_k) * (us - u_ref_k))
         self.f_stage_residual = ca.Function(
-            "fw_ocp_stage_r", [xs, us, ps, w_st, u_ref_k, w_pc_k], [r_k, y_k[0]],
+            "fw_ocp_stage_r", [xs, us, ps, w_st, u_ref_k, w_pc_k], [r_k, m.f_e_t(xs, ps)],
             ["x", "u", "p", "w_stage", "u_ref", "w_pc"], ["r", "e_t"])
         y_n = m.f_out_e(xs, ps)
         self.f_terminal_residual = ca.Function(
-            "fw_ocp_terminal_r", [xs, ps, w_te], [ca.sqrt(w_te) * y_n, y_n[0]],
+            "fw_ocp_terminal_r", [xs, ps, w_te], [ca.sqrt(w_te) * y_n, m.f_e_t(xs, ps)],
             ["x", "p", "w_terminal"], ["r", "e_t"])
         self.f_gap = ca.Function("fw_ocp_gap", [xs, us, xn, ps], [self.f_step(xs, us, ps) - xn],
                                  ["x", "u", "x_next", "p"], ["gap"])
