@@ -340,7 +340,9 @@ def direction_error_sym(vg_n: ca.SX, vg_e: ca.SX, xi: ca.SX, chi_d: ca.SX, w_n: 
     fade = ca.if_else(ca.logic_or(sigma <= 0.0, speed >= 1.0), 1.0, speed * speed * (3.0 - 2.0 * speed))
     a_n, a_e = desired_air_velocity_sym(ca.cos(chi_d), ca.sin(chi_d), w_n, w_e, airspeed)
     e_heading = heading_error_sym(xi, a_n, a_e)
-    return ca.if_else(sigma <= 0.0, e_course, (1.0 - sigma) * fade * e_course + sigma * e_heading)
+    blend = (1.0 - sigma) * fade * e_course + sigma * e_heading
+    # sigma = 1 leaves the course out altogether: it is undefined (0/0) at zero ground speed
+    return ca.if_else(sigma <= 0.0, e_course, ca.if_else(sigma >= 1.0, e_heading, blend))
 
 
 def export_lateral_model() -> LateralModel:
