@@ -13,6 +13,15 @@ Differences from PX4: no roll slew-rate limit (the harness's inner loop has its 
 dynamics) and no "fly back to B" branch past a line's end: the harness's mission tracker
 switches segments at the end point, and past the end of a finished mission the last line
 is followed as an infinite line, as the path errors and the NMPC treat it.
+
+Wind stronger than the airspeed: like PX4's L1, this law has no excess-wind logic. It
+steers the ground velocity only, which then cannot point everywhere, and it drifts
+(measured in README, NMPC in wind stronger than the airspeed): on a line across such a
+wind it flies full circles, drifting about five times faster than heading into the wind
+would; on a line into it, it keeps into the wind but leaves its cross-track offset
+uncorrected and slides off the line; around a loiter it heads roughly into the wind. The one guard is PX4's ground-speed
+floor :data:`MIN_GROUNDSPEED_MPS` in the L1 distance and gains: a zero or tiny ground
+velocity gives a finite, small command (the direction of a zero vector is taken as 0).
 """
 
 from __future__ import annotations

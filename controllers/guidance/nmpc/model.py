@@ -22,6 +22,29 @@ sign makes a positive ``k_chi`` steer back toward the path with the harness's si
 sign; both are the same law). ``e_chi = atan2(sin(chi_d - chi), cos(chi_d - chi))``
 with ``chi = atan2(e_dot, n_dot)`` the predicted ground course.
 
+Excess wind (README, NMPC in wind stronger than the airspeed). In wind faster than the
+airspeed the paper's terms break down: the reachable ground courses form a cone about
+downwind, so with the path upwind the least-drift heading (into the wind) has the course
+error at +-pi, where it wraps and its Gauss-Newton linearisation flips sign every call;
+the course itself is undefined as the ground speed passes zero (wind = airspeed); and the
+cross-track error grows without bound, a large residual whose linearisation (which drops
+the residual's curvature) sends the real-time iteration between the bank limits. With
+the excess-wind bound ``b_x > 0`` (parameter ``IP_XS_BOUND``) a weight ``sigma`` of the
+wind-to-airspeed ratio (0 up to 0.9, smoothstep to 1 at 1.0; parameters only,
+:func:`excess_wind_blend_sym`) blends in::
+
+    chi_d  = atan2(T_e, T_n) - atan((k_chi + sigma / b_x) e_t)     course toward the path
+    y[0]   = e_t ((1 - sigma) + sigma / sqrt(1 + (e_t / b_x)^2))   bounded by b_x
+    e_chi  = (1 - sigma) g(|v_g|) e_course + sigma 2 sin(e_xi / 2)
+
+with ``e_xi`` the heading error to PX4 NPFG's reference air velocity for the bearing
+``chi_d`` (:func:`desired_air_velocity_sym`: the wind triangle where the bearing is
+reachable, NPFG's excess-wind air velocity where it is not, straight into the wind for an
+upwind bearing) and ``g`` a fade of the course error below 1 m/s of ground speed
+(:func:`direction_error_sym`). The heading error is defined at any ground speed and its
+``2 sin(e_xi / 2)`` form keeps the Gauss-Newton terms smooth through the wrap. With
+``sigma = 0`` (and with ``b_x = 0``) every output is the paper's, bit for bit.
+
 Segment parameters (``SEG_LEN = 9`` numbers, built by :func:`segment_params`)::
 
     line:   [0, a_n, a_e, b_n, b_e, t_n, t_e, 0, 0]      a -> b, unit tangent t
@@ -29,7 +52,7 @@ Segment parameters (``SEG_LEN = 9`` numbers, built by :func:`segment_params`)::
     loiter: [2, c_n, c_e, R, dir, 0, 0, 0, 0]            endless arc: never switches
 
 ``dir`` is +1 clockwise, -1 counter-clockwise. Model parameters (``NP`` numbers, built
-by :func:`model_params`): ``[V, w_n, w_e, b0, a1, a0, k_chi, d_sw, seg_cur(9),
+by :func:`model_params`): ``[V, w_n, w_e, b0, a1, a0, k_chi, d_sw, b_x, seg_cur(9),
 seg_next(9)]``.
 
 Switch conditions (against the current segment, as in the original): line: past the
