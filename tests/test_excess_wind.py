@@ -13,7 +13,7 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from controllers.guidance.l1 import L1Guidance
@@ -127,6 +127,8 @@ def test_desired_air_velocity_npfg_cases() -> None:
 @given(n=st.floats(-500, 500), e=st.floats(-500, 500), xi=st.floats(-math.pi, math.pi),
        ratio=st.floats(0.85, 1.4), wind_dir=st.floats(-math.pi, math.pi), seg=st.sampled_from([LINE_N, LOITER]))
 def test_outputs_and_jacobian_finite_in_strong_wind(n, e, xi, ratio, wind_dir, seg) -> None:
+    # at a loiter's centre the path tangent itself is undefined (any formulation)
+    assume(seg is LINE_N or math.hypot(n, e) > 1.0)
     wind = (ratio * V * math.cos(wind_dir), ratio * V * math.sin(wind_dir))
     x = [n, e, 0.2, xi, 0.0, 0.0]
     p = params(seg, wind)

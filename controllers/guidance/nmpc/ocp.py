@@ -10,8 +10,9 @@ Shooting gaps ``g_k = F(x_k, u_k) - x_{k+1}`` (``F``: ``substeps`` RK4 steps ove
     J = sum_k  y_k' W y_k + w_pc,k (mu_r,k - mu_r_ref,k)^2   +   y_N' W_N y_N
 
 with ``y_k = [e_t, e_chi, mu, q_mu, mu_r]`` and ``y_N = [e_t, e_chi, mu, q_mu]``
-(:mod:`~controllers.guidance.nmpc.model`; in excess wind its ``e_t`` and ``e_chi`` terms take
-their excess-wind form, while the cross-track error the functions report is ``e_t`` itself). The plan-change weight decays along the horizon,
+(:mod:`~controllers.guidance.nmpc.model`; in excess wind its ``e_t`` and ``e_chi`` terms
+take their excess-wind form, while the cross-track error the functions report is ``e_t``
+itself). The plan-change weight decays along the horizon,
 ``w_pc,k = plan_change (k/N - 1)^2`` (paper: 100 at the first node, 0 at the last), and
 ``mu_r_ref`` is the previous plan, time-aligned by :func:`align_plan`. Hard bounds
 ``|mu_r,k| <= u_max``.
