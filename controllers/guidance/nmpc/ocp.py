@@ -10,7 +10,9 @@ Shooting gaps ``g_k = F(x_k, u_k) - x_{k+1}`` (``F``: ``substeps`` RK4 steps ove
     J = sum_k  y_k' W y_k + w_pc,k (mu_r,k - mu_r_ref,k)^2   +   y_N' W_N y_N
 
 with ``y_k = [e_t, e_chi, mu, q_mu, mu_r]`` and ``y_N = [e_t, e_chi, mu, q_mu]``
-(:mod:`~controllers.guidance.nmpc.model`). The plan-change weight decays along the horizon,
+(:mod:`~controllers.guidance.nmpc.model`; in excess wind its ``e_t`` and ``e_chi`` terms
+take their excess-wind form, while the cross-track error the functions report is ``e_t``
+itself). The plan-change weight decays along the horizon,
 ``w_pc,k = plan_change (k/N - 1)^2`` (paper: 100 at the first node, 0 at the last), and
 ``mu_r_ref`` is the previous plan, time-aligned by :func:`align_plan`. Hard bounds
 ``|mu_r,k| <= u_max``.
@@ -191,11 +193,11 @@ class LateralOcp:
         y_k = m.f_out(xs, us, ps)
         r_k = ca.vertcat(ca.sqrt(w_st) * y_k, ca.sqrt(w_pc_k) * (us - u_ref_k))
         self.f_stage_residual = ca.Function(
-            "fw_ocp_stage_r", [xs, us, ps, w_st, u_ref_k, w_pc_k], [r_k, y_k[0]],
+            "fw_ocp_stage_r", [xs, us, ps, w_st, u_ref_k, w_pc_k], [r_k, m.f_e_t(xs, ps)],
             ["x", "u", "p", "w_stage", "u_ref", "w_pc"], ["r", "e_t"])
         y_n = m.f_out_e(xs, ps)
         self.f_terminal_residual = ca.Function(
-            "fw_ocp_terminal_r", [xs, ps, w_te], [ca.sqrt(w_te) * y_n, y_n[0]],
+            "fw_ocp_terminal_r", [xs, ps, w_te], [ca.sqrt(w_te) * y_n, m.f_e_t(xs, ps)],
             ["x", "p", "w_terminal"], ["r", "e_t"])
         self.f_gap = ca.Function("fw_ocp_gap", [xs, us, xn, ps], [self.f_step(xs, us, ps) - xn],
                                  ["x", "u", "x_next", "p"], ["gap"])
