@@ -50,3 +50,50 @@ l1:
     runs: 360
     failed_runs: 0
     wall_time_s: 224.9
+npfg:
+  period_s: 10.0
+  damping: 0.6
+  tuning:
+    date_utc: '2026-12-15T04:16:46Z'
+    commit: 69db99e
+    objective: J = mean over the training runs (scenario, seed) of s / s_px4, where s = xtrack_rms_settled_m
+      + 0.25 * xtrack_max_settled_m + 1 m/deg * bank_ref_step_mean_deg (metres, from each run's metrics.json)
+      and s_px4 is the score of PX4's default gains on the same scenario and seed; PX4's defaults score
+      1, lower is better; a candidate with a failed run is not eligible
+    objective_value: 0.9965245934334486
+    px4_default:
+      period_s: 10.0
+      damping: 0.7
+      objective_value: 1.0
+    grid:
+      period_s:
+      - 5.0
+      - 6.0
+      - 7.0
+      - 8.0
+      - 10.0
+      - 12.0
+      - 15.0
+      damping:
+      - 0.5
+      - 0.6
+      - 0.7
+      - 0.8
+      - 0.9
+    training:
+    - tune_line_calm
+    - tune_line_wind
+    - tune_circle_calm
+    - tune_circle_wind
+    - tune_box_calm
+    - tune_box_wind
+    - tune_dubins_calm
+    - tune_dubins_wind
+    seeds:
+    - 1
+    campaign: tune_npfg
+    choice_rule: the candidates within 1 % of the least J count as equally good (one sensor-noise seed
+      moves J about that much); of those the longest period is chosen, then the least J
+    runs: 280
+    failed_runs: 0
+    wall_time_s: 143.8
