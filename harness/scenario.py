@@ -582,7 +582,7 @@ class NmpcSettings(_Model):
     solver: Literal["rti", "converged"] = "rti"
     """`rti`: one Gauss-Newton real-time iteration per call (HPIPM QP); `converged`: IPOPT to convergence
     (a reference, slow)."""
-    codegen: bool = False
+    codegen: bool = True
     """Compile the RTI's CasADi functions to C (cached; falls back to interpreted functions without a C
     compiler)."""
     switch_distance_m: PosFloat = 35.0

@@ -167,14 +167,14 @@ def test_make_solver_rejects_unknown_mode(ocp: LateralOcp) -> None:
 def test_codegen_matches_interpreted(tmp_path) -> None:
     small = LateralOcp(horizon=10, dt_s=0.1)
     w, x0, P = problem(small)
-    compiled = RtiSolver(small, codegen=True, cache=tmp_path)
-    assert compiled.codegen_active
+    compiled = RtiSolver(small, codegen=True, cache=tmp_path, qp="conic")
+    assert compiled.codegen_active and compiled.qp_path == "conic"
     assert len(list(tmp_path.glob("*.so"))) == 1
     a, b = RtiSolver(small).solve(w, x0, P), compiled.solve(w, x0, P)
     assert b.success
     np.testing.assert_allclose(b.w, a.w, rtol=1e-10, atol=1e-10)
     assert b.cost == pytest.approx(a.cost, rel=1e-12)
-    RtiSolver(small, codegen=True, cache=tmp_path)  # cached: no second library
+    RtiSolver(small, codegen=True, cache=tmp_path, qp="conic")  # cached: no second library
     assert len(list(tmp_path.glob("*.so"))) == 1
 
 

@@ -47,7 +47,9 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from controllers.guidance.nmpc import native
 from controllers.guidance.nmpc.model import IX_SW, IX_XI, NX
+from controllers.guidance.nmpc.native import NativeRti
 from controllers.guidance.nmpc.ocp import LateralOcp
 
 log = logging.getLogger(__name__)
@@ -130,15 +132,15 @@ def _prep_function(ocp: LateralOcp) -> ca.Function:
     return ca.Function("fw_nmpc_prep", [w, x_init, P], [w_lin], ["w_guess", "x_init", "P"], ["w_lin"])
 
 
-def _lin_function(ocp: LateralOcp, hessian_reg: float) -> ca.Function:
-    """``(w, P) -> (H, g, A, b, lbx, ubx)`` of the QP in the step ``dw``.
+def _lin_stage_blocks(ocp: LateralOcp, hessian_reg: float, w: ca.MX, P: ca.MX) -> tuple[ca.MX, ...]:
+    """Per-stage QP data at ``w``: ``hs (NXU, NXU N), gs (NXU, N), as (NX, NXU N), gaps (NX, N),
+    h_n, g_n, lbu (N), ubu (N)``.
 
-    QP: ``min 0.5 dw' H dw + g' dw`` s.t. ``A dw = b`` (linearised gaps) and
-    ``lbx <= dw <= ubx`` (``dw`` of node 0 fixed to 0, ``|u + du| <= u_max``).
+    ``hs``/``gs``: Gauss-Newton Hessian and gradient blocks over ``[x_k; u_k]``; ``as``: the
+    Jacobian of the gap ``g_k`` over ``[x_k; u_k]``; ``lbu``/``ubu``: bounds on the bank step.
     """
-    n, nu, nxu = ocp.horizon, ocp.nu, NX + ocp.nu
+    n, nu = ocp.horizon, ocp.nu
     lay = ocp.layout
-    # stage: Gauss-Newton blocks and gap linearisation
     x, u, x1 = ca.SX.sym("x", NX), ca.SX.sym("u", nu), ca.SX.sym("x_next", NX)
     p_model, w_st, w_te, u_ref, w_pc = _stage_param_symbols(ocp)
     xu = ca.vertcat(x, u)
@@ -150,20 +152,41 @@ def _lin_function(ocp: LateralOcp, hessian_reg: float) -> ca.Function:
     gap = ocp.f_gap(x, u, x1, p_model)
     a_k = ca.densify(ca.jacobian(gap, xu))
     stage = ca.Function("fw_nmpc_lin_stage", [x, u, x1, p_model, w_st, u_ref, w_pc],
-                        [h_k, g_k, a_k, -gap]).map(n, "serial")
+                        [h_k, g_k, a_k, gap]).map(n, "serial")
     r_n, _ = ocp.f_terminal_residual(x, p_model, w_te)
     jr_n = ca.jacobian(r_n, x)
     terminal = ca.Function("fw_nmpc_lin_terminal", [x, p_model, w_te],
                            [ca.densify(2.0 * ca.mtimes(jr_n.T, jr_n) + hessian_reg * ca.DM.eye(NX)),
                             2.0 * ca.mtimes(jr_n.T, r_n)])
-
-    w = ca.MX.sym("w", ocp.nw)
-    P = ca.MX.sym("P", lay.size)
     xs, us = _horizon_views(ocp, w)
     pm = P[lay.model]
-    hs, gs, as_, bs = stage(xs[:, :n], us, xs[:, 1:], pm, P[lay.w_stage], P[lay.u_ref].T,
-                            P[lay.w_plan_change].T)
+    hs, gs, as_, gaps = stage(xs[:, :n], us, xs[:, 1:], pm, P[lay.w_stage], P[lay.u_ref].T,
+                              P[lay.w_plan_change].T)
     h_n, g_n = terminal(xs[:, n], pm, P[lay.w_terminal])
+    u_max = P[lay.u_max]
+    return hs, gs, as_, gaps, h_n, g_n, (-u_max - us).T, (u_max - us).T
+
+
+def _lin_stages_function(ocp: LateralOcp, hessian_reg: float) -> ca.Function:
+    """``(w, P) -> (hs, gs, as, gaps, h_n, g_n, lbu, ubu)`` (:func:`_lin_stage_blocks`), the
+    stage-wise QP data the native step hands to HPIPM."""
+    w = ca.MX.sym("w", ocp.nw)
+    P = ca.MX.sym("P", ocp.layout.size)
+    names = ["hs", "gs", "as", "gaps", "h_n", "g_n", "lbu", "ubu"]
+    return ca.Function("fw_nmpc_lin_stages", [w, P], list(_lin_stage_blocks(ocp, hessian_reg, w, P)),
+                       ["w", "P"], names)
+
+
+def _lin_function(ocp: LateralOcp, hessian_reg: float) -> ca.Function:
+    """``(w, P) -> (H, g, A, b, lbx, ubx)`` of the QP in the step ``dw``.
+
+    QP: ``min 0.5 dw' H dw + g' dw`` s.t. ``A dw = b`` (linearised gaps) and
+    ``lbx <= dw <= ubx`` (``dw`` of node 0 fixed to 0, ``|u + du| <= u_max``).
+    """
+    n, nxu = ocp.horizon, NX + ocp.nu
+    w = ca.MX.sym("w", ocp.nw)
+    P = ca.MX.sym("P", ocp.layout.size)
+    hs, gs, as_, gaps, h_n, g_n, lbu, ubu = _lin_stage_blocks(ocp, hessian_reg, w, P)
     hess = ca.diagcat(*ca.horzsplit(hs, nxu), h_n)
     grad = ca.vertcat(ca.vec(gs), g_n)
     # A = [blkdiag(A_k) 0] - E with E selecting x_{k+1} (the -I blocks HPIPM expects)
@@ -172,12 +195,11 @@ def _lin_function(ocp: LateralOcp, hessian_reg: float) -> ca.Function:
         for i in range(NX):
             eye_next[k * NX + i, int(ocp.ix[k + 1, i])] = -1.0
     a_mat = ca.horzcat(ca.diagcat(*ca.horzsplit(as_, nxu)), ca.MX(ocp.ng, NX)) + eye_next
-    b = ca.vec(bs)
-    u_max = P[lay.u_max]
+    b = -ca.vec(gaps)
     inf_x = ca.DM.inf(NX, n + 1)
     inf_x[:, 0] = 0.0
-    lbx = _join_horizon(ocp, -inf_x, -u_max - us)
-    ubx = _join_horizon(ocp, inf_x, u_max - us)
+    lbx = _join_horizon(ocp, -inf_x, lbu.T)
+    ubx = _join_horizon(ocp, inf_x, ubu.T)
     return ca.Function("fw_nmpc_lin", [w, P], [hess, grad, a_mat, b, lbx, ubx],
                        ["w", "P"], ["H", "g", "A", "b", "lbx", "ubx"])
 
@@ -213,20 +235,22 @@ def cache_dir() -> Path:
     return Path(env).expanduser() if env else DEFAULT_CACHE_DIR
 
 
-def compile_functions(functions: list[ca.Function], name: str,
-                      directory: Path | None = None) -> list[ca.Function] | None:
-    """Generate C for ``functions``, compile it once (cached by hash) and load it.
+def build_library(functions: list[ca.Function], name: str, directory: Path | None = None,
+                  extra_source: str = "", link_flags: tuple[str, ...] = ()) -> Path | None:
+    """Generate C for ``functions`` (plus ``extra_source``), compile it once, cached by hash.
 
     Parameters
     ----------
     functions : CasADi functions to put into one shared library
     name : base name of the library
     directory : cache directory (default :func:`cache_dir`)
+    extra_source : C code appended to the generated code (may call the generated functions)
+    link_flags : further compiler/linker flags (include paths, libraries)
 
     Returns
     -------
-    The loaded ``casadi.external`` functions in the same order, or None (with a logged
-    warning) when no compiler is available or compilation fails.
+    Path of the shared library, or None (with a logged warning) when no compiler is
+    available or compilation fails.
     """
     cc = shutil.which(os.environ.get("CC", "gcc"))
     if cc is None:
@@ -240,23 +264,43 @@ def compile_functions(functions: list[ca.Function], name: str,
         for f in functions:
             cg.add(f)
         src_path = Path(cg.generate(str(Path(tmp)) + os.sep))
+        if extra_source:
+            with src_path.open("a") as fh:
+                fh.write(extra_source)
         source = src_path.read_bytes()
-        salt = (" ".join(_CFLAGS) + ca.__version__).encode()
+        flags = (*_CFLAGS, *link_flags)
+        salt = (" ".join(flags) + ca.__version__).encode()
         key = hashlib.sha256(source + salt).hexdigest()[:16]
         lib = directory / f"{name}_{key}.so"
         if not lib.is_file():
             directory.mkdir(parents=True, exist_ok=True)
             tmp_lib = Path(tmp) / f"{name}.so"
             t0 = time.perf_counter()
-            proc = subprocess.run([cc, *_CFLAGS, str(src_path), "-o", str(tmp_lib), "-lm"],
-                                  capture_output=True, text=True)
+            proc = subprocess.run([cc, *_CFLAGS, str(src_path), "-o", str(tmp_lib),
+                                   *link_flags, "-lm"], capture_output=True, text=True)
             if proc.returncode != 0:
                 log.warning("NMPC codegen: compilation failed, using interpreted functions:\n%s",
                             proc.stderr[-2000:])
                 return None
-            shutil.copyfile(tmp_lib, lib.with_suffix(".so.tmp"))
-            os.replace(lib.with_suffix(".so.tmp"), lib)  # atomic for concurrent builders
+            part = lib.with_suffix(f".so.{os.getpid()}.tmp")
+            shutil.copyfile(tmp_lib, part)
+            os.replace(part, lib)  # atomic for concurrent builders
             log.info("NMPC codegen: compiled %s in %.1f s", lib, time.perf_counter() - t0)
+    return lib
+
+
+def compile_functions(functions: list[ca.Function], name: str,
+                      directory: Path | None = None) -> list[ca.Function] | None:
+    """Compile ``functions`` with :func:`build_library` and load them with ``casadi.external``.
+
+    Returns
+    -------
+    The loaded functions in the same order, or None (with a logged warning) when no
+    compiler is available, compilation fails or the library cannot be loaded.
+    """
+    lib = build_library(functions, name, directory)
+    if lib is None:
+        return None
     try:
         return [ca.external(f.name(), str(lib)) for f in functions]
     except RuntimeError as exc:
@@ -290,19 +334,60 @@ class RtiSolver:
     Parameters
     ----------
     ocp : the discretised OCP
-    codegen : compile ``prep``/``lin``/``post`` to C (cached; falls back when impossible)
+    codegen : compile the step to C (cached; falls back to interpreted functions when impossible)
     hessian_reg : diagonal term added to the state block of the Gauss-Newton Hessian
     qp_iter_max : HPIPM iteration limit (a limited but finite QP result is accepted)
     cache : directory of compiled solvers (default :func:`cache_dir`)
+    qp : ``"native"`` (with ``codegen``: the whole step in one C call, HPIPM's own API,
+        :mod:`~controllers.guidance.nmpc.native`) or ``"conic"`` (the reference path:
+        HPIPM through CasADi's ``conic`` on the sparse QP); without a compiled library the
+        conic path is used
+
+    Attributes
+    ----------
+    codegen_active : the step runs generated C
+    qp_path : ``"native"`` or ``"conic"``, the path in use
+    last_parts_ms : wall time of the parts of the last call (``prep_lin``, ``qp_setup``,
+        ``qp_solve`` (the QP solver's own time), ``post``), ms
     """
 
     mode = "rti"
 
     def __init__(self, ocp: LateralOcp, codegen: bool = False, hessian_reg: float = 1e-4,
-                 qp_iter_max: int = 50, cache: Path | None = None) -> None:
+                 qp_iter_max: int = 50, cache: Path | None = None, qp: str = "native") -> None:
+        if qp not in ("native", "conic"):
+            raise ValueError(f"unknown RTI QP path {qp!r} (native | conic)")
         self.ocp = ocp
-        funcs = [_prep_function(ocp), _lin_function(ocp, hessian_reg), _post_function(ocp)]
         self.codegen_active = False
+        self.qp_path = "conic"
+        self.last_qp_stats: dict = {}
+        self.last_parts_ms: dict[str, float] = {}
+        # preallocated inputs
+        self.w_guess = np.zeros(ocp.nw)
+        self.x_init = np.zeros(NX)
+        self.P = np.zeros(ocp.layout.size)
+        self._native: NativeRti | None = None
+        if codegen and qp == "native" and native.available():
+            funcs = [_prep_function(ocp), _lin_stages_function(ocp, hessian_reg), _post_function(ocp)]
+            lib = build_library(funcs, f"fw_nmpc_rti_native_n{ocp.horizon}", cache,
+                                extra_source=native.SHIM_SOURCE, link_flags=tuple(native.build_flags()))
+            if lib is not None:
+                try:
+                    self._native = NativeRti(lib, ocp.horizon, ocp.nw, int(qp_iter_max),
+                                             self.w_guess, self.x_init, self.P)
+                except (OSError, RuntimeError) as exc:
+                    log.warning("NMPC codegen: cannot load %s (%s); using the conic path", lib, exc)
+            if self._native is not None:
+                self.codegen_active, self.qp_path = True, "native"
+                return
+        elif codegen and qp == "native":
+            log.warning("NMPC: casadi ships no HPIPM library/headers; using the conic QP path")
+        self._init_conic(ocp, codegen, hessian_reg, qp_iter_max, cache)
+
+    def _init_conic(self, ocp: LateralOcp, codegen: bool, hessian_reg: float, qp_iter_max: int,
+                    cache: Path | None) -> None:
+        """The reference path: prep/lin/post (compiled or expanded SX) and HPIPM via ``conic``."""
+        funcs = [_prep_function(ocp), _lin_function(ocp, hessian_reg), _post_function(ocp)]
         compiled = compile_functions(funcs, f"fw_nmpc_rti_n{ocp.horizon}", cache) if codegen else None
         if compiled is not None:
             prep, lin, post = compiled
@@ -322,18 +407,18 @@ class RtiSolver:
         h, g, a, b, lbx, ubx = qp_in = [ca.MX.sym(n, lin.sparsity_out(i)) for i, n in enumerate(names)]
         sol = conic(h=h, g=g, a=a, lba=b, uba=b, lbx=lbx, ubx=ubx)
         qp = ca.Function("fw_nmpc_qp_call", qp_in, [sol["x"], sol["lam_a"]], names, ["dw", "lam_a"])
-
-        # preallocated inputs
-        self.w_guess = np.zeros(ocp.nw)
-        self.x_init = np.zeros(NX)
-        self.P = np.zeros(ocp.layout.size)
         self._prep = _Buffered(prep, [self.w_guess, self.x_init, self.P])
         w_lin = self._prep.res[0]
         self._lin = _Buffered(lin, [w_lin, self.P])
         self._qp = _Buffered(qp, list(self._lin.res))
         dw, self._lam_a = self._qp.res
         self._post = _Buffered(post, [w_lin, dw, self.P])
-        self.last_qp_stats: dict = {}
+
+    def _failure(self, w_lin: np.ndarray, status: str, iters: int, t0: float) -> SolveResult:
+        """The conditioned guess with NaN cost and multipliers, never a stale result."""
+        return SolveResult(w=w_lin.copy(), lam_g=np.full(self.ocp.ng, math.nan), cost=math.nan,
+                           e_t=np.full(self.ocp.horizon + 1, math.nan), status=status, success=False,
+                           iterations=iters, solve_ms=(time.perf_counter() - t0) * 1e3)
 
     def solve(self, w_guess: np.ndarray, x_init: np.ndarray, P: np.ndarray,
               lam_g: np.ndarray | None = None) -> SolveResult:
@@ -346,14 +431,38 @@ class RtiSolver:
         np.copyto(self.w_guess, w_guess)
         np.copyto(self.x_init, x_init)
         np.copyto(self.P, P)
+        if self._native is not None:
+            return self._solve_native(t0)
+        return self._solve_conic(t0)
+
+    def _solve_native(self, t0: float) -> SolveResult:
+        nat = self._native
+        code = nat()
+        iters = int(nat.info[1])
+        self.last_parts_ms = nat.part_ms
+        self.last_qp_stats = {"qp": nat.qp_used, "iter_count": iters, "return_status": code}
+        if code not in (_HPIPM_OK, _HPIPM_MAX_ITER):
+            return self._failure(nat.w_lin, native.status_text(code), iters, t0)
+        if not native.is_finite_result(nat.w, nat.cost):
+            return self._failure(nat.w_lin, "nan_in_solution", iters, t0)
+        return SolveResult(w=nat.w.copy(), lam_g=nat.lam.copy(), cost=float(nat.cost[0]),
+                           e_t=nat.e_t.copy(), status=_HPIPM_STATUS[code], success=True,
+                           iterations=iters, solve_ms=(time.perf_counter() - t0) * 1e3)
+
+    def _solve_conic(self, t0: float) -> SolveResult:
+        pc = time.perf_counter
         ret = self._prep() or self._lin()
+        t1 = pc()
         status, ok, iters = "ok", True, 0
+        t2 = t3 = t1
         if ret:
             status, ok = "linearisation_failed", False
         elif not all(np.all(np.isfinite(a)) for a in self._lin.res[:4]):
             status, ok = "nan_in_qp", False
         else:
+            t2 = pc()
             self._qp()
+            t3 = pc()
             stats = self._qp.buf.stats()
             self.last_qp_stats = stats
             code = int(stats.get("return_status", -1))
@@ -362,14 +471,14 @@ class RtiSolver:
             ok = code in (_HPIPM_OK, _HPIPM_MAX_ITER)
             if ok and self._post():
                 status, ok = "post_failed", False
+        t4 = pc()
+        self.last_parts_ms = {"prep_lin": (t1 - t0) * 1e3, "qp_setup": (t2 - t1) * 1e3,
+                              "qp_solve": (t3 - t2) * 1e3, "post": (t4 - t3) * 1e3}
         w_new, cost, e_t = self._post.res
-        if ok and not (np.all(np.isfinite(w_new)) and math.isfinite(cost[0])):
+        if ok and not native.is_finite_result(w_new, cost):
             status, ok = "nan_in_solution", False
-        if not ok:  # report the conditioned guess, never a stale result
-            return SolveResult(w=self._prep.res[0].copy(), lam_g=np.full(self.ocp.ng, math.nan),
-                               cost=math.nan, e_t=np.full(self.ocp.horizon + 1, math.nan),
-                               status=status, success=False, iterations=iters,
-                               solve_ms=(time.perf_counter() - t0) * 1e3)
+        if not ok:
+            return self._failure(self._prep.res[0], status, iters, t0)
         return SolveResult(w=w_new.copy(), lam_g=self._lam_a.copy(), cost=float(cost[0]),
                            e_t=e_t.copy(), status=status, success=True, iterations=iters,
                            solve_ms=(time.perf_counter() - t0) * 1e3)

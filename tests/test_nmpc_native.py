@@ -1,0 +1,105 @@
+"""The native RTI step (one C call: generated functions, Riccati active set, HPIPM's own API)
+against the reference path (HPIPM through CasADi's ``conic`` on the sparse QP)."""
+
+from __future__ import annotations
+
+import math
+import shutil
+
+import numpy as np
+import pytest
+
+from controllers.guidance.nmpc import native
+from controllers.guidance.nmpc.controller import NmpcGuidance, fly_kinematic
+from controllers.guidance.nmpc.solver import RtiSolver
+from harness.mission.geometry import Arc
+from harness.plant.kinematic import KinematicPlant
+from harness.scenario import NmpcSettings, RollModel
+
+pytestmark = pytest.mark.skipif(shutil.which("gcc") is None or not native.available(),
+                                reason="no C compiler or no HPIPM in casadi")
+
+HPIPM_STEP_TOL = 1e-6
+"""HPIPM's interior point (mode speed_abs) stops at residuals of about 1e-8, the active set at
+the exact KKT point: their steps differ by about 1e-9 with the bank bounds inactive and up
+to 1.5e-7 (m, rad) with them active (measured on these states)."""
+
+
+class Recorder(NmpcGuidance):
+    """Keeps the solver inputs of every call."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.inputs: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+
+    def step(self, inp):
+        out = super().step(inp)
+        s = self.solver
+        self.inputs.append((s.w_guess.copy(), s.x_init.copy(), s.P.copy()))
+        return out
+
+
+@pytest.fixture(scope="module")
+def flight_inputs(tmp_path_factory) -> tuple[Recorder, list]:
+    """Solver inputs along 12 s of the strong-wind loiter (bank limit reached on the downwind side)."""
+    roll = RollModel()
+    rec = Recorder(math.radians(35.0), NmpcSettings(horizon=20, codegen=True), roll)
+    fly_kinematic(rec, KinematicPlant.from_roll_model(roll), Arc((0.0, 0.0), 60.0, 1), None,
+                  (0.0, -10.0, 0.0), 12.0, rate_hz=20.0, north_m=100.0)
+    return rec, rec.inputs[::6]
+
+
+def bounded_stages(solver: RtiSolver, w: np.ndarray) -> int:
+    u = w[solver.ocp.iu]
+    return int(np.sum(np.abs(u) >= solver.P[solver.ocp.layout.u_max] - 1e-9))
+
+
+def test_native_is_the_default_compiled_path(flight_inputs) -> None:
+    rec, _ = flight_inputs
+    assert rec.solver.codegen_active and rec.solver.qp_path == "native"
+
+
+def test_native_matches_reference_on_flight_states(flight_inputs, tmp_path) -> None:
+    rec, inputs = flight_inputs
+    fast = rec.solver
+    ref = RtiSolver(rec.ocp, codegen=True, qp="conic", cache=tmp_path)
+    assert ref.qp_path == "conic"
+    paths, bounded = set(), 0
+    for w, x0, P in inputs:
+        a, b = fast.solve(w, x0, P), ref.solve(w, x0, P)
+        assert a.success and b.success, (a.status, b.status)
+        paths.add(fast.last_qp_stats["qp"])
+        bounded += bounded_stages(fast, a.w) > 0
+        np.testing.assert_allclose(a.w, b.w, rtol=0.0, atol=HPIPM_STEP_TOL)
+        np.testing.assert_allclose(a.e_t, b.e_t, rtol=0.0, atol=HPIPM_STEP_TOL)
+        assert a.cost == pytest.approx(b.cost, rel=1e-9)
+    assert bounded >= 2, "the states must include calls with the bank bound active"
+    assert "riccati" in paths
+
+
+def test_native_hpipm_matches_reference(flight_inputs, tmp_path) -> None:
+    """HPIPM called directly solves the same QP as HPIPM through conic (conic also hands HPIPM
+    the infinite state bounds, so iterates and iteration counts differ at its tolerance)."""
+    rec, inputs = flight_inputs
+    solver = RtiSolver(rec.ocp, codegen=True, cache=tmp_path)
+    solver._native.set_riccati_first(False)
+    ref = RtiSolver(rec.ocp, codegen=True, qp="conic", cache=tmp_path)
+    for w, x0, P in inputs[:6]:
+        a, b = solver.solve(w, x0, P), ref.solve(w, x0, P)
+        assert solver.last_qp_stats["qp"] == "hpipm"
+        assert a.success and a.iterations > 0
+        np.testing.assert_allclose(a.w, b.w, rtol=0.0, atol=HPIPM_STEP_TOL)
+
+
+def test_native_reports_parts_and_failures(flight_inputs) -> None:
+    rec, inputs = flight_inputs
+    w, x0, P = inputs[3]
+    res = rec.solver.solve(w, x0, P)
+    parts = rec.solver.last_parts_ms
+    assert set(parts) == {"prep_lin", "qp_setup", "qp_solve", "post"}
+    assert all(v >= 0.0 for v in parts.values()) and parts["qp_solve"] > 0.0
+    assert sum(parts.values()) <= res.solve_ms
+    bad = P.copy()
+    bad[0] = math.nan
+    res = rec.solver.solve(w, x0, bad)
+    assert not res.success and res.status == "nan_in_qp" and math.isnan(res.cost)
