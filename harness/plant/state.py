@@ -71,7 +71,12 @@ class AircraftState:
 
         ``throttle`` may be NaN (:data:`NOT_MODELLED` fields), never infinite.
         """
-        values = [getattr(self, f) for f in self.__dataclass_fields__ if f not in NOT_MODELLED]
-        if not np.all(np.isfinite(values)):
-            return False
-        return all(not math.isinf(getattr(self, f)) for f in NOT_MODELLED)
+        d = self.__dict__  # plain floats: math.isfinite is ~20x cheaper than a numpy array check
+        for f in _CHECKED_FIELDS:
+            if not math.isfinite(d[f]):
+                return False
+        return not any(math.isinf(d[f]) for f in NOT_MODELLED)
+
+
+_CHECKED_FIELDS: tuple[str, ...] = tuple(f for f in AircraftState.__dataclass_fields__ if f not in NOT_MODELLED)
+"""Fields :meth:`AircraftState.is_finite` requires to be finite."""
