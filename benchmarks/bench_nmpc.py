@@ -7,7 +7,14 @@ start 100 m north, 50 s, guidance at 20 Hz = 1000 calls) against the kinematic p
 Reported per set-up: median and p99 over all calls of the whole ``NmpcGuidance.step``
 (``step``, the figure the target is about) and of the solver call alone (``solver``); the per-mission
 maximum (median over the missions and the worst one); mean QP iterations; build time
-(with code generation the first build compiles unless cached).
+(with code generation the first build compiles unless cached). Beside them, in the same
+calls, the parts of the solver call (``RtiSolver.last_parts_ms``): generated prep +
+linearisation, QP set-up, the QP solver's own time (``qp_solve``: the Riccati active set or
+HPIPM inside the native step, the ``conic`` call on the reference path) and post; the
+rest of ``step`` is Python (the controller's and the solver's). Ratios: ``step / qp_solve``
+and ``solver / qp_solve`` of the medians (the target: step <= 1.5x the QP solver's time),
+and the share of calls whose QP went to HPIPM (the bank bound changed its active set
+beyond what the active-set passes resolve).
 
 This machine (a 2-core VM) loses the CPU now and then for tens of milliseconds: a fixed
 pure-Python loop of 0.25 ms peaks at about 50 ms in 20 000 runs, in wall and in thread
@@ -17,9 +24,12 @@ median duration as the NMPC call, so both see the same machine for the same time
 both the table gives the median, p99, p99.9, maximum and the share of calls over the
 the 2 ms target; the NMPC maximum also per mission (median over missions).
 
-    python benchmarks/bench_nmpc.py [--horizons 40,80] [--repeats 5] [--no-codegen] [--json]
+    python benchmarks/bench_nmpc.py [--horizons 40,80] [--repeats 5] [--no-codegen] [--conic] [--json]
 
-Targets: N = 40 median <= 0.5 ms, max <= 2 ms; N = 80 median <= 1 ms.
+``--conic`` adds the compiled reference path (HPIPM through CasADi's ``conic``) per horizon.
+
+Targets: N = 40 median <= 0.12 ms and <= 1.5x the QP solver's own time, max <= 2 ms;
+N = 80 median <= 0.25 ms.
 """
 
 from __future__ import annotations
@@ -33,11 +43,12 @@ import numpy as np
 
 from controllers.guidance.base import Guidance, GuidanceInput, GuidanceOutput
 from controllers.guidance.nmpc.controller import NmpcGuidance, fly_kinematic
+from controllers.guidance.nmpc.solver import RtiSolver
 from harness.mission.geometry import Arc
 from harness.plant.kinematic import KinematicPlant
 from harness.scenario import NmpcSettings, RollModel
 
-TARGETS_MS = {40: {"median": 0.5, "max": 2.0}, 80: {"median": 1.0}}
+TARGETS_MS = {40: {"median": 0.12, "max": 2.0, "ratio_to_qp": 1.5}, 80: {"median": 0.25}}
 LIMIT_MS = 2.0
 """Target per-call maximum (N = 40)."""
 
@@ -59,19 +70,24 @@ def calibrate_work_unit(target_ms: float, samples: int = 200) -> int:
 
 
 class ControlledGuidance(Guidance):
-    """Delegates to ``inner`` and times a fixed work unit right after each step."""
+    """Delegates to ``inner``, keeps the solver's part times, times a fixed work unit after each step."""
 
     def __init__(self, inner: Guidance, unit_iterations: int) -> None:
         super().__init__(inner.bank_limit_rad)
         self.inner = inner
         self.unit_iterations = unit_iterations
         self.control_ms: list[float] = []
+        self.parts: list[dict[str, float]] = []
+        self.qp_paths: list[str] = []
 
     def reset(self, inp: GuidanceInput) -> None:
         self.inner.reset(inp)
 
     def step(self, inp: GuidanceInput) -> GuidanceOutput:
         out = self.inner.step(inp)
+        solver = self.inner.solver
+        self.parts.append(dict(solver.last_parts_ms))
+        self.qp_paths.append(str(solver.last_qp_stats.get("qp", solver.qp_path)))
         self.control_ms.append(work_unit_ms(self.unit_iterations))
         return out
 
@@ -83,11 +99,13 @@ def spread(ms: np.ndarray) -> dict:
             "over_limit_pct": float(100.0 * np.mean(ms > LIMIT_MS))}
 
 
-def run_case(horizon: int, codegen: bool, repeats: int) -> dict:
+def run_case(horizon: int, codegen: bool, repeats: int, qp: str = "native") -> dict:
     """Time ``repeats`` closed-loop loiters (missions) of one set-up, with the control."""
     roll = RollModel()
     t0 = time.perf_counter()
     nmpc = NmpcGuidance(math.radians(35.0), NmpcSettings(horizon=horizon, codegen=codegen), roll)
+    if qp != nmpc.solver.qp_path:  # the reference path, built the same way
+        nmpc.solver = RtiSolver(nmpc.ocp, codegen=codegen, qp=qp)
     build_s = time.perf_counter() - t0
 
     def mission(guidance: Guidance):
@@ -97,22 +115,34 @@ def run_case(horizon: int, codegen: bool, repeats: int) -> dict:
     warm = mission(nmpc)  # warm-up mission: calibrates the control to the NMPC median
     unit = calibrate_work_unit(float(np.median(warm.solve_ms)))
     step_ms, solver_ms, control_ms, iters, rms, mission_max = [], [], [], [], [], []
+    parts: list[dict[str, float]] = []
+    paths: list[str] = []
     for _ in range(repeats):
         guidance = ControlledGuidance(nmpc, unit)
         r = mission(guidance)
         step_ms.append(r.solve_ms)
         solver_ms.append(r.solver_ms)
         control_ms.append(np.asarray(guidance.control_ms))
+        parts += guidance.parts
+        paths += guidance.qp_paths
         iters.append(r.qp_iterations)
         rms.append(r.settled_rms_xtrack_m(20.0))
         mission_max.append(float(r.solve_ms.max()))
     s = np.concatenate(step_ms)
+    solver_all = np.concatenate(solver_ms)
+    part_ms = {k: spread(np.array([p[k] for p in parts if k in p])) for k in ("prep_lin", "qp_setup",
+                                                                              "qp_solve", "post")}
+    qp_med = part_ms["qp_solve"]["median"]
     return {
-        "horizon": horizon, "codegen": nmpc.solver.codegen_active, "calls": int(s.size),
+        "horizon": horizon, "codegen": nmpc.solver.codegen_active, "qp_path": nmpc.solver.qp_path,
+        "calls": int(s.size), "parts_ms": part_ms,
+        "step_to_qp": float(np.median(s)) / qp_med if qp_med > 0 else math.inf,
+        "solver_to_qp": float(np.median(solver_all)) / qp_med if qp_med > 0 else math.inf,
+        "hpipm_share_pct": float(100.0 * np.mean([p == "hpipm" for p in paths])),
         "missions": repeats, "build_s": build_s,
         "step_ms": spread(s),
         "step_mission_max_ms": {"median": float(np.median(mission_max)), "max": float(max(mission_max))},
-        "solver_ms": spread(np.concatenate(solver_ms)),
+        "solver_ms": spread(solver_all),
         "control_ms": spread(np.concatenate(control_ms)),
         "qp_iterations_mean": float(np.concatenate(iters).mean()),
         "xtrack_rms_settled_m": float(np.mean(rms)),
@@ -124,11 +154,14 @@ def main() -> None:
     ap.add_argument("--horizons", default="40,80", help="comma-separated horizons N")
     ap.add_argument("--repeats", type=int, default=5, help="closed-loop loiters (missions) per set-up")
     ap.add_argument("--no-codegen", action="store_true", help="skip the generated-C set-ups")
+    ap.add_argument("--conic", action="store_true", help="add the compiled conic (reference) path")
     ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = ap.parse_args()
     horizons = [int(h) for h in args.horizons.split(",")]
-    cases = [(n, cg) for n in horizons for cg in ((False,) if args.no_codegen else (False, True))]
-    rows = [run_case(n, cg, args.repeats) for n, cg in cases]
+    cases = [(n, cg, "native") for n in horizons for cg in ((False,) if args.no_codegen else (False, True))]
+    if args.conic and not args.no_codegen:
+        cases += [(n, True, "conic") for n in horizons]
+    rows = [run_case(n, cg, args.repeats, qp) for n, cg, qp in cases]
     if args.json:
         print(json.dumps({"targets_ms": TARGETS_MS, "results": rows}, indent=2))
         return
@@ -144,8 +177,20 @@ def main() -> None:
               f"{r['step_mission_max_ms']['median']:>15.2f} | {c['median']:>11.3f} {c['p999']:>6.2f} "
               f"{c['max']:>6.1f} {c['over_limit_pct']:>6.2f} | {r['qp_iterations_mean']:>5.2f} "
               f"{r['build_s']:>7.2f} {r['xtrack_rms_settled_m']:>7.2f}")
-    print("times in ms; control: a fixed work unit of the same median duration run after every NMPC call;"
-          " targets (step): N=40 median <= 0.5, max <= 2; N=80 median <= 1")
+    print()
+    head = (f"{'N':>3} {'path':>6} | {'prep+lin':>8} {'QP set-up':>9} {'QP solve':>8} {'max':>6} {'post':>6} | "
+            f"{'solver':>6} {'step':>6} | {'step/QP':>7} {'solver/QP':>9} {'HPIPM %':>7}")
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        p = r["parts_ms"]
+        print(f"{r['horizon']:>3} {r['qp_path'] + ('' if r['codegen'] else '*'):>6} | {p['prep_lin']['median']:>8.4f} "
+              f"{p['qp_setup']['median']:>9.4f} {p['qp_solve']['median']:>8.4f} {p['qp_solve']['max']:>6.3f} "
+              f"{p['post']['median']:>6.4f} | {r['solver_ms']['median']:>6.3f} {r['step_ms']['median']:>6.3f} | "
+              f"{r['step_to_qp']:>7.2f} {r['solver_to_qp']:>9.2f} {r['hpipm_share_pct']:>7.1f}")
+    print("times in ms (medians over the same calls; * interpreted); control: a fixed work unit of the same median"
+          " duration run after every NMPC call; targets (step): N=40 median <= 0.12 and <= 1.5x QP solve,"
+          " max <= 2; N=80 median <= 0.25")
 
 
 if __name__ == "__main__":
