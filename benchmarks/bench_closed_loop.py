@@ -17,11 +17,16 @@ the median wall time of the rest of the run directory, and each set-up's median
 loop + rrd time as a ratio to
 the L1 run measured in the same invocation.
 
+Two floors are timed in the same round-robin: ``bare plant + autopilot`` (the JSBSim plant
+and the autopilot stepped through the same scenario at a fixed bank reference, with the
+wind field, no guidance, estimation or logging: what any controller's run costs at least)
+and ``bare JSBSim run()`` (``FGFDMExec.run`` alone, commands held: the physics).
+
     python benchmarks/bench_closed_loop.py [--scenario loiter_strong_wind] [--repeats 3] [--json]
 
-Targets (whole closed loop with logging): NMPC >= 50x real time,
-L1 >= 200x; the sensors and estimators (default knowledge) cost at most 10 % over the same
-loop given the truth.
+Targets (whole closed loop with logging): NMPC >= 150x real time and at most 2x an L1 run,
+L1 >= 500x; under the default (estimated) knowledge L1 >= 200x, and the sensors and
+estimators cost at most 10 % over the same loop given the truth.
 """
 
 from __future__ import annotations
@@ -37,10 +42,11 @@ from pathlib import Path
 from harness.cli import resolve_scenario_path
 from harness.outputs import write_run_dir
 from harness.recording import record_run
-from harness.runner import RunOptions, simulate
+from harness.runner import PLANT_DT_S, RunOptions, _make_plant, simulate
+from harness.wind import WindField
 from harness.scenario import load_scenario
 
-TARGETS_X = {"nmpc": 50.0, "l1": 200.0}
+TARGETS_X = {"nmpc": 150.0, "l1": 500.0, "bare": 0.0, "jsbsim": 0.0}
 #: Set-ups under the scenario's defaults (on JSBSim: estimated knowledge, typical sensors),
 #: plus L1 and the NMPC given the truth, so that the sensors' and estimators' share of the
 #: closed loop shows in the same run.
@@ -49,13 +55,38 @@ SETUPS: tuple[tuple[str, str, list[str]], ...] = (
     ("l1 truth", "l1", ["knowledge=truth"]),
     ("nmpc N=40", "nmpc", []),
     ("nmpc N=40 truth", "nmpc", ["knowledge=truth"]),
-    ("nmpc N=40 codegen", "nmpc", ["guidance.nmpc.codegen=true"]),
+    ("nmpc N=40 interpreted", "nmpc", ["guidance.nmpc.codegen=false"]),
     ("nmpc N=80", "nmpc", ["guidance.nmpc.horizon=80"]),
+    ("bare plant + autopilot", "bare", []),
+    ("bare JSBSim run()", "jsbsim", []),
 )
+BARE_BANK_RAD = 0.5
+"""Fixed bank reference of the bare loop (about the loiter's), rad."""
+
+
+def time_bare(scn, physics_only: bool) -> float:
+    """Seconds of the bare loop over the scenario's duration (see the module docstring)."""
+    wind = WindField(scn.wind)
+    plant, ap, _ = _make_plant(scn, wind)
+    v_sp, h_sp = scn.initial.airspeed_mps, scn.initial.alt_m
+    n_steps = round(scn.duration_s / PLANT_DT_S)
+    fdm = plant.fdm
+    t0 = time.perf_counter()
+    if physics_only:
+        for _ in range(n_steps):
+            fdm.run()
+        return time.perf_counter() - t0
+    for k in range(n_steps):
+        plant.set_wind(wind(k * PLANT_DT_S))
+        c = ap.step(BARE_BANK_RAD, v_sp, h_sp, *plant.measurements())
+        plant.apply(c.aileron, c.elevator, c.rudder, c.throttle)
+    return time.perf_counter() - t0
 
 
 def time_run(scn, controller: str, out: Path) -> tuple[float, float]:
     """One complete run into ``out``: (loop + rrd seconds, rest of the run directory seconds)."""
+    if controller in ("bare", "jsbsim"):
+        return time_bare(scn, controller == "jsbsim"), 0.0
     out.mkdir()
     t0 = time.perf_counter()
     result = simulate(scn, controller, options=RunOptions(progress=False))
@@ -76,7 +107,8 @@ def run_setups(scenario: Path, setups, repeats: int) -> dict[str, dict]:
     times: dict[str, list[tuple[float, float]]] = {label: [] for label in scns}
     with tempfile.TemporaryDirectory() as tmp:
         for scn, ctrl, _ in scns.values():
-            simulate(scn, ctrl, options=RunOptions(progress=False, duration_s=1.0))  # build, cache
+            if ctrl not in ("bare", "jsbsim"):
+                simulate(scn, ctrl, options=RunOptions(progress=False, duration_s=1.0))  # build, cache
         for i in range(repeats):
             for j, (label, (scn, ctrl, _)) in enumerate(scns.items()):
                 times[label].append(time_run(scn, ctrl, Path(tmp) / f"run{j}-{i}"))
@@ -115,7 +147,7 @@ def main() -> None:
     if args.json:
         print(json.dumps({"scenario": str(path), "targets_x": TARGETS_X, "results": rows}, indent=2))
         return
-    head = (f"{'set-up':<18} {'loop+rrd RTF med':>16} {'worst':>6} {'whole run RTF med':>17} {'worst':>6} "
+    head = (f"{'set-up':<22} {'loop+rrd RTF med':>16} {'worst':>6} {'whole run RTF med':>17} {'worst':>6} "
             f"{'rest s':>6} {'loop / L1':>9} {'target':>7}")
     print(f"{path.stem}, {next(iter(rows.values()))['sim_duration_s']:.0f} s simulated, "
           f"{args.repeats} runs per set-up")
@@ -123,7 +155,7 @@ def main() -> None:
     print("-" * len(head))
     for label, r in rows.items():
         target = TARGETS_X[r["controller"]]
-        print(f"{label:<18} {r['loop_rrd_rtf_median']:>15.0f}x {r['loop_rrd_rtf_worst']:>5.0f}x "
+        print(f"{label:<22} {r['loop_rrd_rtf_median']:>15.0f}x {r['loop_rrd_rtf_worst']:>5.0f}x "
               f"{r['whole_rtf_median']:>16.0f}x {r['whole_rtf_worst']:>5.0f}x {r['rest_median_s']:>6.2f} "
               f"{r['wall_ratio_to_l1']:>9.2f} >={target:>4.0f}x")
     for ctrl in ("l1", "nmpc N=40"):
