@@ -16,7 +16,9 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from harness.estimation.knowledge import run_knowledge
 from harness.mission.geometry import Arc, Line, Segment
@@ -29,6 +31,8 @@ CONTROLLER_COLORS: dict[str, str] = {
 _CYCLE = ("#d62728", "#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#17becf")
 PATH_COLOR = "#444444"
 DPI = 110
+PNG_COMPRESS_LEVEL = 1
+"""zlib level of the PNGs written (1: fastest; the figures are a few hundred kB either way)."""
 _GRID = {"left": 0.06, "right": 0.94, "bottom": 0.07, "top": 0.92, "wspace": 0.22, "hspace": 0.28}
 
 
@@ -79,8 +83,9 @@ def _draw_map(ax: Axes, runs: Mapping[str, RunResult], *, show_horizons: bool) -
         n, e = r.columns["north_m"], r.columns["east_m"]
         if show_horizons and r.horizons_ne:
             step = max(1, len(r.horizons_ne) // 40)
-            for h in r.horizons_ne[::step]:
-                ax.plot(h[:, 1], h[:, 0], color=col, lw=0.6, alpha=0.35)
+            # one artist for all horizons (a Line2D each cost ~0.5 ms to build and draw)
+            ax.add_collection(LineCollection([h[:, ::-1] for h in r.horizons_ne[::step]], colors=col,
+                                             linewidths=0.6, alpha=0.35))
         ax.plot(e, n, color=col, lw=1.3, label=f"{name} track")
         if len(n):
             ax.plot(e[0], n[0], marker="o", color=col, ms=6, mec="k", ls="none")
@@ -117,7 +122,9 @@ def _draw_bank_limits(ax: Axes, bank_limit_rad: float) -> None:
 def _save(fig: Figure, path: str | Path) -> Path:
     FigureCanvasAgg(fig)
     path = Path(path)
-    fig.savefig(path, dpi=DPI)
+    # zlib level 1: the PNG encoder took a third of the figure's time at the default level 6
+    # (about 90 ms for summary.png) for a file only ~25 % smaller
+    fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
     return path
 
 
@@ -153,6 +160,13 @@ def plot_summary(result: RunResult, metrics: Mapping[str, Any], path: str | Path
     ax_h.set_ylabel("altitude [m]", color="tab:green")
     ax_v.set_xlabel("t [s]")
 
+    # fewer ticks and no repeated time labels: matplotlib builds every tick as artists at
+    # draw time, the largest cost of this figure
+    for ax in (ax_map, ax_x, ax_b, ax_v, ax_h):
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=5))
+        ax.yaxis.set_major_locator(MaxNLocator(nbins=5))
+    for ax in (ax_x, ax_b):
+        ax.tick_params(labelbottom=False)
     status = "completed" if result.completed else f"FAILED: {result.failure}"
     fig.suptitle(f"{result.scenario_name} / {result.controller} / {result.plant} ({status}); "
                  f"guidance knew: {run_knowledge(result)}", fontsize=11)
