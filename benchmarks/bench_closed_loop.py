@@ -43,8 +43,8 @@ from harness.cli import resolve_scenario_path
 from harness.outputs import write_run_dir
 from harness.recording import record_run
 from harness.runner import PLANT_DT_S, RunOptions, _make_plant, simulate
-from harness.wind import WindField
 from harness.scenario import load_scenario
+from harness.wind import WindField
 
 TARGETS_X = {"nmpc": 150.0, "l1": 500.0, "bare": 0.0, "jsbsim": 0.0}
 #: Set-ups under the scenario's defaults (on JSBSim: estimated knowledge, typical sensors),

@@ -92,8 +92,8 @@ class Knowledge:
         self.airspeed_scale = float(west.airspeed_scale)
         scale = self.airspeed_scale if self.airspeed_scale > 0.0 else 1.0
         yaw = wrap_pi(sample.yaw_rad)
-        # built field by field (dataclasses.replace costs more than the rest of this call)
-        est = AircraftState(
+        # built field by field with the fast constructor (dataclasses.replace costs more than the rest)
+        est = AircraftState.of(
             t_s=state.t_s, north_m=north, east_m=east, alt_m=-down,
             airspeed_mps=sample.airspeed_mps / scale, groundspeed_mps=math.hypot(vn, ve),
             vn_mps=vn, ve_mps=ve, vd_mps=vd, heading_air_rad=yaw, course_rad=wrap_pi(math.atan2(ve, vn)),

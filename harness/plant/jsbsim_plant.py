@@ -284,7 +284,7 @@ class JSBSimPlant:
         wd = fdm["atmosphere/total-wind-down-fps"] * M_PER_FT
         north = (fdm["position/lat-geod-rad"] - self._lat0) * self._r_north
         east = (fdm["position/long-gc-rad"] - self._lon0) * self._r_east
-        return AircraftState(
+        return AircraftState.of(
             t_s=fdm.get_sim_time(),
             north_m=north, east_m=east, alt_m=fdm["position/h-sl-ft"] * M_PER_FT,
             airspeed_mps=fdm["velocities/vtrue-fps"] * M_PER_FT,

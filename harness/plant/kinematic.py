@@ -134,7 +134,7 @@ class KinematicPlant:
         v = self._airspeed_mps
         vn, ve = v * math.cos(xi) + wn, v * math.sin(xi) + we
         xi_dot = G_MPS2 * math.tan(mu) / v
-        return AircraftState(
+        return AircraftState.of(
             t_s=self.t_s, north_m=n, east_m=e, alt_m=self._alt_m, airspeed_mps=v,
             groundspeed_mps=math.hypot(vn, ve), vn_mps=vn, ve_mps=ve, vd_mps=0.0,
             heading_air_rad=wrap_pi(xi), course_rad=wrap_pi(math.atan2(ve, vn)), bank_rad=mu,

@@ -51,6 +51,25 @@ class AircraftState:
     climb_rate_mps: float = 0.0
     lateral_accel_mps2: float = 0.0
 
+    @classmethod
+    def of(cls, **fields: float) -> AircraftState:
+        """The state from every field by keyword (a per-step fast path; all fields required).
+
+        Equal to ``AircraftState(**fields)`` at about a third of its cost: the frozen
+        dataclass's ``__init__`` sets each of the 26 fields through ``object.__setattr__``
+        (about 4 us a state), here they go into the instance dictionary at once.
+
+        Raises
+        ------
+        TypeError : a field missing or unknown
+        """
+        if fields.keys() != _FIELD_SET:
+            missing, unknown = _FIELD_SET - fields.keys(), fields.keys() - _FIELD_SET
+            raise TypeError(f"AircraftState.of: missing {sorted(missing)}, unknown {sorted(unknown)}")
+        state = object.__new__(cls)
+        state.__dict__.update(fields)
+        return state
+
     @property
     def position_ne(self) -> np.ndarray:
         """Horizontal position ``[north_m, east_m]``."""
@@ -78,5 +97,6 @@ class AircraftState:
         return not any(math.isinf(d[f]) for f in NOT_MODELLED)
 
 
+_FIELD_SET: frozenset[str] = frozenset(AircraftState.__dataclass_fields__)
 _CHECKED_FIELDS: tuple[str, ...] = tuple(f for f in AircraftState.__dataclass_fields__ if f not in NOT_MODELLED)
 """Fields :meth:`AircraftState.is_finite` requires to be finite."""
