@@ -121,6 +121,11 @@ class JSBSimPlant:
         self._r_east = _WGS84_A / math.sqrt(1 - _WGS84_E2 * s2) * math.cos(lat0)
         self._lat0 = lat0
         self._lon0 = math.radians(HOME_LON_DEG)
+        # the command setters of the cached property nodes: ``fdm[name] = v`` looks the
+        # name up on every call (about 0.3 us; the node's setter 0.03 us), 4 per plant step
+        pm = self.fdm.get_property_manager()
+        self._set_cmd = tuple(pm.get_node(f"fcs/{n}-cmd-norm").set_double_value
+                              for n in ("aileron", "elevator", "rudder", "throttle"))
         self.trim: dict[str, float] = {}
         self._wind_fps = (math.nan, math.nan, math.nan)
         self._turbulence: tuple[int, int, float, int] | None = None
@@ -251,12 +256,12 @@ class JSBSimPlant:
         Surfaces in [-1, 1], throttle in [0, 1]. Signs (the Techpod FCS): aileron +
         rolls right, elevator + is trailing edge down (nose down), rudder + yaws left.
         """
-        fdm = self.fdm
-        fdm["fcs/aileron-cmd-norm"] = aileron
-        fdm["fcs/elevator-cmd-norm"] = elevator
-        fdm["fcs/rudder-cmd-norm"] = rudder
-        fdm["fcs/throttle-cmd-norm"] = throttle
-        fdm.run()
+        set_ail, set_ele, set_rud, set_thr = self._set_cmd
+        set_ail(aileron)
+        set_ele(elevator)
+        set_rud(rudder)
+        set_thr(throttle)
+        self.fdm.run()
 
     @property
     def t_s(self) -> float:
