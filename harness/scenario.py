@@ -580,11 +580,12 @@ class NmpcSettings(_Model):
     weights: NmpcWeights = Field(default_factory=NmpcWeights)
     """Single weights overriding the preset's."""
     solver: Literal["rti", "converged"] = "rti"
-    """`rti`: one Gauss-Newton real-time iteration per call (HPIPM QP); `converged`: IPOPT to convergence
-    (a reference, slow)."""
+    """`rti`: one Gauss-Newton real-time iteration per call (its QP solved exactly by a Riccati active set,
+    HPIPM when that does not settle); `converged`: IPOPT to convergence (a reference, slow)."""
     codegen: bool = True
-    """Compile the RTI's CasADi functions to C (cached; falls back to interpreted functions without a C
-    compiler)."""
+    """Run the RTI step as generated C, one compiled call per solve (cached on disk; without a C compiler a
+    warning is logged and the interpreted CasADi functions with HPIPM are used: the same QP solution to
+    HPIPM's tolerance)."""
     switch_distance_m: PosFloat = 35.0
     """Distance to a segment's end within which the in-horizon switch to the next segment may happen, m."""
     integrator_substeps: Annotated[int, Field(ge=1, le=20)] = 1

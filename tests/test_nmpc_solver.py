@@ -182,5 +182,9 @@ def test_codegen_falls_back_without_compiler(monkeypatch, caplog, tmp_path) -> N
     monkeypatch.setenv("CC", "no-such-compiler-fw-nmpc")
     with caplog.at_level(logging.WARNING):
         solver = RtiSolver(LateralOcp(horizon=5), codegen=True, cache=tmp_path)
-    assert not solver.codegen_active
-    assert "no C compiler" in caplog.text
+        again = RtiSolver(LateralOcp(horizon=6), codegen=True, cache=tmp_path)
+    assert not solver.codegen_active and not again.codegen_active
+    assert solver.qp_path == again.qp_path == "conic"
+    assert caplog.text.count("no C compiler") == 1  # once per process, not per solver
+    w, x0, P = problem(LateralOcp(horizon=5))
+    assert solver.solve(w, x0, P).success

@@ -9,19 +9,31 @@
 2. *linearise* (``lin``): Gauss-Newton Hessian ``H = 2 J'J + reg`` of the least-squares
    residual (``reg`` a small diagonal on the states, a Levenberg-Marquardt term on the
    step), gradient ``2 J'r``, shooting-gap Jacobian and bounds on the step;
-3. *solve the QP* with HPIPM (``conic('hpipm')``, mode ``speed_abs``, structure
-   ``[x0 u0 x1 u1 ...]`` given explicitly);
+3. *solve the QP* in the step ``dw``;
 4. *post* (``post``): ``w + dw``, its cost and the cross-track error along the horizon.
 
 ``prep``, ``lin`` and ``post`` are MX graphs that map stage-level SX functions over the
-horizon. Interpreted, they are expanded to SX (the fastest CasADi virtual machine form);
-with ``codegen=True`` the MX graphs are generated as C (small, independent of N),
-compiled once with ``gcc -O3`` into a cache directory keyed by a hash of the source
-(``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harness``) and loaded with
-``casadi.external``; without a working compiler a warning is logged and the interpreted
-functions are used. The QP solver is the same HPIPM library either way (interpreted
-plugin). Every function is called through a CasADi ``FunctionBuffer`` bound to
-preallocated NumPy arrays, which removes most of the Python call overhead.
+horizon, so generated C does not grow with N. Two paths run these steps:
+
+- *native* (``codegen=True``, the default of the scenario setting, when a C compiler and
+  casadi's HPIPM headers exist): ``prep``, the stage-wise linearisation
+  (``lin_stages``) and ``post`` are generated as C together with a small C driver
+  (:mod:`~controllers.guidance.nmpc.native`) that solves the QP stage-wise, first by a
+  Riccati active set (exact; the bank bounds are the only inequalities), else with
+  HPIPM's own OCP-QP API, all in one ``ctypes`` call per solve;
+- *conic* (the reference; interpreted or ``qp="conic"``): the assembled sparse QP
+  (``lin``: ``H, g, A, b, lbx, ubx``) solved by HPIPM through CasADi's ``conic('hpipm')``
+  (mode ``speed_abs``, structure ``[x0 u0 x1 u1 ...]`` given explicitly). Interpreted,
+  the functions are expanded to SX (the fastest CasADi virtual machine form); compiled,
+  they are loaded with ``casadi.external`` and called through ``FunctionBuffer`` objects
+  bound to preallocated NumPy arrays.
+
+Compiled libraries are built once with ``gcc -O3`` into a cache directory keyed by a hash
+of the source (``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harness``); without a working
+compiler a warning is logged and the interpreted conic path is used. Both paths solve the
+same QP: the steps agree to HPIPM's tolerance (``tests/test_nmpc_native.py``).
+:attr:`RtiSolver.last_parts_ms` gives the wall time of each part of the last call,
+``qp_solve`` being the QP solver's own time.
 
 HPIPM status: 0 is success; 1 (iteration limit) is accepted when the result is finite
 (interior-point iterates stay within the bounds); anything else, a non-finite QP or a
@@ -59,6 +71,8 @@ DEFAULT_CACHE_DIR: Path = Path.home() / ".cache" / "fw-nmpc-harness"
 _CFLAGS: tuple[str, ...] = ("-O3", "-fPIC", "-shared")
 _HPIPM_OK, _HPIPM_MAX_ITER = 0, 1
 _HPIPM_STATUS = {0: "ok", 1: "qp_max_iter", 2: "qp_min_step", 3: "qp_nan"}
+_WARNED_NO_COMPILER: set[str] = set()
+"""Compiler names already reported missing (the warning is logged once per process)."""
 
 
 @dataclass
@@ -68,7 +82,8 @@ class SolveResult:
     Attributes
     ----------
     w : decision vector after the call (copy), layout of :class:`LateralOcp`
-    lam_g : multipliers of the shooting gaps (copy)
+    lam_g : multipliers of the shooting gaps (copy); zeros from the RTI (the Gauss-Newton
+        step needs none, HPIPM's ``speed_abs`` mode does not return them)
     cost : objective ``J`` at ``w``
     e_t : cross-track error along the horizon at ``w``, (N+1,), m
     status : ``"ok"``, ``"qp_max_iter"`` (accepted), or a failure text
@@ -252,10 +267,13 @@ def build_library(functions: list[ca.Function], name: str, directory: Path | Non
     Path of the shared library, or None (with a logged warning) when no compiler is
     available or compilation fails.
     """
-    cc = shutil.which(os.environ.get("CC", "gcc"))
+    cc_name = os.environ.get("CC", "gcc")
+    cc = shutil.which(cc_name)
     if cc is None:
-        log.warning("NMPC codegen: no C compiler found (CC=%s); using interpreted CasADi functions",
-                    os.environ.get("CC", "gcc"))
+        if cc_name not in _WARNED_NO_COMPILER:  # once per process (a campaign builds many solvers)
+            _WARNED_NO_COMPILER.add(cc_name)
+            log.warning("NMPC codegen: no C compiler found (CC=%s); using interpreted CasADi functions",
+                        cc_name)
         return None
     directory = Path(directory) if directory is not None else cache_dir()
     with tempfile.TemporaryDirectory(prefix="fw_nmpc_gen_") as tmp:
