@@ -12,7 +12,8 @@
    is unique) and the step is done. Otherwise HPIPM's OCP-QP interface is called directly
    (``d_ocp_qp_set_*`` with the stage blocks, ``d_ocp_qp_ipm_solve``): no sparse-to-stage
    conversion, no CasADi ``conic`` layer;
-4. the generated ``post`` (``w + dw``, cost, cross-track errors).
+4. the generated ``post`` (``w + dw``, cost, cross-track errors) and a finiteness check of
+   the result.
 
 Why the Riccati pass: the BLASFEO shipped with casadi is its generic (unvectorised)
 target, so HPIPM's interior point takes about 0.1 ms for the 3-5 iterations it needs at
@@ -52,6 +53,7 @@ post, and the QP path taken (0 Riccati, 1 HPIPM, -1 none)."""
 STATUS_NAN_IN_QP = -2
 STATUS_LIN_FAILED = -1
 STATUS_POST_FAILED = -3
+STATUS_NAN_IN_SOLUTION = -4
 
 SHIM_SOURCE = r"""
 /* ---- fw-nmpc native RTI step (controllers/guidance/nmpc/native.py) ---- */
@@ -341,6 +343,8 @@ post:
   m->arg[0] = c->w_lin; m->arg[1] = c->dw; m->arg[2] = P;
   m->res[0] = w_out; m->res[1] = cost; m->res[2] = e_t;
   if (fw_nmpc_post(m->arg, m->res, m->iw, m->w, 0)) status = -3;
+  else if ((status == 0 || status == 1)
+           && !(fw_all_finite(w_out, FW_NXU * n + FW_NX) && isfinite(cost[0]))) status = -4;
   t4 = fw_now();
   memcpy(w_lin_out, c->w_lin, sizeof(double) * (size_t)(FW_NXU * n + FW_NX));
   info[0] = status; info[1] = iters; info[2] = t1 - t0; info[3] = t2 - t1; info[4] = t3 - t2;
@@ -440,8 +444,8 @@ class NativeRti:
 def status_text(code: int) -> str:
     """Name of a status of ``fw_rti_solve``."""
     names = {STATUS_LIN_FAILED: "linearisation_failed", STATUS_NAN_IN_QP: "nan_in_qp",
-             STATUS_POST_FAILED: "post_failed", 0: "ok", 1: "qp_max_iter", 2: "qp_min_step",
-             3: "qp_nan"}
+             STATUS_POST_FAILED: "post_failed", STATUS_NAN_IN_SOLUTION: "nan_in_solution",
+             0: "ok", 1: "qp_max_iter", 2: "qp_min_step", 3: "qp_nan"}
     return names.get(int(code), f"qp_status_{int(code)}")
 
 

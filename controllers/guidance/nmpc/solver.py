@@ -364,9 +364,8 @@ class RtiSolver:
     Attributes
     ----------
     codegen_active : the step runs generated C
-    qp_path : ``"native"`` or ``"conic"``, the path in use
-    last_parts_ms : wall time of the parts of the last call (``prep_lin``, ``qp_setup``,
-        ``qp_solve`` (the QP solver's own time), ``post``), ms
+    qp_path : ``"native"`` or ``"conic"``, the path in use (:attr:`last_parts_ms` and
+        :attr:`last_qp_stats` describe the last call; ``qp_solve`` is the QP solver's own time)
     """
 
     mode = "rti"
@@ -378,8 +377,8 @@ class RtiSolver:
         self.ocp = ocp
         self.codegen_active = False
         self.qp_path = "conic"
-        self.last_qp_stats: dict = {}
-        self.last_parts_ms: dict[str, float] = {}
+        self._conic_stats: dict = {}
+        self._conic_parts: dict[str, float] = {}
         # preallocated inputs
         self.w_guess = np.zeros(ocp.nw)
         self.x_init = np.zeros(NX)
@@ -432,6 +431,20 @@ class RtiSolver:
         dw, self._lam_a = self._qp.res
         self._post = _Buffered(post, [w_lin, dw, self.P])
 
+    @property
+    def last_parts_ms(self) -> dict[str, float]:
+        """Wall time of the parts of the last call (``prep_lin``, ``qp_setup``, ``qp_solve``, ``post``), ms."""
+        return self._native.part_ms if self._native is not None else dict(self._conic_parts)
+
+    @property
+    def last_qp_stats(self) -> dict:
+        """The last QP's statistics: ``qp`` (``"riccati"``/``"hpipm"``, native path),
+        ``iter_count``, ``return_status``; the conic path gives CasADi's HPIPM statistics."""
+        nat = self._native
+        if nat is None:
+            return self._conic_stats
+        return {"qp": nat.qp_used, "iter_count": int(nat.info[1]), "return_status": int(nat.info[0])}
+
     def _failure(self, w_lin: np.ndarray, status: str, iters: int, t0: float) -> SolveResult:
         """The conditioned guess with NaN cost and multipliers, never a stale result."""
         return SolveResult(w=w_lin.copy(), lam_g=np.full(self.ocp.ng, math.nan), cost=math.nan,
@@ -457,12 +470,8 @@ class RtiSolver:
         nat = self._native
         code = nat()
         iters = int(nat.info[1])
-        self.last_parts_ms = nat.part_ms
-        self.last_qp_stats = {"qp": nat.qp_used, "iter_count": iters, "return_status": code}
-        if code not in (_HPIPM_OK, _HPIPM_MAX_ITER):
+        if code not in (_HPIPM_OK, _HPIPM_MAX_ITER):  # includes a non-finite result (checked in C)
             return self._failure(nat.w_lin, native.status_text(code), iters, t0)
-        if not native.is_finite_result(nat.w, nat.cost):
-            return self._failure(nat.w_lin, "nan_in_solution", iters, t0)
         return SolveResult(w=nat.w.copy(), lam_g=nat.lam.copy(), cost=float(nat.cost[0]),
                            e_t=nat.e_t.copy(), status=_HPIPM_STATUS[code], success=True,
                            iterations=iters, solve_ms=(time.perf_counter() - t0) * 1e3)
@@ -482,7 +491,7 @@ class RtiSolver:
             self._qp()
             t3 = pc()
             stats = self._qp.buf.stats()
-            self.last_qp_stats = stats
+            self._conic_stats = stats
             code = int(stats.get("return_status", -1))
             iters = int(stats.get("iter_count", 0))
             status = _HPIPM_STATUS.get(code, f"qp_status_{code}")
@@ -490,7 +499,7 @@ class RtiSolver:
             if ok and self._post():
                 status, ok = "post_failed", False
         t4 = pc()
-        self.last_parts_ms = {"prep_lin": (t1 - t0) * 1e3, "qp_setup": (t2 - t1) * 1e3,
+        self._conic_parts = {"prep_lin": (t1 - t0) * 1e3, "qp_setup": (t2 - t1) * 1e3,
                               "qp_solve": (t3 - t2) * 1e3, "post": (t4 - t3) * 1e3}
         w_new, cost, e_t = self._post.res
         if ok and not native.is_finite_result(w_new, cost):
