@@ -32,6 +32,9 @@ _CYCLE = ("#d62728", "#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#17becf")
 PATH_COLOR = "#444444"
 DPI = 110
 PNG_COMPRESS_LEVEL = 1
+TITLE_Y = 1.01
+"""Axes titles at a fixed height (axes fraction): matplotlib's automatic title placement
+measures every tick label's box first, ~10 % of a figure's drawing time."""
 """zlib level of the PNGs written (1: fastest; the figures are a few hundred kB either way)."""
 _GRID = {"left": 0.06, "right": 0.94, "bottom": 0.07, "top": 0.92, "wspace": 0.22, "hspace": 0.28}
 
@@ -99,7 +102,7 @@ def _draw_map(ax: Axes, runs: Mapping[str, RunResult], *, show_horizons: bool) -
                 color="tab:red", fontsize=8)
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
-    ax.set_title("top-down map (north up), o = start")
+    ax.set_title("top-down map (north up), o = start", y=TITLE_Y)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="lower right", fontsize=7)
 
@@ -142,7 +145,7 @@ def plot_summary(result: RunResult, metrics: Mapping[str, Any], path: str | Path
     _draw_series(ax_x, runs, "xtrack_m", ylabel="cross-track [m]")
     ax_x.axvline(result.settle_s, color="k", lw=0.6, ls=":", label="settle_s")
     ax_x.set_title(f"xtrack rms {metrics['xtrack_rms_m']:.2f} m, settled rms "
-                   f"{metrics['xtrack_rms_settled_m']:.2f} m", fontsize=9)
+                   f"{metrics['xtrack_rms_settled_m']:.2f} m", fontsize=9, y=TITLE_Y)
 
     ax_b = fig.add_subplot(gs[1, 1], sharex=ax_x)
     _draw_series(ax_b, runs, "bank_rad", scale=math.degrees(1.0), ylabel="bank [deg]", label_suffix=" bank")
