@@ -21,6 +21,7 @@ import json
 import logging
 import os
 from collections.abc import Iterable, Mapping
+from concurrent.futures import ThreadPoolExecutor
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -169,14 +170,21 @@ def write_json(obj: Mapping[str, Any], path: str | Path) -> Path:
     return write_text_atomic(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
 
 
+def _write_summary(result: RunResult, metrics: Mapping[str, Any], path: Path) -> None:
+    """``summary.png`` written atomically."""
+    with atomic_path(path) as tmp:
+        plot_summary(result, metrics, tmp)
+
+
 def write_run_dir(result: RunResult, scenario: Scenario, out_dir: str | Path, *, rrd: bool = True,
                   spawn: bool = False, connect_url: str | None = None) -> dict[str, Any]:
     """Write a complete run directory and return the metrics.
 
     The directory is created if needed (use :func:`prepare_out_dir` with ``marker=True``
     first to refuse an existing one and mark it incomplete during the flight). Files are
-    written atomically in the order scenario, CSV, metrics, PNG, rrd, so a failure late in
-    the chain still leaves the data; the :data:`INCOMPLETE_MARKER` is removed last.
+    written atomically in the order scenario, CSV, metrics, then the PNG (drawn in a worker
+    thread) beside the rrd, so a failure late in the chain still leaves the data; the
+    :data:`INCOMPLETE_MARKER` is removed last, after both have finished.
     ``rrd=False`` skips ``run.rrd``; ``spawn``/``connect_url`` stream the recording live as
     well (also without a file).
     """
@@ -189,10 +197,18 @@ def write_run_dir(result: RunResult, scenario: Scenario, out_dir: str | Path, *,
     write_timeseries_csv(result, out / TIMESERIES_FILE)
     metrics = compute_metrics(result)
     write_json(metrics, out / METRICS_FILE)
-    with atomic_path(out / SUMMARY_FILE) as tmp:
-        plot_summary(result, metrics, tmp)
-    if rrd or spawn or connect_url:
-        record_run(result, out / RRD_FILE if rrd else None, spawn=spawn, connect_url=connect_url)
+    # the PNG is drawn in a worker thread while the recording is written (rerun encodes and
+    # writes outside the GIL, so the two overlap); both are finished, and a failure of
+    # either raised, before the marker goes
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="summary-png") as pool:
+        png = pool.submit(_write_summary, result, metrics, out / SUMMARY_FILE)
+        try:
+            if rrd or spawn or connect_url:
+                record_run(result, out / RRD_FILE if rrd else None, spawn=spawn, connect_url=connect_url)
+        finally:
+            png_error = png.exception()
+    if png_error is not None:
+        raise png_error
     marker.unlink()
     log.info("wrote run directory %s", out)
     return metrics

@@ -155,6 +155,23 @@ def test_a_writer_failing_late_leaves_the_directory_marked_incomplete(tmp_path, 
     assert len(read_timeseries_csv(out / "timeseries.csv")["t_s"]) > 0
 
 
+def test_png_failure_beside_the_recording_keeps_the_recording_and_the_marker(tmp_path, monkeypatch):
+    """The PNG is drawn in a worker thread beside the rrd: its failure is raised after the
+    recording has been written, and the directory stays marked incomplete."""
+    import harness.outputs as outputs
+    from harness.outputs import INCOMPLETE_MARKER, run_dir_complete
+
+    def broken_plot(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(outputs, "plot_summary", broken_plot)
+    out = prepare_out_dir(tmp_path / "run", marker=True)
+    with pytest.raises(OSError, match="No space left"):
+        write_run_dir(circle_run(), circle_scenario(), out)
+    assert (out / INCOMPLETE_MARKER).is_file() and not run_dir_complete(out)
+    assert (out / "run.rrd").stat().st_size > 0 and not (out / "summary.png").exists()
+
+
 def test_forced_rerun_clears_marker_and_temporary_files(tmp_path):
     from harness.outputs import INCOMPLETE_MARKER, run_dir_complete
 
