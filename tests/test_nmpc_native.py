@@ -40,7 +40,7 @@ class Recorder(NmpcGuidance):
 
 
 @pytest.fixture(scope="module")
-def flight_inputs(tmp_path_factory) -> tuple[Recorder, list]:
+def flight_inputs() -> tuple[Recorder, list]:
     """Solver inputs along 12 s of the strong-wind loiter (bank limit reached on the downwind side)."""
     roll = RollModel()
     rec = Recorder(math.radians(35.0), NmpcSettings(horizon=20, codegen=True), roll)
