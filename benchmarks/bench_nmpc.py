@@ -13,8 +13,8 @@ linearisation, QP set-up, the QP solver's own time (``qp_solve``: the Riccati ac
 HPIPM inside the native step, the ``conic`` call on the reference path) and post; the
 rest of ``step`` is Python (the controller's and the solver's). Ratios: ``step / qp_solve``
 and ``solver / qp_solve`` of the medians (the target: step <= 1.5x the QP solver's time),
-and the share of calls whose QP went to HPIPM (the bank bound changed its active set
-beyond what the active-set passes resolve).
+and, on the native path, the share of calls whose QP fell back to HPIPM (the bank bound's
+active set not settled within the active-set passes).
 
 This machine (a 2-core VM) loses the CPU now and then for tens of milliseconds: a fixed
 pure-Python loop of 0.25 ms peaks at about 50 ms in 20 000 runs, in wall and in thread
@@ -138,7 +138,7 @@ def run_case(horizon: int, codegen: bool, repeats: int, qp: str = "native") -> d
         "calls": int(s.size), "parts_ms": part_ms,
         "step_to_qp": float(np.median(s)) / qp_med if qp_med > 0 else math.inf,
         "solver_to_qp": float(np.median(solver_all)) / qp_med if qp_med > 0 else math.inf,
-        "hpipm_share_pct": float(100.0 * np.mean([p == "hpipm" for p in paths])),
+        "hpipm_share_pct": float(100.0 * np.mean([p == "hpipm" for p in paths])),  # native fallback
         "missions": repeats, "build_s": build_s,
         "step_ms": spread(s),
         "step_mission_max_ms": {"median": float(np.median(mission_max)), "max": float(max(mission_max))},
@@ -179,7 +179,7 @@ def main() -> None:
               f"{r['build_s']:>7.2f} {r['xtrack_rms_settled_m']:>7.2f}")
     print()
     head = (f"{'N':>3} {'path':>6} | {'prep+lin':>8} {'QP set-up':>9} {'QP solve':>8} {'max':>6} {'post':>6} | "
-            f"{'solver':>6} {'step':>6} | {'step/QP':>7} {'solver/QP':>9} {'HPIPM %':>7}")
+            f"{'solver':>6} {'step':>6} | {'step/QP':>7} {'solver/QP':>9} {'fallback %':>10}")
     print(head)
     print("-" * len(head))
     for r in rows:
@@ -187,7 +187,8 @@ def main() -> None:
         print(f"{r['horizon']:>3} {r['qp_path'] + ('' if r['codegen'] else '*'):>6} | {p['prep_lin']['median']:>8.4f} "
               f"{p['qp_setup']['median']:>9.4f} {p['qp_solve']['median']:>8.4f} {p['qp_solve']['max']:>6.3f} "
               f"{p['post']['median']:>6.4f} | {r['solver_ms']['median']:>6.3f} {r['step_ms']['median']:>6.3f} | "
-              f"{r['step_to_qp']:>7.2f} {r['solver_to_qp']:>9.2f} {r['hpipm_share_pct']:>7.1f}")
+              f"{r['step_to_qp']:>7.2f} {r['solver_to_qp']:>9.2f} "
+              f"{format(r['hpipm_share_pct'], '.1f') if r['qp_path'] == 'native' else '-':>10}")
     print("times in ms (medians over the same calls; * interpreted); control: a fixed work unit of the same median"
           " duration run after every NMPC call; targets (step): N=40 median <= 0.12 and <= 1.5x QP solve,"
           " max <= 2; N=80 median <= 0.25")
