@@ -379,9 +379,12 @@ def test_cli_run_records_the_lookahead_point_and_the_airspeed_reference(tmp_path
     la = ents["world/npfg/lookahead"]
     assert temporal_rows(la) == len(c["t_s"])
     pts = np.array([p[0] for p in column(la["temporal"], "Points3D:positions")])  # [east, north, alt]
-    # one track-error bound ahead of the aircraft: |v_g| * period * damping (calm line: 10 s * 0.7)
+    # one track-error bound ahead of the aircraft: |v_g| * period * damping on a calm line, with the
+    # gains the run says it flew (the aircraft's tuned ones)
+    gains = json.loads((out / "metrics.json").read_text())["guidance_gains"]
+    assert gains["source"] == "tuned"
     dist = np.hypot(pts[:, 0] - c["east_m"], pts[:, 1] - c["north_m"])
-    np.testing.assert_allclose(dist, c["groundspeed_mps"] * 7.0, rtol=1e-5)
+    np.testing.assert_allclose(dist, c["groundspeed_mps"] * gains["period_s"] * gains["damping"], rtol=1e-5)
     right = c["east_m"] > 5.0  # it starts 30 m east of the line: while east of it, the point leads west
     assert right.sum() > 20 and np.all(pts[right, 0] < c["east_m"][right])
     ref = ents["energy/airspeed_ref_mps"]["temporal"]
