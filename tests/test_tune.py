@@ -125,10 +125,12 @@ def test_the_objective_is_recomputed_from_the_run_table(tuned):
         assert math.isclose(float(row["objective"]), sum(ratios) / len(ratios), rel_tol=1e-12)
         if (p, d) == (20.0, 0.75):
             assert float(row["objective"]) == 1.0
-    # the choice: of the candidates within 1 % of the least J, the longest period, then the least J
+    # the choice: of the candidates within 1 % of the least J, PX4's defaults if among them, else the
+    # longest period, then the least J
     least = min(float(r["objective"]) for r in table)
     near = [r for r in table if float(r["objective"]) <= least * 1.01]
-    want = max(near, key=lambda r: (float(r["period_s"]), -float(r["objective"])))
+    px4 = [r for r in near if (float(r["period_s"]), float(r["damping"])) == (20.0, 0.75)]
+    want = px4[0] if px4 else max(near, key=lambda r: (float(r["period_s"]), -float(r["objective"])))
     doc = json.loads((tuned["out"] / "tuning.json").read_text())
     assert (doc["chosen"]["period_s"], doc["chosen"]["damping"]) == (float(want["period_s"]), float(want["damping"]))
     assert {(c["period_s"], c["damping"]) for c in doc["near_best"]} == {
@@ -252,3 +254,24 @@ def test_the_shipped_l1_tuning_is_a_valid_tuning_on_training_scenarios_of_their_
     for s in training.values():
         assert (s.mission.model_dump_json(), s.wind.model_dump_json()) not in shipped, s.name
         assert all(s.mission.model_dump_json() != c.mission.model_dump_json() for c in compared if c.mission)
+
+
+def test_the_choice_keeps_px4_defaults_unless_beaten_beyond_the_noise():
+    import pandas as pd
+
+    from harness.campaign.tune import choose
+
+    px4 = {"period_s": 10.0, "damping": 0.7}
+
+    def table(j_px4: float) -> pd.DataFrame:
+        return pd.DataFrame({"period_s": [8.0, 10.0, 10.0, 12.0], "damping": [0.6, 0.6, 0.7, 0.7],
+                             "objective": [1.02, 0.997, j_px4, 1.05]})
+
+    # PX4's defaults within 1 % of the least J: they stay
+    assert (choose(table(1.0), px4)["period_s"], choose(table(1.0), px4)["damping"]) == (10.0, 0.7)
+    # beaten by more than 1 %: the near-best candidate (here the only one) is chosen
+    c = choose(table(1.02), px4)
+    assert (c["period_s"], c["damping"]) == (10.0, 0.6)
+    # without PX4's values the longest period among the equally good wins
+    c = choose(table(1.0))
+    assert (c["period_s"], c["damping"]) == (10.0, 0.6)

@@ -15,7 +15,8 @@ must hold PX4's defaults, because the objective is measured against them:
   eligible (``J`` is null in the tables).
 
 The candidates within 1 % of the least ``J`` count as equally good (a different
-sensor-noise seed moves ``J`` about that much); of those the longest period is chosen
+sensor-noise seed moves ``J`` about that much); PX4's defaults stay when they are among
+them (a tuning moves off them only beyond the noise), otherwise the longest period is chosen
 (the gentlest law that does as well), then the least ``J``. The tuning directory holds the campaign files
 (``plan.json``, ``runs.csv``, ``runs.parquet``, ``summary.*``, ``figures/``) and
 ``tuning.csv`` (one row per candidate), ``tuning.json``, ``tuning.md`` and
@@ -58,7 +59,8 @@ OBJECTIVE_TEXT: str = (
 TIE_RTOL: float = 0.01
 CHOICE_TEXT: str = (
     f"the candidates within {100 * TIE_RTOL:g} % of the least J count as equally good (one sensor-noise seed moves J "
-    "about that much); of those the longest period is chosen, then the least J")
+    "about that much); PX4's defaults stay when they are among them, otherwise the longest period is chosen, then "
+    "the least J")
 TUNE_PREFIX = "tune"
 TUNING_CSV = "tuning.csv"
 TUNING_JSON = "tuning.json"
@@ -189,10 +191,20 @@ def near_best(table: pd.DataFrame) -> pd.DataFrame:
     return ok[ok["objective"] <= ok["objective"].min() * (1.0 + TIE_RTOL)]
 
 
-def choose(table: pd.DataFrame) -> dict[str, Any]:
-    """The chosen candidate: among :func:`near_best`, the longest period (the gentlest law
-    that is as good), then the least objective, then the higher damping."""
+def choose(table: pd.DataFrame, px4: Mapping[str, float] | None = None) -> dict[str, Any]:
+    """The chosen candidate among :func:`near_best`.
+
+    PX4's defaults (``px4``: ``period_s``, ``damping``) stay when they are among the equally
+    good: a tuning moves off them only when a candidate beats them by more than the noise.
+    Otherwise the longest period (the gentlest law that is as good), then the least
+    objective, then the higher damping.
+    """
     near = near_best(table)
+    if px4 is not None:
+        hit = near[((near["period_s"] - px4["period_s"]).abs() <= DEFAULT_MATCH_TOL)
+                   & ((near["damping"] - px4["damping"]).abs() <= DEFAULT_MATCH_TOL)]
+        if not hit.empty:
+            near = hit
     best = near.sort_values(["period_s", "objective", "damping"], ascending=[False, True, False]).iloc[0]
     return {k: (None if v is None or (isinstance(v, float) and math.isnan(v)) else v) for k, v in best.items()}
 
@@ -320,8 +332,8 @@ def write_tuning(out: Path, campaign: Campaign, ctrl: str, settings_type: type, 
 
     runs = pd.read_parquet(out / "runs.parquet")
     table = objective_table(runs, ctrl, settings_type)
-    chosen = choose(table)
     defaults = px4_defaults(settings_type, ctrl)
+    chosen = choose(table, defaults)
     px4 = candidate(table, defaults["period_s"], defaults["damping"])
     grid = {k: [float(v) for v in campaign.spec.grid[d]] for k, d in grid_keys(ctrl).items()}
     training = list(dict.fromkeys(r.scenario for r in campaign.runs))
