@@ -5,8 +5,8 @@ l1:
   period_s: 14.0
   damping: 0.8
   tuning:
-    date_utc: '2026-12-15T03:56:10Z'
-    commit: 69684d5
+    date_utc: '2026-12-15T04:45:19Z'
+    commit: 57e4569
     objective: J = mean over the training runs (scenario, seed) of s / s_px4, where s = xtrack_rms_settled_m
       + 0.25 * xtrack_max_settled_m + 1 m/deg * bank_ref_step_mean_deg (metres, from each run's metrics.json)
       and s_px4 is the score of PX4's default gains on the same scenario and seed; PX4's defaults score
@@ -46,21 +46,22 @@ l1:
     - 1
     campaign: tune_l1
     choice_rule: the candidates within 1 % of the least J count as equally good (one sensor-noise seed
-      moves J about that much); of those the longest period is chosen, then the least J
+      moves J about that much); PX4's defaults stay when they are among them, otherwise the longest period
+      is chosen, then the least J
     runs: 360
     failed_runs: 0
-    wall_time_s: 224.9
+    wall_time_s: 533.2
 npfg:
   period_s: 10.0
-  damping: 0.6
+  damping: 0.7
   tuning:
-    date_utc: '2026-12-15T04:16:46Z'
-    commit: 69db99e
+    date_utc: '2026-12-15T04:36:07Z'
+    commit: 57e4569
     objective: J = mean over the training runs (scenario, seed) of s / s_px4, where s = xtrack_rms_settled_m
       + 0.25 * xtrack_max_settled_m + 1 m/deg * bank_ref_step_mean_deg (metres, from each run's metrics.json)
       and s_px4 is the score of PX4's default gains on the same scenario and seed; PX4's defaults score
       1, lower is better; a candidate with a failed run is not eligible
-    objective_value: 0.9965245934334486
+    objective_value: 1.0
     px4_default:
       period_s: 10.0
       damping: 0.7
@@ -93,7 +94,8 @@ npfg:
     - 1
     campaign: tune_npfg
     choice_rule: the candidates within 1 % of the least J count as equally good (one sensor-noise seed
-      moves J about that much); of those the longest period is chosen, then the least J
+      moves J about that much); PX4's defaults stay when they are among them, otherwise the longest period
+      is chosen, then the least J
     runs: 280
     failed_runs: 0
-    wall_time_s: 143.8
+    wall_time_s: 372.0
