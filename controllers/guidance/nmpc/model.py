@@ -107,9 +107,17 @@ XS_RATIO_START: float = 0.9
 paper's formulation exactly)."""
 XS_RATIO_FULL: float = 1.0
 """Wind-to-airspeed ratio from which the excess-wind terms apply fully."""
-COURSE_FADE_GROUNDSPEED_MPS: float = 1.0
-"""Below this predicted ground speed (m/s) the course error fades to zero (smoothstep in
-``|v_g|``): the course of a ground velocity near zero is undefined."""
+COURSE_GROUNDSPEED_LOW_MPS: float = 1.0
+"""Predicted ground speed (m/s) at and below which the direction term is the heading error
+alone: the course of a ground velocity near zero is undefined."""
+COURSE_GROUNDSPEED_HIGH_MPS: float = 3.0
+"""Predicted ground speed (m/s) from which the course error has its full weight ``1 - sigma``
+(below: a smoothstep in ``|v_g|`` hands it over to the heading error). The course of
+``V [cos xi, sin xi] + w`` turns ``V / |v_g|`` times faster than the heading and moves by
+``delta_w / |v_g|`` rad for a wind error ``delta_w``; at 1-2 m/s that is 7-14 times the
+heading's own rate and tens of degrees for a wind estimate off by half a metre per second.
+The predicted ground speed is at least ``V - |w|``, so in wind slower than the airspeed by
+3 m/s or more (every paper case) the direction term is the paper's course error exactly."""
 
 
 @dataclass(frozen=True)
@@ -337,17 +345,21 @@ def heading_error_sym(xi: ca.SX, a_n: ca.SX, a_e: ca.SX) -> ca.SX:
 
 
 def direction_error_sym(vg_n: ca.SX, vg_e: ca.SX, xi: ca.SX, chi_d: ca.SX, w_n: ca.SX, w_e: ca.SX,
-                        airspeed: ca.SX, sigma: ca.SX) -> ca.SX:
+                        airspeed: ca.SX, sigma: ca.SX, enabled: ca.SX) -> ca.SX:
     """The direction term ``e_chi`` of the cost, rad.
 
-    ``e_chi = (1 - sigma) g(|v_g|) e_course + sigma e_heading``, with ``e_course`` the
-    paper's course error (:func:`paper_course_error_sym`), ``e_heading`` the heading
-    error to the air velocity that best flies ``chi_d`` (:func:`heading_error_sym`,
-    :func:`desired_air_velocity_sym`) and ``sigma`` the excess-wind weight
-    (:func:`excess_wind_blend_sym`). ``g`` fades the course error to zero below
-    :data:`COURSE_FADE_GROUNDSPEED_MPS` of ground speed while ``sigma > 0`` (a smoothstep
-    in ``|v_g|``; ``g = 1`` otherwise). With ``sigma = 0`` (wind below 0.9x the
-    airspeed) this is the paper's course error exactly.
+    ``e_chi = c e_course + (1 - c) e_heading`` with the course weight
+    ``c = (1 - sigma) g(|v_g|)``: ``e_course`` is the paper's course error
+    (:func:`paper_course_error_sym`), ``e_heading`` the heading error to the air velocity
+    that best flies ``chi_d`` (:func:`heading_error_sym`, :func:`desired_air_velocity_sym`),
+    ``sigma`` the excess-wind weight (:func:`excess_wind_blend_sym`) and ``g`` a
+    smoothstep in the predicted ground speed, 0 up to :data:`COURSE_GROUNDSPEED_LOW_MPS`
+    and 1 from :data:`COURSE_GROUNDSPEED_HIGH_MPS` on. Where the bearing is reachable both
+    errors vanish at the same heading; the heading error keeps a unit gain in the heading
+    where the course error's gain ``V / |v_g|`` (and its sensitivity to the wind) grows
+    without bound as the ground speed falls. With ``sigma = 0`` and ``|v_g|`` at or above
+    :data:`COURSE_GROUNDSPEED_HIGH_MPS` (every node when ``|w| <= V - 3`` m/s) this is the
+    paper's course error exactly, and so it is in every wind when not ``enabled``.
 
     Parameters
     ----------
@@ -357,15 +369,18 @@ def direction_error_sym(vg_n: ca.SX, vg_e: ca.SX, xi: ca.SX, chi_d: ca.SX, w_n: 
     w_n, w_e : wind (blowing toward), NE, m/s
     airspeed : V, m/s
     sigma : excess-wind weight in [0, 1]
+    enabled : excess-wind formulation on (nonzero) or off (the paper's course error)
     """
     e_course = paper_course_error_sym(vg_n, vg_e, chi_d)
-    speed = ca.sqrt(vg_n * vg_n + vg_e * vg_e + _EPS_NORM) / COURSE_FADE_GROUNDSPEED_MPS
-    fade = ca.if_else(ca.logic_or(sigma <= 0.0, speed >= 1.0), 1.0, speed * speed * (3.0 - 2.0 * speed))
+    speed = ca.sqrt(vg_n * vg_n + vg_e * vg_e + _EPS_NORM)
+    z = (speed - COURSE_GROUNDSPEED_LOW_MPS) / (COURSE_GROUNDSPEED_HIGH_MPS - COURSE_GROUNDSPEED_LOW_MPS)
+    g = ca.if_else(z <= 0.0, 0.0, ca.if_else(z >= 1.0, 1.0, z * z * (3.0 - 2.0 * z)))
+    c = ca.if_else(enabled, (1.0 - sigma) * g, 1.0)
     a_n, a_e = desired_air_velocity_sym(ca.cos(chi_d), ca.sin(chi_d), w_n, w_e, airspeed)
     e_heading = heading_error_sym(xi, a_n, a_e)
-    blend = (1.0 - sigma) * fade * e_course + sigma * e_heading
-    # sigma = 1 leaves the course out altogether: it is undefined (0/0) at zero ground speed
-    return ca.if_else(sigma <= 0.0, e_course, ca.if_else(sigma >= 1.0, e_heading, blend))
+    blend = c * e_course + (1.0 - c) * e_heading
+    # c = 0 leaves the course out altogether: it is undefined (0/0) at zero ground speed
+    return ca.if_else(c >= 1.0, e_course, ca.if_else(c <= 0.0, e_heading, blend))
 
 
 def export_lateral_model() -> LateralModel:
@@ -394,7 +409,7 @@ def export_lateral_model() -> LateralModel:
     sigma = excess_wind_blend_sym(p[IP_WN], p[IP_WE], airspeed, xs_on)
     bound = ca.fmax(xs_bound, 1e-3)
     chi_d = ca.atan2(t_e, t_n) - ca.atan((p[IP_KCHI] + sigma / bound) * e_t)
-    e_chi = direction_error_sym(n_dot, e_dot, xi, chi_d, p[IP_WN], p[IP_WE], airspeed, sigma)
+    e_chi = direction_error_sym(n_dot, e_dot, xi, chi_d, p[IP_WN], p[IP_WE], airspeed, sigma, xs_on)
     e_t_cost = e_t * ((1.0 - sigma) + sigma / ca.sqrt(1.0 + (e_t / bound) ** 2))
     y_e = ca.vertcat(e_t_cost, e_chi, mu, q_mu)
     y = ca.vertcat(y_e, mu_r)
