@@ -1,9 +1,10 @@
 """Wind stronger than the airspeed: the NMPC's excess-wind formulation and L1's guard.
 
 Model-level checks of the direction and cross-track terms (identical to the paper's
-below 0.9x the airspeed; finite and continuous through zero ground speed and through
-the heading wrap), then flights on the kinematic plant and on JSBSim at 1.1x and 1.3x
-the airspeed (README, NMPC in wind stronger than the airspeed).
+in wind 3 m/s or more below the airspeed; well conditioned at low ground speed; finite
+and continuous through zero ground speed and through the heading wrap), then flights on
+the kinematic plant and on JSBSim at 0.95x, 1.1x and 1.3x the airspeed (README, NMPC in
+wind stronger than the airspeed).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from hypothesis import strategies as st
 
 from controllers.guidance.l1 import L1Guidance
 from controllers.guidance.nmpc.model import (
+    COURSE_GROUNDSPEED_HIGH_MPS,
     IP_XS_BOUND,
     NX,
     desired_air_velocity_sym,
@@ -53,10 +55,11 @@ def y_of(x, p) -> np.ndarray:
 # --------------------------------------------------------------------------- model
 @settings(max_examples=60, deadline=None)
 @given(n=st.floats(-300, 300), e=st.floats(-300, 300), xi=st.floats(-math.pi, math.pi),
-       mu=st.floats(-0.6, 0.6), wind_speed=st.floats(0.0, 0.9 * V), wind_dir=st.floats(-math.pi, math.pi),
-       seg=st.sampled_from([LINE_N, LOITER]))
-def test_same_as_the_paper_below_0_9_airspeed(n, e, xi, mu, wind_speed, wind_dir, seg) -> None:
-    """Below 0.9x the airspeed the outputs and their Jacobian are the paper formulation's, bit for bit."""
+       mu=st.floats(-0.6, 0.6), wind_speed=st.floats(0.0, V - COURSE_GROUNDSPEED_HIGH_MPS),
+       wind_dir=st.floats(-math.pi, math.pi), seg=st.sampled_from([LINE_N, LOITER]))
+def test_same_as_the_paper_3_mps_below_the_airspeed(n, e, xi, mu, wind_speed, wind_dir, seg) -> None:
+    """Wind 3 m/s or more below the airspeed (every ground speed >= 3 m/s): the outputs and their
+    Jacobian are the paper formulation's, bit for bit."""
     wind = (wind_speed * math.cos(wind_dir), wind_speed * math.sin(wind_dir))
     x = [n, e, mu, xi, 0.05, 0.0]
     p_on, p_off = params(seg, wind), params(seg, wind, bound_m=0.0)
@@ -71,6 +74,36 @@ def heading_sweep(p, center_rad: float, half_width_rad: float, n: int = 4001):
     e_chi = np.array([y_of([50.0, 0.0, 0.0, xi, 0.0, 0.0], p)[1] for xi in xis])
     d_e_chi = np.array([np.asarray(F_JAC([50.0, 0.0, 0.0, xi, 0.0, 0.0], [0.1], p))[1, 3] for xi in xis])
     return xis, e_chi, d_e_chi
+
+
+@settings(max_examples=40, deadline=None)
+@given(xi=st.floats(-math.pi, math.pi), ratio=st.floats(0.0, 1.4), wind_dir=st.floats(-math.pi, math.pi))
+def test_paper_course_error_when_turned_off(xi, ratio, wind_dir) -> None:
+    """`excess_wind: false` (bound 0): e_chi is the paper's wrapped course error in every wind."""
+    wind = (ratio * V * math.cos(wind_dir), ratio * V * math.sin(wind_dir))
+    vg = (V * math.cos(xi) + wind[0], V * math.sin(xi) + wind[1])
+    assume(math.hypot(*vg) > 1e-3)
+    e_chi = y_of([0.0, 0.0, 0.0, xi, 0.0, 0.0], params(LINE_N, wind, bound_m=0.0))[1]
+    # northbound line, on it (k_chi = 0 here): chi_d = 0
+    assert e_chi == pytest.approx(-math.atan2(vg[1], vg[0]), abs=1e-12)
+
+
+@pytest.mark.parametrize("ratio", [0.9, 0.95])
+def test_direction_term_well_conditioned_at_low_ground_speed(ratio: float) -> None:
+    """Headwind of 0.9x / 0.95x the airspeed on a northbound line, heading about north (ground
+    speed 1.4 / 0.7 m/s): the paper's course error turns V / |v_g| = 10 / 20 times faster than the
+    heading, so a wind error of 0.5 m/s moves it by 20-40 deg. Near the reference heading the
+    excess-wind term's gain stays that of the heading error; it vanishes at the same heading and
+    keeps its sign on either side (the hand-over to the course error is monotone)."""
+    wind = (-ratio * V, 0.0)
+    _, old, d_old = heading_sweep(params(LINE_N, wind, bound_m=0.0), 0.0, 0.3, n=601)
+    xis, new, d_new = heading_sweep(params(LINE_N, wind), 0.0, 0.3, n=601)
+    assert abs(d_old[300]) > 0.99 / (1.0 - ratio)  # V / |v_g| at xi = 0
+    assert abs(d_new[300]) < 2.0  # unit gain of the heading error, plus the course error's share
+    near = np.abs(xis) <= 0.05  # +-3 deg about it
+    assert np.abs(d_new[near]).mean() < 0.5 * np.abs(d_old[near]).mean()
+    assert old[300] == 0.0 and abs(new[300]) < 1e-12  # both vanish heading north
+    assert np.all(np.diff(new) < 0.0)  # strictly decreasing: one zero, no sign flips
 
 
 def test_direction_term_is_finite_and_continuous_through_zero_ground_speed() -> None:
@@ -194,6 +227,23 @@ def test_paper_formulation_oscillates_in_excess_wind() -> None:
     """The cause, kept reproducible: `excess_wind: false` switches between the bank limits."""
     _, m = fly("loiter", 1.3, "nmpc", "plant=kinematic", "guidance.nmpc.excess_wind=false")
     assert m["bank_ref_step_mean_deg"] > 10.0
+
+
+@pytest.mark.parametrize("case", ["loiter", "line_into"])
+def test_jsbsim_wind_just_below_the_airspeed(case: str) -> None:
+    """JSBSim, estimated knowledge, wind 0.95x the airspeed: ground speed about 0.7 m/s into the
+    wind, where the paper's course error amplifies the wind estimate's error 20 times (3-4 deg of
+    bank reference step per call, at the limits). The settled bank reference is smooth."""
+    res, m = fly(case, 0.95, "nmpc")
+    assert res.completed, res.failure
+    assert m["solver_failures"] == 0
+    t, bank_ref = res.columns["t_s"], res.columns["bank_ref_rad"]
+    settled = t >= 20.0
+    step = float(np.degrees(np.abs(np.diff(bank_ref[settled]))).mean())
+    assert step < 2.0, step
+    if case == "line_into":  # holds the line while creeping up it
+        assert m["bank_ref_step_mean_deg"] < 2.0
+        assert m["xtrack_max_settled_m"] < 1.0
 
 
 @pytest.mark.parametrize(("case", "ratio"), [("loiter", 1.3), ("line_across", 1.1), ("line_into", 1.3)])
