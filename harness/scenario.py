@@ -638,11 +638,12 @@ class NmpcSettings(_Model):
     disturbance_tau_s: PosFloat = 1.0
     """Time constant of the offset-free disturbance estimate's low-pass, s."""
     excess_wind: bool = True
-    """Excess-wind formulation (README, NMPC in wind stronger than the airspeed): the course error is taken
-    against the reachable ground-velocity direction closest to the desired one and fades out below 1 m/s of
-    ground speed; from a wind of 0.9x the airspeed on, blended in fully at 1x, the desired course turns toward
-    the path over `excess_wind_bound_m` and the cross-track term is bounded by it. Identical to the paper's
-    formulation while the wind stays below 0.9x the airspeed; false: the paper's formulation in every wind."""
+    """Excess-wind formulation (README, NMPC in wind stronger than the airspeed): below 3 m/s of predicted
+    ground speed, and from a wind of 0.9x the airspeed on (fully at 1x), the course error hands over to the
+    heading error toward the air velocity that best flies the desired course; from 0.9x on the desired course
+    also turns toward the path over `excess_wind_bound_m` and the cross-track term is bounded by it. Identical to
+    the paper's formulation while the wind stays 3 m/s or more below the airspeed; false: the paper's formulation
+    in every wind."""
     excess_wind_bound_m: PosFloat = 20.0
     """Track-error bound of the excess-wind formulation, m: the desired course points 45 deg toward the path
     at this cross-track error, and the cross-track term of the cost saturates beyond it."""

@@ -35,15 +35,22 @@ wind-to-airspeed ratio (0 up to 0.9, smoothstep to 1 at 1.0; parameters only,
 
     chi_d  = atan2(T_e, T_n) - atan((k_chi + sigma / b_x) e_t)     course toward the path
     y[0]   = e_t ((1 - sigma) + sigma / sqrt(1 + (e_t / b_x)^2))   bounded by b_x
-    e_chi  = (1 - sigma) g(|v_g|) e_course + sigma 2 sin(e_xi / 2)
+    c      = (1 - sigma) g(|v_g|)
+    e_chi  = c e_course + (1 - c) 2 sin(e_xi / 2)
 
 with ``e_xi`` the heading error to PX4 NPFG's reference air velocity for the bearing
 ``chi_d`` (:func:`desired_air_velocity_sym`: the wind triangle where the bearing is
 reachable, NPFG's excess-wind air velocity where it is not, straight into the wind for an
-upwind bearing) and ``g`` a fade of the course error below 1 m/s of ground speed
-(:func:`direction_error_sym`). The heading error is defined at any ground speed and its
-``2 sin(e_xi / 2)`` form keeps the Gauss-Newton terms smooth through the wrap. With
-``sigma = 0`` (and with ``b_x = 0``) every output is the paper's, bit for bit.
+upwind bearing) and ``g`` a smoothstep in the predicted ground speed, 0 up to 1 m/s and 1
+from 3 m/s on (:func:`direction_error_sym`). The heading error is defined at any ground
+speed and its ``2 sin(e_xi / 2)`` form keeps the Gauss-Newton terms smooth through the
+wrap. ``g`` covers wind just below the airspeed too: there the course of the predicted
+ground velocity turns ``V / |v_g|`` times faster than the heading (10x at 1.4 m/s) and
+moves by ``delta_w / |v_g|`` rad for a wind error ``delta_w``, so the paper's course error
+turned the wind estimate's error (about 0.5 m/s) into tens of degrees and the bank
+reference into noise; the heading error's gain is 1. With ``sigma = 0`` and
+``|v_g| >= 3`` m/s (every node while the wind is 3 m/s or more below the airspeed), and
+with ``b_x = 0`` in every wind, every output is the paper's, bit for bit.
 
 Segment parameters (``SEG_LEN = 9`` numbers, built by :func:`segment_params`)::
 
@@ -274,6 +281,11 @@ def switch_condition_sym(pos_n: ca.SX, pos_e: ca.SX, vg_n: ca.SX, vg_e: ca.SX, s
     return ca.if_else(seg_type < 0.5, line_ok, ca.if_else(seg_type < 1.5, arc_ok, 0))
 
 
+def _smoothstep_sym(z: ca.SX) -> ca.SX:
+    """0 for ``z <= 0``, 1 for ``z >= 1``, ``z^2 (3 - 2 z)`` between (C1 at both ends)."""
+    return ca.if_else(z <= 0.0, 0.0, ca.if_else(z >= 1.0, 1.0, z * z * (3.0 - 2.0 * z)))
+
+
 def excess_wind_blend_sym(w_n: ca.SX, w_e: ca.SX, airspeed: ca.SX, enabled: ca.SX) -> ca.SX:
     """Weight ``sigma`` in [0, 1] of the excess-wind terms from the wind-to-airspeed ratio.
 
@@ -283,8 +295,7 @@ def excess_wind_blend_sym(w_n: ca.SX, w_e: ca.SX, airspeed: ca.SX, enabled: ca.S
     """
     ratio = ca.sqrt(w_n * w_n + w_e * w_e) / airspeed
     z = (ratio - XS_RATIO_START) / (XS_RATIO_FULL - XS_RATIO_START)
-    smooth = ca.if_else(z <= 0.0, 0.0, ca.if_else(z >= 1.0, 1.0, z * z * (3.0 - 2.0 * z)))
-    return ca.if_else(enabled, smooth, 0.0)
+    return ca.if_else(enabled, _smoothstep_sym(z), 0.0)
 
 
 def desired_air_velocity_sym(b_n: ca.SX, b_e: ca.SX, w_n: ca.SX, w_e: ca.SX,
@@ -374,7 +385,7 @@ def direction_error_sym(vg_n: ca.SX, vg_e: ca.SX, xi: ca.SX, chi_d: ca.SX, w_n: 
     e_course = paper_course_error_sym(vg_n, vg_e, chi_d)
     speed = ca.sqrt(vg_n * vg_n + vg_e * vg_e + _EPS_NORM)
     z = (speed - COURSE_GROUNDSPEED_LOW_MPS) / (COURSE_GROUNDSPEED_HIGH_MPS - COURSE_GROUNDSPEED_LOW_MPS)
-    g = ca.if_else(z <= 0.0, 0.0, ca.if_else(z >= 1.0, 1.0, z * z * (3.0 - 2.0 * z)))
+    g = _smoothstep_sym(z)
     c = ca.if_else(enabled, (1.0 - sigma) * g, 1.0)
     a_n, a_e = desired_air_velocity_sym(ca.cos(chi_d), ca.sin(chi_d), w_n, w_e, airspeed)
     e_heading = heading_error_sym(xi, a_n, a_e)
