@@ -40,12 +40,13 @@ import logging
 import math
 import time
 from dataclasses import dataclass
+from math import isfinite
 
 import numpy as np
 
 from controllers.guidance.base import Guidance, GuidanceInput, GuidanceOutput
-from controllers.guidance.nmpc.model import NP, NX, model_params, update_model_params
-from controllers.guidance.nmpc.ocp import LateralOcp, align_plan, plan_change_weights
+from controllers.guidance.nmpc.model import IP_V, IP_WE, IP_WN, NP, NX, model_params, update_model_params
+from controllers.guidance.nmpc.ocp import LateralOcp, PlanAligner, align_plan, plan_change_weights
 from controllers.guidance.nmpc.solver import SolveResult, make_solver
 from harness.mission.geometry import Segment
 from harness.plant.kinematic import KinematicPlant
@@ -80,22 +81,27 @@ class NmpcGuidance(Guidance):
         s = self.settings
         self.ocp = LateralOcp(s.horizon, s.dt_s, s.integrator_substeps)
         self.solver = make_solver(self.ocp, s.solver, codegen=s.codegen)
-        n = self.ocp.horizon
+        n, nw = self.ocp.horizon, self.ocp.nw
         self._P = self.ocp.pack_params(np.zeros(NP), s.weights, np.zeros(n),
                                        plan_change_weights(n, s.weights.plan_change, s.deviation_penalty),
                                        self.bank_limit_rad)
         self._p_model = self._P[self.ocp.layout.model]  # view: filled in place
         self._u_ref = self._P[self.ocp.layout.u_ref]    # view
-        self._x0 = np.zeros(NX)
-        self._w_guess = np.zeros(self.ocp.nw)
-        self._X = np.zeros((n + 1, NX))
-        self._U = np.zeros(n)
+        self._x0 = np.zeros(NX)                         # x_sw = 0 stays
+        self._w_guess = np.zeros(nw)
+        # the plan in the decision-vector layout, padded to N+1 rows [x_k, u_k] (u_N unused):
+        # states, controls and the predicted positions are views of it
+        self._plan = np.zeros((n + 1) * (NX + self.ocp.nu))
+        rows = self._plan.reshape(n + 1, NX + self.ocp.nu)
+        self._w_plan = self._plan[:nw]
+        self._X, self._U, self._ne = rows[:, :NX], rows[:n, NX], rows[:, :2]
         self._lam = np.zeros((n, NX))
+        self._align = PlanAligner(n)
         self._t_plan = math.nan
         self._needs_init = True
         self._segments: tuple[Segment | None, Segment | None] | None = None
-        self._dist = np.zeros(2)        # ground-velocity disturbance estimate d, NE, m/s
-        self._wind_model = np.zeros(2)  # wind the model predicts with (w + d), NE, m/s
+        self._p_fixed_finite = False     # the model parameters other than airspeed and wind
+        self._dist_n = self._dist_e = 0.0  # ground-velocity disturbance estimate d, NE, m/s
 
     @classmethod
     def from_scenario(cls, scn: Scenario) -> NmpcGuidance:
@@ -115,41 +121,45 @@ class NmpcGuidance(Guidance):
     # ------------------------------------------------------------------ helpers
     def _fill_x0(self, inp: GuidanceInput) -> bool:
         st = inp.state
-        x0 = self._x0
-        x0[0], x0[1], x0[2] = st.north_m, st.east_m, st.bank_rad
-        x0[3], x0[4], x0[5] = st.heading_air_rad, st.bank_rate_rps, 0.0
-        return bool(np.all(np.isfinite(x0)))
+        n, e, mu, xi, q_mu = st.north_m, st.east_m, st.bank_rad, st.heading_air_rad, st.bank_rate_rps
+        self._x0[:5] = (n, e, mu, xi, q_mu)
+        return isfinite(n) and isfinite(e) and isfinite(mu) and isfinite(xi) and isfinite(q_mu)
 
     def _update_disturbance(self, inp: GuidanceInput, gain: float) -> None:
-        """Move ``self._dist`` by ``gain`` (0..1) toward measured minus modelled ground velocity."""
+        """Move the disturbance ``d`` by ``gain`` (0..1) toward measured minus modelled ground velocity."""
         st = inp.state
         v = max(float(st.airspeed_mps), 1.0)
-        r_n = st.vn_mps - (v * math.cos(st.heading_air_rad) + inp.wind_ned_mps[0])
-        r_e = st.ve_mps - (v * math.sin(st.heading_air_rad) + inp.wind_ned_mps[1])
-        if not (math.isfinite(r_n) and math.isfinite(r_e)):
+        xi, wind = st.heading_air_rad, inp.wind_ned_mps
+        r_n = st.vn_mps - (v * math.cos(xi) + float(wind[0]))
+        r_e = st.ve_mps - (v * math.sin(xi) + float(wind[1]))
+        if not (isfinite(r_n) and isfinite(r_e)):
             return
-        self._dist[0] += gain * (r_n - self._dist[0])
-        self._dist[1] += gain * (r_e - self._dist[1])
+        self._dist_n += float(gain * (r_n - self._dist_n))
+        self._dist_e += float(gain * (r_e - self._dist_e))
 
     def _fill_model_params(self, inp: GuidanceInput) -> bool:
         if inp.active is None:
             return False
-        s, rm = self.settings, self.roll_model
-        wind = self._wind_model
-        wind[0], wind[1] = inp.wind_ned_mps[0], inp.wind_ned_mps[1]
+        s, p = self.settings, self._p_model
+        w_n, w_e = float(inp.wind_ned_mps[0]), float(inp.wind_ned_mps[1])
         if s.offset_free:
-            wind += self._dist
-        spacing_m = max(inp.state.groundspeed_mps, inp.state.airspeed_mps) * s.dt_s
+            w_n += self._dist_n
+            w_e += self._dist_e
+        st = inp.state
+        spacing_m = max(st.groundspeed_mps, st.airspeed_mps) * s.dt_s
         segs = (inp.active, resolvable_next_segment(inp, spacing_m))
         if segs != self._segments:
-            model_params(inp.state.airspeed_mps, wind, rm.b0, rm.a1, rm.a0,
+            rm = self.roll_model
+            model_params(st.airspeed_mps, np.array((w_n, w_e)), rm.b0, rm.a1, rm.a0,
                          s.course_field_gain, s.switch_distance_m, segs[0], segs[1],
-                         out=self._p_model,
-                         excess_wind_bound_m=s.excess_wind_bound_m if s.excess_wind else 0.0)
+                         out=p, excess_wind_bound_m=s.excess_wind_bound_m if s.excess_wind else 0.0)
             self._segments = segs
+            fixed = np.ones(p.size, dtype=bool)
+            fixed[[IP_V, IP_WN, IP_WE]] = False
+            self._p_fixed_finite = bool(np.all(np.isfinite(p[fixed])))
         else:  # only airspeed and wind change between calls
-            update_model_params(self._p_model, inp.state.airspeed_mps, wind)
-        return bool(np.all(np.isfinite(self._p_model)))
+            update_model_params(p, st.airspeed_mps, (w_n, w_e))
+        return self._p_fixed_finite and isfinite(p[IP_V]) and isfinite(p[IP_WN]) and isfinite(p[IP_WE])
 
     def _initial_plan(self, u_traj: np.ndarray) -> None:
         """Plan and guess from a rollout of ``u_traj`` from the current ``x0``."""
@@ -162,15 +172,14 @@ class NmpcGuidance(Guidance):
         """Initialise the horizon with a wings-level rollout (``mu_r = 0``) from ``inp``."""
         self._segments = None
         self._t_plan = inp.t_s
-        self._dist[:] = 0.0
+        self._dist_n = self._dist_e = 0.0
         if self.settings.offset_free:  # start from the first measurement
             self._update_disturbance(inp, 1.0)
         if self._fill_x0(inp) and self._fill_model_params(inp):
             self._initial_plan(np.zeros(self.ocp.horizon))
             self._needs_init = False
         else:
-            self._X[:] = 0.0
-            self._U[:] = 0.0
+            self._plan[:] = 0.0
             self._needs_init = True
 
     # ------------------------------------------------------------------ step
@@ -180,44 +189,45 @@ class NmpcGuidance(Guidance):
         if math.isnan(self._t_plan):
             self.reset(inp)
         shift = max(inp.t_s - self._t_plan, 0.0) / self.ocp.dt_s
-        if not math.isfinite(shift):
+        if not isfinite(shift):
             shift = 0.0
-        if self.settings.offset_free:  # first-order low-pass over the time since the last call
+        s = self.settings
+        if s.offset_free:  # first-order low-pass over the time since the last call
             dt_s = shift * self.ocp.dt_s
-            self._update_disturbance(inp, dt_s / (self.settings.disturbance_tau_s + dt_s))
-        # previous plan, time-aligned to now: plan-change reference and warm start
-        u_aligned = align_plan(self._U, shift)
+            self._update_disturbance(inp, dt_s / (s.disturbance_tau_s + dt_s))
+        # previous plan, time-aligned to now: warm start (states extrapolated, controls
+        # held) and, its controls, the plan-change reference
+        w_guess, u_ref = self._w_guess, self._u_ref
+        self._align(self._w_plan, float(shift), w_guess)
+        np.take(w_guess, self.ocp.iu, out=u_ref, mode="clip")
         inputs_ok = self._fill_x0(inp) and self._fill_model_params(inp)
         if inputs_ok and self._needs_init:
-            self._initial_plan(u_aligned)
-            x_guess, u_guess = self._X, self._U
+            self._initial_plan(u_ref)
+            np.copyto(w_guess, self._w_plan)
             self._needs_init = False
-        else:
-            x_guess = align_plan(self._X, shift, extrapolate=True)
-            u_guess = u_aligned
-        self._u_ref[:] = u_aligned
-        self.ocp.join(x_guess, u_guess, out=self._w_guess)
 
         result: SolveResult | None = None
         if inputs_ok:
-            lam = align_plan(self._lam, shift).reshape(-1)
-            result = self.solver.solve(self._w_guess, self._x0, self._P, lam_g=lam)
-        ok = result is not None and result.success
-        if result is not None and ok:
-            self._X[:], self._U[:] = self.ocp.split(result.w)
-            self._lam[:] = result.lam_g.reshape(self.ocp.horizon, NX)
-            status, cost, e_t = result.status, result.cost, result.e_t
+            solver = self.solver
+            lam = align_plan(self._lam, shift).reshape(-1) if solver.uses_duals else None
+            result = solver.solve(w_guess, self._x0, self._P, lam_g=lam)
+        if result is not None and result.success:
+            np.copyto(self._w_plan, result.w)
+            if self.solver.uses_duals:
+                self._lam[:] = result.lam_g.reshape(self.ocp.horizon, NX)
+            ok, status, cost, e_t = True, result.status, result.cost, result.e_t
         else:
             # fall back on the previous plan, time-aligned; rebuild the guess next call
             if result is not None:
                 status = result.status
             else:
                 status = "invalid_input" if inp.active is not None else "no_path"
+            x_guess = w_guess[self.ocp.ix]
             if np.all(np.isfinite(x_guess)):
                 self._X[:] = x_guess
-            self._U[:] = np.clip(np.nan_to_num(u_aligned), -self.bank_limit_rad, self.bank_limit_rad)
+            self._U[:] = np.clip(np.nan_to_num(u_ref), -self.bank_limit_rad, self.bank_limit_rad)
             self._needs_init = True
-            cost, e_t = math.nan, np.full(self.ocp.horizon + 1, math.nan)
+            ok, cost, e_t = False, math.nan, np.full(self.ocp.horizon + 1, math.nan)
             log.debug("NMPC fallback at t=%.2f s: %s", inp.t_s, status)
         self._t_plan = inp.t_s
         return GuidanceOutput(
@@ -226,13 +236,13 @@ class NmpcGuidance(Guidance):
             status=status,
             failed=not ok,
             cost=cost,
-            predicted_ne=self._X[:, :2].copy(),
+            predicted_ne=self._ne.copy(),
             extras={
                 "solver_ms": result.solve_ms if result is not None else math.nan,
                 "qp_iterations": result.iterations if result is not None else 0,
                 "predicted_e_t": e_t,
                 "plan_bank_ref_rad": self._U.copy(),
-                "disturbance_ne_mps": self._dist.copy(),
+                "disturbance_ne_mps": np.array((self._dist_n, self._dist_e)),
             },
         )
 

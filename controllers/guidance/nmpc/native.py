@@ -34,8 +34,10 @@ and cached on disk keyed by a hash of the source.
 from __future__ import annotations
 
 import ctypes
+import functools
 import logging
 import math
+import time
 from pathlib import Path
 
 import casadi as ca
@@ -385,6 +387,12 @@ class NativeRti:
     nw : length of the decision vector
     iter_max : HPIPM iteration limit
     w_guess, x_init, P : input arrays (filled by the caller before :meth:`__call__`)
+
+    Attributes
+    ----------
+    w, lam, cost, e_t, w_lin, info : output arrays, overwritten by every call
+    call_s : wall time of the last call as Python sees it (the C step plus the ``ctypes``
+        hop), s
     """
 
     def __init__(self, lib_path: Path, horizon: int, nw: int, iter_max: int,
@@ -412,7 +420,8 @@ class NativeRti:
         self._keep = (w_guess, x_init, P)  # the arrays the pointers refer to
         args = [self._ctx] + [_ptr(a) for a in (w_guess, x_init, P, self.w, self.lam, self.cost,
                                                self.e_t, self.w_lin, self.info)]
-        self._call = lambda: solve(*args)
+        self._call = functools.partial(solve, *args)
+        self.call_s = math.nan
 
     def set_riccati_first(self, on: bool) -> None:
         """Try the bound-free Riccati solve before HPIPM (default on; off: HPIPM always)."""
@@ -425,7 +434,10 @@ class NativeRti:
 
     def __call__(self) -> int:
         """Run one step on the bound inputs; returns the status (see ``fw_rti_solve``)."""
-        return self._call()
+        t0 = time.perf_counter()
+        code = self._call()
+        self.call_s = time.perf_counter() - t0
+        return code
 
     def __del__(self) -> None:
         lib, ctx = getattr(self, "_lib", None), getattr(self, "_ctx", None)
@@ -435,10 +447,11 @@ class NativeRti:
 
     @property
     def part_ms(self) -> dict[str, float]:
-        """Wall time of the parts of the last call, ms."""
+        """Wall time of the parts of the last call, ms: the C step's own parts (``clock_gettime``)
+        and ``native_call``, the whole call as Python sees it (:attr:`call_s`)."""
         i = self.info
         return {"prep_lin": i[2] * 1e3, "qp_setup": i[3] * 1e3, "qp_solve": i[4] * 1e3,
-                "post": i[5] * 1e3}
+                "post": i[5] * 1e3, "native_call": self.call_s * 1e3}
 
 
 def status_text(code: int) -> str:

@@ -103,6 +103,62 @@ def align_plan(values: np.ndarray, shift_nodes: float, extrapolate: bool = False
     return values[lo] + frac * (values[hi] - values[lo])
 
 
+@lru_cache(maxsize=64)
+def decision_alignment_weights(horizon: int, shift_nodes: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Flat indices ``lo, hi`` and weights ``frac`` that time-align a whole decision vector.
+
+    :func:`align_plan` of the states (``extrapolate=True``) and of the controls (held)
+    at once, in the layout of :class:`LateralOcp`: element ``i`` of the aligned vector is
+    ``w[lo_i] + frac_i (w[hi_i] - w[lo_i])``, so each state and control equals its
+    :func:`align_plan` value bit for bit (cached, read-only).
+    """
+    stride = NX + NU
+    lo_x, hi_x, f_x = alignment_weights(horizon + 1, shift_nodes, True)
+    lo_u, hi_u, f_u = alignment_weights(horizon, shift_nodes, False)
+    nw = (horizon + 1) * NX + horizon * NU
+    lo, hi, frac = np.empty(nw, dtype=np.intp), np.empty(nw, dtype=np.intp), np.empty(nw)
+    rows = (np.arange(horizon + 1) * stride)[:, None]
+    states = (rows + np.arange(NX)).reshape(-1)                  # flat index of x_k[j]
+    controls = np.arange(horizon) * stride + NX                  # flat index of u_k
+    cols = np.tile(np.arange(NX), horizon + 1)
+    lo[states] = np.repeat(lo_x, NX) * stride + cols
+    hi[states] = np.repeat(hi_x, NX) * stride + cols
+    frac[states] = np.repeat(f_x, NX)
+    lo[controls] = lo_u * stride + NX
+    hi[controls] = hi_u * stride + NX
+    frac[controls] = f_u
+    for a in (lo, hi, frac):
+        a.setflags(write=False)
+    return lo, hi, frac
+
+
+class PlanAligner:
+    """:func:`align_plan` of a whole decision vector (states extrapolated, controls held), in place.
+
+    The per-call form of the controller's time alignment: preallocated buffers, no
+    allocation per call, the same values as :func:`align_plan` on the states and controls.
+
+    Parameters
+    ----------
+    horizon : N
+    """
+
+    def __init__(self, horizon: int) -> None:
+        self.horizon = int(horizon)
+        nw = (self.horizon + 1) * NX + self.horizon * NU
+        self._lo_vals, self._diff = np.empty(nw), np.empty(nw)
+
+    def __call__(self, w_prev: np.ndarray, shift_nodes: float, out: np.ndarray) -> np.ndarray:
+        """Write the previous decision vector ``w_prev`` aligned by ``shift_nodes`` into ``out``."""
+        lo, hi, frac = decision_alignment_weights(self.horizon, shift_nodes)
+        a, d = self._lo_vals, self._diff
+        np.take(w_prev, lo, out=a, mode="clip")   # indices are in range: no bounds buffering
+        np.take(w_prev, hi, out=d, mode="clip")
+        np.subtract(d, a, out=d)
+        np.multiply(frac, d, out=d)
+        return np.add(a, d, out=out)
+
+
 @dataclass(frozen=True)
 class OcpParamLayout:
     """Offsets into the OCP parameter vector ``P`` (see the module docstring)."""

@@ -369,6 +369,8 @@ class RtiSolver:
     """
 
     mode = "rti"
+    uses_duals = False
+    """The step ignores ``lam_g`` (Gauss-Newton Hessian, cold-started QP): callers need not align it."""
 
     def __init__(self, ocp: LateralOcp, codegen: bool = False, hessian_reg: float = 1e-4,
                  qp_iter_max: int = 50, cache: Path | None = None, qp: str = "native") -> None:
@@ -433,7 +435,8 @@ class RtiSolver:
 
     @property
     def last_parts_ms(self) -> dict[str, float]:
-        """Wall time of the parts of the last call (``prep_lin``, ``qp_setup``, ``qp_solve``, ``post``), ms."""
+        """Wall time of the parts of the last call (``prep_lin``, ``qp_setup``, ``qp_solve``, ``post``;
+        native path also ``native_call``: the whole compiled call as Python sees it), ms."""
         return self._native.part_ms if self._native is not None else dict(self._conic_parts)
 
     @property
@@ -522,6 +525,8 @@ class ConvergedSolver:
     """
 
     mode = "converged"
+    uses_duals = True
+    """``lam_g`` warm-starts IPOPT's duals."""
 
     def __init__(self, ocp: LateralOcp, tol: float = 1e-8, max_iter: int = 200) -> None:
         self.ocp = ocp
