@@ -11,10 +11,13 @@ maximum (median over the missions and the worst one); mean QP iterations; build 
 calls, the parts of the solver call (``RtiSolver.last_parts_ms``): generated prep +
 linearisation, QP set-up, the QP solver's own time (``qp_solve``: the Riccati active set or
 HPIPM inside the native step, the ``conic`` call on the reference path) and post; the
-rest of ``step`` is Python (the controller's and the solver's). Ratios: ``step / qp_solve``
-and ``solver / qp_solve`` of the medians (the target: step <= 1.5x the QP solver's time),
-and, on the native path, the share of calls whose QP fell back to HPIPM (the bank bound's
-active set not settled within the active-set passes).
+rest of ``step`` is Python (the controller's and the solver's). On the native path also
+the whole compiled call as Python sees it (``native_call``: the C step plus the ``ctypes``
+hop) and, per call, ``step`` minus it: the Python around the one C call. Ratios:
+``step / qp_solve`` and ``solver / qp_solve`` of the medians (the target: step <= 1.5x the
+QP solver's time), ``step / native_call`` (the Python's share: step <= 1.5x the compiled
+call), and, on the native path, the share of calls whose QP fell back to HPIPM (the bank
+bound's active set not settled within the active-set passes).
 
 This machine (a 2-core VM) loses the CPU now and then for tens of milliseconds: a fixed
 pure-Python loop of 0.25 ms peaks at about 50 ms in 20 000 runs, in wall and in thread
@@ -130,14 +133,20 @@ def run_case(horizon: int, codegen: bool, repeats: int, qp: str = "native") -> d
         mission_max.append(float(r.solve_ms.max()))
     s = np.concatenate(step_ms)
     solver_all = np.concatenate(solver_ms)
-    part_ms = {k: spread(np.array([p[k] for p in parts if k in p])) for k in ("prep_lin", "qp_setup",
-                                                                              "qp_solve", "post")}
+    keys = ("prep_lin", "qp_setup", "qp_solve", "post", "native_call")
+    part_ms = {k: spread(np.array([p[k] for p in parts])) for k in keys if all(k in p for p in parts)}
     qp_med = part_ms["qp_solve"]["median"]
+    call = part_ms.get("native_call")
+    step_med = float(np.median(s))
+    # per call: step minus its compiled call, the Python around the C step
+    python_ms = s - np.array([p["native_call"] for p in parts]) if call is not None else None
     return {
         "horizon": horizon, "codegen": nmpc.solver.codegen_active, "qp_path": nmpc.solver.qp_path,
         "calls": int(s.size), "parts_ms": part_ms,
-        "step_to_qp": float(np.median(s)) / qp_med if qp_med > 0 else math.inf,
+        "step_to_qp": step_med / qp_med if qp_med > 0 else math.inf,
         "solver_to_qp": float(np.median(solver_all)) / qp_med if qp_med > 0 else math.inf,
+        "step_to_native_call": step_med / call["median"] if call is not None else math.nan,
+        "python_ms": spread(python_ms) if python_ms is not None else None,
         "hpipm_share_pct": float(100.0 * np.mean([p == "hpipm" for p in paths])),  # native fallback
         "missions": repeats, "build_s": build_s,
         "step_ms": spread(s),
@@ -179,17 +188,22 @@ def main() -> None:
               f"{r['build_s']:>7.2f} {r['xtrack_rms_settled_m']:>7.2f}")
     print()
     head = (f"{'N':>3} {'path':>6} | {'prep+lin':>8} {'QP set-up':>9} {'QP solve':>8} {'max':>6} {'post':>6} | "
-            f"{'solver':>6} {'step':>6} | {'step/QP':>7} {'solver/QP':>9} {'fallback %':>10}")
+            f"{'C call':>6} {'solver':>6} {'step':>6} {'Python':>6} | {'step/QP':>7} {'solver/QP':>9} "
+            f"{'step/call':>9} {'fallback %':>10}")
     print(head)
     print("-" * len(head))
     for r in rows:
         p = r["parts_ms"]
+        call = format(p["native_call"]["median"], ".4f") if "native_call" in p else "-"
+        py = format(r["python_ms"]["median"], ".4f") if r["python_ms"] is not None else "-"
+        ratio = format(r["step_to_native_call"], ".2f") if math.isfinite(r["step_to_native_call"]) else "-"
         print(f"{r['horizon']:>3} {r['qp_path'] + ('' if r['codegen'] else '*'):>6} | {p['prep_lin']['median']:>8.4f} "
               f"{p['qp_setup']['median']:>9.4f} {p['qp_solve']['median']:>8.4f} {p['qp_solve']['max']:>6.3f} "
-              f"{p['post']['median']:>6.4f} | {r['solver_ms']['median']:>6.3f} {r['step_ms']['median']:>6.3f} | "
-              f"{r['step_to_qp']:>7.2f} {r['solver_to_qp']:>9.2f} "
+              f"{p['post']['median']:>6.4f} | {call:>6} {r['solver_ms']['median']:>6.3f} {r['step_ms']['median']:>6.3f} "
+              f"{py:>6} | {r['step_to_qp']:>7.2f} {r['solver_to_qp']:>9.2f} {ratio:>9} "
               f"{format(r['hpipm_share_pct'], '.1f') if r['qp_path'] == 'native' else '-':>10}")
-    print("times in ms (medians over the same calls; * interpreted); control: a fixed work unit of the same median"
+    print("times in ms (medians over the same calls; * interpreted); C call: the compiled step as Python sees it"
+          " (native path); Python: step minus its C call, per call; control: a fixed work unit of the same median"
           " duration run after every NMPC call; targets (step): N=40 median <= 0.12 and <= 1.5x QP solve,"
           " max <= 2; N=80 median <= 0.25")
 

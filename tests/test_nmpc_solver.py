@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from controllers.guidance.nmpc.model import IX_SW, NX, model_params
-from controllers.guidance.nmpc.ocp import LateralOcp, align_plan, plan_change_weights
+from controllers.guidance.nmpc.ocp import LateralOcp, PlanAligner, align_plan, plan_change_weights
 from controllers.guidance.nmpc.solver import ConvergedSolver, RtiSolver, make_solver
 from harness.mission.geometry import Arc, Line
 from harness.scenario import NmpcWeights
@@ -74,6 +74,22 @@ def test_align_plan_states_extrapolate() -> None:
     np.testing.assert_allclose(align_plan(x, 0.5, extrapolate=True)[:, 0], np.arange(5.0) + 0.5)
     np.testing.assert_allclose(align_plan(x, 0.0), x)
     np.testing.assert_allclose(align_plan(np.arange(4.0), 2.0), [2.0, 3.0, 3.0, 3.0])
+
+
+@settings(max_examples=40, deadline=None)
+@given(horizon=st.integers(1, 12), shift=st.floats(0.0, 14.0), seed=st.integers(0, 2**31 - 1))
+def test_plan_aligner_equals_align_plan_bit_for_bit(horizon, shift, seed) -> None:
+    """The in-place whole-vector alignment: states extrapolated, controls held, exactly as align_plan."""
+    stride = NX + 1  # the layout of LateralOcp: [x_0, u_0, ..., x_N]
+    ix = np.arange(horizon + 1)[:, None] * stride + np.arange(NX)
+    iu = np.arange(horizon) * stride + NX
+    nw = (horizon + 1) * NX + horizon
+    rng = np.random.default_rng(seed)
+    w = rng.normal(size=nw) * rng.choice([1e-3, 1.0, 1e3], size=nw)
+    out = np.full(nw, np.nan)
+    PlanAligner(horizon)(w, shift, out)
+    np.testing.assert_array_equal(out[ix], align_plan(w[ix], shift, extrapolate=True))
+    np.testing.assert_array_equal(out[iu], align_plan(w[iu], shift))
 
 
 def test_join_split_roundtrip(ocp: LateralOcp) -> None:

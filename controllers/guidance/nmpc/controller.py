@@ -199,7 +199,7 @@ class NmpcGuidance(Guidance):
         # held) and, its controls, the plan-change reference
         w_guess, u_ref = self._w_guess, self._u_ref
         self._align(self._w_plan, float(shift), w_guess)
-        np.take(w_guess, self.ocp.iu, out=u_ref, mode="clip")
+        u_ref[:] = w_guess[self.ocp.iu]
         inputs_ok = self._fill_x0(inp) and self._fill_model_params(inp)
         if inputs_ok and self._needs_init:
             self._initial_plan(u_ref)

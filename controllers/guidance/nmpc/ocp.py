@@ -104,39 +104,43 @@ def align_plan(values: np.ndarray, shift_nodes: float, extrapolate: bool = False
 
 
 @lru_cache(maxsize=64)
-def decision_alignment_weights(horizon: int, shift_nodes: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Flat indices ``lo, hi`` and weights ``frac`` that time-align a whole decision vector.
+def decision_alignment_weights(horizon: int, shift_nodes: float) -> tuple[np.ndarray, np.ndarray]:
+    """Flat indices and weights that time-align a whole decision vector.
 
     :func:`align_plan` of the states (``extrapolate=True``) and of the controls (held)
     at once, in the layout of :class:`LateralOcp`: element ``i`` of the aligned vector is
     ``w[lo_i] + frac_i (w[hi_i] - w[lo_i])``, so each state and control equals its
-    :func:`align_plan` value bit for bit (cached, read-only).
+    :func:`align_plan` value bit for bit.
+
+    Returns
+    -------
+    (lo_hi, frac) : indices (2, nw), rows ``lo`` and ``hi``, and weights (nw,) (cached, read-only)
     """
     stride = NX + NU
     lo_x, hi_x, f_x = alignment_weights(horizon + 1, shift_nodes, True)
     lo_u, hi_u, f_u = alignment_weights(horizon, shift_nodes, False)
     nw = (horizon + 1) * NX + horizon * NU
-    lo, hi, frac = np.empty(nw, dtype=np.intp), np.empty(nw, dtype=np.intp), np.empty(nw)
-    rows = (np.arange(horizon + 1) * stride)[:, None]
-    states = (rows + np.arange(NX)).reshape(-1)                  # flat index of x_k[j]
-    controls = np.arange(horizon) * stride + NX                  # flat index of u_k
+    lo_hi, frac = np.empty((2, nw), dtype=np.intp), np.empty(nw)
+    states = (np.arange(horizon + 1)[:, None] * stride + np.arange(NX)).reshape(-1)  # x_k[j]
+    controls = np.arange(horizon) * stride + NX                                        # u_k
     cols = np.tile(np.arange(NX), horizon + 1)
-    lo[states] = np.repeat(lo_x, NX) * stride + cols
-    hi[states] = np.repeat(hi_x, NX) * stride + cols
+    for row, (i_x, i_u) in enumerate(((lo_x, lo_u), (hi_x, hi_u))):
+        lo_hi[row, states] = np.repeat(i_x, NX) * stride + cols
+        lo_hi[row, controls] = i_u * stride + NX
     frac[states] = np.repeat(f_x, NX)
-    lo[controls] = lo_u * stride + NX
-    hi[controls] = hi_u * stride + NX
     frac[controls] = f_u
-    for a in (lo, hi, frac):
+    for a in (lo_hi, frac):
         a.setflags(write=False)
-    return lo, hi, frac
+    return lo_hi, frac
 
 
 class PlanAligner:
     """:func:`align_plan` of a whole decision vector (states extrapolated, controls held), in place.
 
-    The per-call form of the controller's time alignment: preallocated buffers, no
-    allocation per call, the same values as :func:`align_plan` on the states and controls.
+    The per-call form of the controller's time alignment: the same values as
+    :func:`align_plan` on the states and controls in four NumPy operations on the whole
+    vector (one gather of both rows by fancy indexing: ``np.take(..., out=)`` is several
+    times slower at this size).
 
     Parameters
     ----------
@@ -145,15 +149,11 @@ class PlanAligner:
 
     def __init__(self, horizon: int) -> None:
         self.horizon = int(horizon)
-        nw = (self.horizon + 1) * NX + self.horizon * NU
-        self._lo_vals, self._diff = np.empty(nw), np.empty(nw)
 
     def __call__(self, w_prev: np.ndarray, shift_nodes: float, out: np.ndarray) -> np.ndarray:
         """Write the previous decision vector ``w_prev`` aligned by ``shift_nodes`` into ``out``."""
-        lo, hi, frac = decision_alignment_weights(self.horizon, shift_nodes)
-        a, d = self._lo_vals, self._diff
-        np.take(w_prev, lo, out=a, mode="clip")   # indices are in range: no bounds buffering
-        np.take(w_prev, hi, out=d, mode="clip")
+        lo_hi, frac = decision_alignment_weights(self.horizon, shift_nodes)
+        a, d = w_prev[lo_hi]  # fresh (2, nw): rows lo and hi
         np.subtract(d, a, out=d)
         np.multiply(frac, d, out=d)
         return np.add(a, d, out=out)
