@@ -199,8 +199,8 @@ def main() -> None:
         ratio = format(r["step_to_native_call"], ".2f") if math.isfinite(r["step_to_native_call"]) else "-"
         print(f"{r['horizon']:>3} {r['qp_path'] + ('' if r['codegen'] else '*'):>6} | {p['prep_lin']['median']:>8.4f} "
               f"{p['qp_setup']['median']:>9.4f} {p['qp_solve']['median']:>8.4f} {p['qp_solve']['max']:>6.3f} "
-              f"{p['post']['median']:>6.4f} | {call:>6} {r['solver_ms']['median']:>6.3f} {r['step_ms']['median']:>6.3f} "
-              f"{py:>6} | {r['step_to_qp']:>7.2f} {r['solver_to_qp']:>9.2f} {ratio:>9} "
+              f"{p['post']['median']:>6.4f} | {call:>6} {r['solver_ms']['median']:>6.3f} "
+              f"{r['step_ms']['median']:>6.3f} {py:>6} | {r['step_to_qp']:>7.2f} {r['solver_to_qp']:>9.2f} {ratio:>9} "
               f"{format(r['hpipm_share_pct'], '.1f') if r['qp_path'] == 'native' else '-':>10}")
     print("times in ms (medians over the same calls; * interpreted); C call: the compiled step as Python sees it"
           " (native path); Python: step minus its C call, per call; control: a fixed work unit of the same median"

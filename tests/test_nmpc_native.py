@@ -96,9 +96,10 @@ def test_native_reports_parts_and_failures(flight_inputs) -> None:
     w, x0, P = inputs[3]
     res = rec.solver.solve(w, x0, P)
     parts = rec.solver.last_parts_ms
-    assert set(parts) == {"prep_lin", "qp_setup", "qp_solve", "post"}
+    assert set(parts) == {"prep_lin", "qp_setup", "qp_solve", "post", "native_call"}
     assert all(v >= 0.0 for v in parts.values()) and parts["qp_solve"] > 0.0
-    assert sum(parts.values()) <= res.solve_ms
+    c_parts = sum(v for k, v in parts.items() if k != "native_call")
+    assert c_parts <= parts["native_call"] <= res.solve_ms  # C parts within the call within solve()
     bad = P.copy()
     bad[0] = math.nan
     res = rec.solver.solve(w, x0, bad)
