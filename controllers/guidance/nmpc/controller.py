@@ -5,7 +5,9 @@ Each call of :meth:`NmpcGuidance.step`:
 1. builds ``x0 = [n, e, mu, xi, q_mu, x_sw = 0]`` from the state and the model
    parameters from airspeed, wind and the tracker's active/next segments;
 2. time-aligns the previous plan to this call (:func:`~controllers.guidance.nmpc.ocp.align_plan`
-   with ``shift = (t - t_prev) / dt_s``, 0.5 nodes at 20 Hz with 0.1 s nodes). The aligned
+   with ``shift = (t - t_prev) / dt_s``, 0.5 nodes at 20 Hz with 0.1 s nodes; done on the
+   whole decision vector at once by :class:`~controllers.guidance.nmpc.ocp.PlanAligner`, into
+   the solver's own input arrays, with the same values). The aligned
    controls are both the plan-change reference ``mu_r_ref`` and, with the aligned states,
    the warm start. The original ACADO loop compared node ``i`` with node ``i + 1`` of the
    previous plan (a full node, 0.1 s, although only 0.05 s had passed) and warm-started
@@ -82,13 +84,14 @@ class NmpcGuidance(Guidance):
         self.ocp = LateralOcp(s.horizon, s.dt_s, s.integrator_substeps)
         self.solver = make_solver(self.ocp, s.solver, codegen=s.codegen)
         n, nw = self.ocp.horizon, self.ocp.nw
-        self._P = self.ocp.pack_params(np.zeros(NP), s.weights, np.zeros(n),
-                                       plan_change_weights(n, s.weights.plan_change, s.deviation_penalty),
-                                       self.bank_limit_rad)
+        # the solver's own input arrays, filled in place every call (no copies into the solver)
+        self._w_guess, self._x0, self._P = self.solver.w_guess, self.solver.x_init, self.solver.P
+        self.ocp.pack_params(np.zeros(NP), s.weights, np.zeros(n),
+                             plan_change_weights(n, s.weights.plan_change, s.deviation_penalty),
+                             self.bank_limit_rad, out=self._P)
         self._p_model = self._P[self.ocp.layout.model]  # view: filled in place
         self._u_ref = self._P[self.ocp.layout.u_ref]    # view
-        self._x0 = np.zeros(NX)                         # x_sw = 0 stays
-        self._w_guess = np.zeros(nw)
+        self._x0[:] = 0.0                               # x_sw = 0 stays
         # the plan in the decision-vector layout, padded to N+1 rows [x_k, u_k] (u_N unused):
         # states, controls and the predicted positions are views of it
         self._plan = np.zeros((n + 1) * (NX + self.ocp.nu))
@@ -188,12 +191,13 @@ class NmpcGuidance(Guidance):
         t_start = time.perf_counter()
         if math.isnan(self._t_plan):
             self.reset(inp)
-        shift = max(inp.t_s - self._t_plan, 0.0) / self.ocp.dt_s
+        node_s = self.ocp.dt_s
+        shift = max(inp.t_s - self._t_plan, 0.0) / node_s
         if not isfinite(shift):
             shift = 0.0
         s = self.settings
         if s.offset_free:  # first-order low-pass over the time since the last call
-            dt_s = shift * self.ocp.dt_s
+            dt_s = shift * node_s
             self._update_disturbance(inp, dt_s / (s.disturbance_tau_s + dt_s))
         # previous plan, time-aligned to now: warm start (states extrapolated, controls
         # held) and, its controls, the plan-change reference

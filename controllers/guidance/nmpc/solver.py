@@ -83,7 +83,8 @@ class SolveResult:
     ----------
     w : decision vector after the call (copy), layout of :class:`LateralOcp`
     lam_g : multipliers of the shooting gaps (copy); zeros from the RTI (the Gauss-Newton
-        step needs none, HPIPM's ``speed_abs`` mode does not return them)
+        step needs none, HPIPM's ``speed_abs`` mode does not return them; the native step
+        returns one shared read-only zero vector)
     cost : objective ``J`` at ``w``
     e_t : cross-track error along the horizon at ``w``, (N+1,), m
     status : ``"ok"``, ``"qp_max_iter"`` (accepted), or a failure text
@@ -366,6 +367,9 @@ class RtiSolver:
     codegen_active : the step runs generated C
     qp_path : ``"native"`` or ``"conic"``, the path in use (:attr:`last_parts_ms` and
         :attr:`last_qp_stats` describe the last call; ``qp_solve`` is the QP solver's own time)
+    w_guess, x_init, P : the input arrays the step reads (the compiled step is bound to
+        them). :meth:`solve` copies its arguments into them unless they are these arrays, so
+        a caller may fill them in place and pass them (the controller does)
     """
 
     mode = "rti"
@@ -381,11 +385,13 @@ class RtiSolver:
         self.qp_path = "conic"
         self._conic_stats: dict = {}
         self._conic_parts: dict[str, float] = {}
-        # preallocated inputs
+        # preallocated inputs (see the class docstring)
         self.w_guess = np.zeros(ocp.nw)
         self.x_init = np.zeros(NX)
         self.P = np.zeros(ocp.layout.size)
         self._native: NativeRti | None = None
+        self._lam_zero = np.zeros(ocp.ng)  # the native step's multipliers (it computes none)
+        self._lam_zero.setflags(write=False)
         if codegen and qp == "native" and native.available():
             funcs = [_prep_function(ocp), _lin_stages_function(ocp, hessian_reg), _post_function(ocp)]
             lib = build_library(funcs, f"fw_nmpc_rti_native_n{ocp.horizon}", cache,
@@ -462,9 +468,12 @@ class RtiSolver:
         Hessian does not use multipliers and HPIPM starts cold.
         """
         t0 = time.perf_counter()
-        np.copyto(self.w_guess, w_guess)
-        np.copyto(self.x_init, x_init)
-        np.copyto(self.P, P)
+        if w_guess is not self.w_guess:
+            np.copyto(self.w_guess, w_guess)
+        if x_init is not self.x_init:
+            np.copyto(self.x_init, x_init)
+        if P is not self.P:
+            np.copyto(self.P, P)
         if self._native is not None:
             return self._solve_native(t0)
         return self._solve_conic(t0)
@@ -475,7 +484,7 @@ class RtiSolver:
         iters = int(nat.info[1])
         if code not in (_HPIPM_OK, _HPIPM_MAX_ITER):  # includes a non-finite result (checked in C)
             return self._failure(nat.w_lin, native.status_text(code), iters, t0)
-        return SolveResult(w=nat.w.copy(), lam_g=nat.lam.copy(), cost=float(nat.cost[0]),
+        return SolveResult(w=nat.w.copy(), lam_g=self._lam_zero, cost=float(nat.cost[0]),
                            e_t=nat.e_t.copy(), status=_HPIPM_STATUS[code], success=True,
                            iterations=iters, solve_ms=(time.perf_counter() - t0) * 1e3)
 
@@ -522,6 +531,11 @@ class ConvergedSolver:
     ocp : the discretised OCP
     tol : IPOPT tolerance
     max_iter : IPOPT iteration limit
+
+    Attributes
+    ----------
+    w_guess, x_init, P : preallocated input arrays a caller may fill in place and pass to
+        :meth:`solve` (as with :class:`RtiSolver`; any arrays of these shapes work)
     """
 
     mode = "converged"
@@ -531,6 +545,9 @@ class ConvergedSolver:
     def __init__(self, ocp: LateralOcp, tol: float = 1e-8, max_iter: int = 200) -> None:
         self.ocp = ocp
         self.codegen_active = False
+        self.w_guess = np.zeros(ocp.nw)
+        self.x_init = np.zeros(NX)
+        self.P = np.zeros(ocp.layout.size)
         x_init = ca.SX.sym("x_init", NX)
         p_all = ca.vertcat(x_init, ocp.P)
         opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
