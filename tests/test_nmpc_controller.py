@@ -22,6 +22,7 @@ from controllers.guidance.nmpc.controller import (
     resolvable_next_segment,
 )
 from controllers.guidance.nmpc.ocp import align_plan
+from controllers.guidance.nmpc.solver import RtiSolver
 from harness.mission.geometry import Arc, Line
 from harness.plant.kinematic import KinematicPlant
 from harness.scenario import NmpcSettings, RollModel, validate_scenario
@@ -157,6 +158,21 @@ def test_a_piece_shorter_than_a_node_spacing_is_skipped_in_the_prediction() -> N
     for i in late:  # after the joint the errors are the right turn's
         assert e_t[i] == pytest.approx(right.errors(out.predicted_ne[i], 0.0).xtrack_m, abs=1e-6)
     assert out.predicted_ne[-1, 1] > 3.0  # and the plan turns right
+
+
+def test_swapped_solver_gets_the_inputs_copied() -> None:
+    """The controller fills its solver's own input arrays in place; a solver swapped in
+    afterwards (the benchmark's reference path) has arrays of its own, gets the inputs
+    copied and flies the same loop."""
+    a, b = nmpc(horizon=20, codegen=True), nmpc(horizon=20, codegen=True)
+    assert a.solver.P is a._P and a.solver.w_guess is a._w_guess
+    b.solver = RtiSolver(b.ocp, codegen=False)  # interpreted, HPIPM through conic
+    assert b.solver.P is not b._P
+    ra, rb = loiter(a, duration_s=5.0), loiter(b, duration_s=5.0)
+    assert not ra.failed.any() and not rb.failed.any()
+    log.info("native vs swapped-in conic solver: max |d mu_r| %.2e rad",
+             np.abs(ra.bank_ref_rad - rb.bank_ref_rad).max())
+    np.testing.assert_allclose(rb.bank_ref_rad, ra.bank_ref_rad, rtol=0.0, atol=1e-6)
 
 
 # --------------------------------------------------------------------------- closed loops
