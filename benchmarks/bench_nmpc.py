@@ -51,7 +51,7 @@ from harness.mission.geometry import Arc
 from harness.plant.kinematic import KinematicPlant
 from harness.scenario import NmpcSettings, RollModel
 
-TARGETS_MS = {40: {"median": 0.12, "max": 2.0, "ratio_to_qp": 1.5}, 80: {"median": 0.25}}
+TARGETS_MS = {40: {"median": 0.12, "max": 2.0, "ratio_to_qp": 1.5, "ratio_to_native_call": 1.5}, 80: {"median": 0.25}}
 LIMIT_MS = 2.0
 """Target per-call maximum (N = 40)."""
 
