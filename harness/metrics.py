@@ -98,7 +98,8 @@ def compute_metrics(result: RunResult) -> dict[str, Any]:
     deg = math.degrees
     bank_ref = np.asarray(c["bank_ref_rad"], dtype=float)
     alt_err = np.asarray(c["alt_m"], dtype=float) - _setpoint(result, "alt_m")
-    tas_err = np.asarray(c["airspeed_mps"], dtype=float) - _setpoint(result, "airspeed_mps")
+    # against the airspeed TECS was asked to track: the setpoint, or a guidance law's reference
+    tas_err = np.asarray(c["airspeed_mps"], dtype=float) - np.asarray(c["airspeed_ref_mps"], dtype=float)
 
     stats: dict[str, float | None] = {
         "xtrack_rms_m": _rms(c["xtrack_m"]),

@@ -53,6 +53,7 @@ def circle_run(*, duration_s: float = 40.0, rate_hz: float = 20.0, settle_s: flo
     cols.update({
         "t_s": t, "north_m": north, "east_m": east, "alt_m": ALT_SP_M + alt_sign * alt_wiggle_m,
         "airspeed_mps": np.full(t.size, AIRSPEED_MPS + airspeed_bias_mps),
+        "airspeed_ref_mps": np.full(t.size, AIRSPEED_MPS),
         "groundspeed_mps": np.full(t.size, AIRSPEED_MPS), "heading_air_rad": course, "course_rad": course,
         "bank_rad": np.full(t.size, mu0), "bank_ref_rad": mu0 + alt_sign * bank_wiggle_rad,
         "pitch_rad": np.full(t.size, 0.05), "throttle": np.full(t.size, 0.6),
@@ -192,3 +193,15 @@ def test_what_guidance_knew_is_scored_against_the_truth() -> None:
     assert m["latency_ms_mean"] == m["latency_ms_max"] == 25.0
     # the position guidance was given is 0.3 m further from the centre on the north side only
     assert m["est_xtrack_rms_settled_m"] != pytest.approx(m["xtrack_rms_settled_m"])
+
+
+def test_the_airspeed_error_is_against_the_reference_tecs_tracked() -> None:
+    res = circle_run()
+    t = res.columns["t_s"]
+    # a guidance law asked for 16 m/s in the second half: the error there is 14.4 - 16
+    res.columns["airspeed_ref_mps"] = np.where(t >= 20.0, 16.0, AIRSPEED_MPS)
+    n_after = int(np.sum(t >= 20.0))
+    m = compute_metrics(res)
+    want = math.sqrt(((t.size - n_after) * 0.4**2 + n_after * 1.6**2) / t.size)
+    assert m["airspeed_err_rms_mps"] == pytest.approx(want, rel=1e-12)
+    assert m["airspeed_ref_max_mps"] == pytest.approx(16.0)
