@@ -60,7 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Fly the same scenario per controller: DIR/<controller>/ run directories, "
                                    "compare.json, compare.md, compare.png and one compare.rrd with all.")
     _add_scenario_args(p)
-    p.add_argument("--controllers", default="nmpc,l1", help="comma-separated list (default nmpc,l1)")
+    p.add_argument("--controllers", default="nmpc,l1,npfg", help="comma-separated list (default nmpc,l1,npfg)")
     p.add_argument("--out", type=Path, metavar="DIR",
                    help="output directory (default runs/compare-<scenario>-<UTC timestamp>/)")
 
