@@ -22,6 +22,7 @@ from matplotlib.ticker import MaxNLocator
 
 from harness.estimation.knowledge import run_knowledge
 from harness.mission.geometry import Arc, Line, Segment
+from harness.png import write_png
 from harness.runlog import RunResult
 
 #: Colours per controller (others cycle through the tab10 palette).
@@ -31,11 +32,9 @@ CONTROLLER_COLORS: dict[str, str] = {
 _CYCLE = ("#d62728", "#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#17becf")
 PATH_COLOR = "#444444"
 DPI = 110
-PNG_COMPRESS_LEVEL = 1
 TITLE_Y = 1.01
 """Axes titles at a fixed height (axes fraction): matplotlib's automatic title placement
 measures every tick label's box first, ~10 % of a figure's drawing time."""
-"""zlib level of the PNGs written (1: fastest; the figures are a few hundred kB either way)."""
 _GRID = {"left": 0.06, "right": 0.94, "bottom": 0.07, "top": 0.92, "wspace": 0.22, "hspace": 0.28}
 
 
@@ -123,12 +122,17 @@ def _draw_bank_limits(ax: Axes, bank_limit_rad: float) -> None:
 
 
 def _save(fig: Figure, path: str | Path) -> Path:
-    FigureCanvasAgg(fig)
+    """Draw ``fig`` on the Agg canvas at :data:`DPI` and write it (a ``.png`` through
+    :func:`harness.png.write_png`, any other suffix through ``savefig``)."""
     path = Path(path)
-    # zlib level 1: the PNG encoder took a third of the figure's time at the default level 6
-    # (about 90 ms for summary.png) for a file only ~25 % smaller
-    fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
-    return path
+    if path.suffix.lower() != ".png":
+        FigureCanvasAgg(fig)
+        fig.savefig(path, dpi=DPI)
+        return path
+    fig.set_dpi(DPI)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    return write_png(np.asarray(canvas.buffer_rgba()), path, dpi=DPI)
 
 
 # --------------------------------------------------------------------------- figures
