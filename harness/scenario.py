@@ -1063,6 +1063,10 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
     return validate_scenario(doc, source)
 
 
+#: libyaml's emitter when PyYAML was built with it (the same text as ``yaml.SafeDumper``, ~6x faster).
+_YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
 def dump_scenario(scn: Scenario, path: str | Path) -> None:
     """Write the fully resolved scenario as YAML (atomically: temporary name, then rename)."""
-    write_text_atomic(path, yaml.safe_dump(scn.resolved_dict(), sort_keys=False))
+    write_text_atomic(path, yaml.dump(scn.resolved_dict(), Dumper=_YAML_DUMPER, sort_keys=False))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 import yaml
@@ -101,3 +102,11 @@ def test_bad_preset_or_weight_names_the_field():
         validate_scenario({**BASE, "guidance": {"nmpc": {"weights": {"e_tt": 1.0}}}}, "f.yaml")
     with pytest.raises(ScenarioError, match=r"guidance\.nmpc\.weights\.e_t"):
         validate_scenario({**BASE, "guidance": {"nmpc": {"weights": {"e_t": -1.0}}}}, "f.yaml")
+
+
+@pytest.mark.parametrize("name", ["examples/dubins_5wp", "examples/gusty_turbulent_line", "paper/loiter_strong_wind"])
+def test_scenario_yaml_is_the_text_of_the_pure_python_dumper(tmp_path, name):
+    """``dump_scenario`` uses libyaml's emitter where it exists: the same text as ``yaml.safe_dump``."""
+    scn = load_scenario(Path(__file__).parents[1] / "scenarios" / f"{name}.yaml")
+    dump_scenario(scn, tmp_path / "scenario.yaml")
+    assert (tmp_path / "scenario.yaml").read_text() == yaml.safe_dump(scn.resolved_dict(), sort_keys=False)
