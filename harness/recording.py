@@ -103,6 +103,20 @@ def _enu(north: np.ndarray, east: np.ndarray, alt: np.ndarray | float) -> np.nda
     return np.column_stack([np.asarray(east, dtype=float), north, np.broadcast_to(alt, north.shape)])
 
 
+def _horizon_strips(block: Sequence[np.ndarray], alt: np.ndarray) -> np.ndarray | list[np.ndarray]:
+    """Map coordinates of predicted paths (``[n, e]`` arrays, one altitude each): one
+    (M, K, 3) array when all have K points (rerun converts that in one step instead of
+    one strip at a time), else a list of (K_i, 3) arrays."""
+    if block and len({h.shape for h in block}) == 1:
+        ne = np.stack(block)
+        out = np.empty((*ne.shape[:2], 3))
+        out[:, :, 0] = ne[:, :, 1]
+        out[:, :, 1] = ne[:, :, 0]
+        out[:, :, 2] = np.asarray(alt, dtype=float)[:, None]
+        return out
+    return [_enu(h[:, 0], h[:, 1], a) for h, a in zip(block, alt)]
+
+
 # --------------------------------------------------------------------------- logging
 def log_run(rec: rr.RecordingStream, result: RunResult, *, prefix: str = "", color: str | None = None) -> None:
     """Send one run's entities to ``rec`` (a handful of ``send_columns`` calls, no per-step ``log``).
@@ -156,8 +170,7 @@ def log_run(rec: rr.RecordingStream, result: RunResult, *, prefix: str = "", col
         # in blocks, flushed one by one: one call with every horizon of a long run would
         # hold all of them (and rerun's copy) in memory at once
         for i in range(0, len(h_t), HORIZON_BLOCK):
-            block = result.horizons_ne[i:i + HORIZON_BLOCK]
-            h_strips = [_enu(h[:, 0], h[:, 1], a) for h, a in zip(block, h_alt[i:i + HORIZON_BLOCK])]
+            h_strips = _horizon_strips(result.horizons_ne[i:i + HORIZON_BLOCK], h_alt[i:i + HORIZON_BLOCK])
             rec.send_columns(entity(prefix, "world/nmpc/horizon"), indexes=[sim_time(h_t[i:i + HORIZON_BLOCK])],
                              columns=rr.LineStrips3D.columns(strips=h_strips))
             with contextlib.suppress(RuntimeError):  # a live sink that lags: close_recording reports it

@@ -117,6 +117,8 @@ def test_values_and_sim_time(run_rrd: Path, nmpc_run: RunResult) -> None:
     np.testing.assert_allclose(pos, np.column_stack([c["east_m"], c["north_m"], c["alt_m"]]), atol=1e-4)
     strips = column(ents["world/nmpc/horizon"]["temporal"], "LineStrips3D:strips")
     assert all(len(row) == 1 and len(row[0]) == 41 for row in strips)
+    for k in (0, len(strips) // 2, len(strips) - 1):  # each solve's prediction, east/north on the map
+        np.testing.assert_allclose(np.array(strips[k][0])[:, :2], nmpc_run.horizons_ne[k][:, ::-1], atol=1e-3)
     path_strips = column(ents["world/path"]["static"], "LineStrips3D:strips")[0]
     radii = np.hypot(*np.array(path_strips[0])[:, :2].T)
     np.testing.assert_allclose(radii, 60.0, rtol=1e-6)  # the loiter, sampled, on the map
@@ -296,3 +298,19 @@ def test_what_guidance_knew_is_recorded_beside_the_truth(run_rrd: Path, nmpc_run
                                [[0.3]] * n, rtol=1e-9)
     (text,) = column(ents["info/knowledge"]["static"], "TextDocument:text")
     assert text[0] == "nmpc: guidance knew: truth"
+
+
+def test_horizon_strips_of_equal_and_unequal_lengths() -> None:
+    """Equal-length horizons go to rerun as one (M, K, 3) array, others as a list: same points."""
+    from harness.recording import _enu, _horizon_strips
+
+    rng = np.random.default_rng(3)
+    block = [rng.normal(size=(5, 2)) for _ in range(4)]
+    alt = np.array([10.0, 11.0, 12.0, 13.0])
+    fast = _horizon_strips(block, alt)
+    assert isinstance(fast, np.ndarray) and fast.shape == (4, 5, 3)
+    for h, a, got in zip(block, alt, fast):
+        np.testing.assert_array_equal(got, _enu(h[:, 0], h[:, 1], a))
+    mixed = _horizon_strips([*block[:3], rng.normal(size=(3, 2))], alt)
+    assert isinstance(mixed, list) and [m.shape for m in mixed] == [(5, 3)] * 3 + [(3, 3)]
+    np.testing.assert_array_equal(mixed[1], fast[1])
