@@ -18,8 +18,8 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
-from matplotlib.ticker import MaxNLocator
 
+from harness.chart import Chart, LegendEntry, data_limits
 from harness.estimation.knowledge import run_knowledge
 from harness.mission.geometry import Arc, Line, Segment
 from harness.png import write_png
@@ -35,6 +35,9 @@ DPI = 110
 TITLE_Y = 1.01
 """Axes titles at a fixed height (axes fraction): matplotlib's automatic title placement
 measures every tick label's box first, ~10 % of a figure's drawing time."""
+#: Size of ``summary.png``, inches (at :data:`DPI`: 1430 x 880 pixels).
+SUMMARY_SIZE_IN = (13.0, 8.0)
+ALT_COLOR = "tab:green"
 _GRID = {"left": 0.06, "right": 0.94, "bottom": 0.07, "top": 0.92, "wspace": 0.22, "hspace": 0.28}
 
 
@@ -138,46 +141,84 @@ def _save(fig: Figure, path: str | Path) -> Path:
 # --------------------------------------------------------------------------- figures
 def plot_summary(result: RunResult, metrics: Mapping[str, Any], path: str | Path) -> Path:
     """Write ``summary.png``: map, cross-track, bank and bank reference (with limits),
-    airspeed and altitude against time. Returns the path written."""
-    runs = {result.controller: result}
-    fig = Figure(figsize=(13, 8))
-    gs = fig.add_gridspec(3, 2, width_ratios=(1.1, 1.0), **_GRID)
-    ax_map = fig.add_subplot(gs[:, 0])
-    _draw_map(ax_map, runs, show_horizons=True)
+    airspeed and altitude against time. Returns the path written.
 
-    ax_x = fig.add_subplot(gs[0, 1])
-    _draw_series(ax_x, runs, "xtrack_m", ylabel="cross-track [m]")
-    ax_x.axvline(result.settle_s, color="k", lw=0.6, ls=":", label="settle_s")
-    ax_x.set_title(f"xtrack rms {metrics['xtrack_rms_m']:.2f} m, settled rms "
-                   f"{metrics['xtrack_rms_settled_m']:.2f} m", fontsize=9, y=TITLE_Y)
+    Drawn with :mod:`harness.chart` (straight onto the Agg renderer, fixed layout): the
+    same figure through matplotlib's ``Figure`` took ~0.2 s, more than a short flight."""
+    c = result.columns
+    name = result.controller
+    col = controller_color(name)
+    deg = math.degrees(1.0)
+    chart = Chart(*SUMMARY_SIZE_IN, DPI)
+    cells = chart.grid(3, 2, width_ratios=(1.1, 1.0), **{**_GRID, "right": 0.925})  # room for altitude [m]
+    left, bottom, width, _ = cells[2][0]
+    map_rect = (left, bottom, width, cells[0][0][1] + cells[0][0][3] - bottom)
 
-    ax_b = fig.add_subplot(gs[1, 1], sharex=ax_x)
-    _draw_series(ax_b, runs, "bank_rad", scale=math.degrees(1.0), ylabel="bank [deg]", label_suffix=" bank")
-    _draw_series(ax_b, runs, "bank_ref_rad", scale=math.degrees(1.0), ylabel="bank [deg]",
-                 label_suffix=" bank_ref", ls="--")
-    _draw_bank_limits(ax_b, result.bank_limit_rad)
-    ax_b.legend(loc="upper right", fontsize=7)
+    # map: path, horizons, track, start, wind
+    path_pts = sample_path(result.path)
+    n, e = np.asarray(c["north_m"], dtype=float), np.asarray(c["east_m"], dtype=float)
+    step = max(1, len(result.horizons_ne) // 40)
+    horizons = list(result.horizons_ne[::step]) if len(result.horizons_ne) else []
+    norths = [n, *(p[:, 0] for p in path_pts), *(h[:, 0] for h in horizons)]
+    easts = [e, *(p[:, 1] for p in path_pts), *(h[:, 1] for h in horizons)]
+    m = chart.panel(*map_rect, data_limits(*easts), data_limits(*norths), equal=True)
+    m.frame(xlabel="east [m]", ylabel="north [m]")
+    for pts in path_pts:
+        m.line(pts[:, 1], pts[:, 0], PATH_COLOR, lw=1.2, ls="--")
+    if horizons:
+        m.lines([(h[:, 1], h[:, 0]) for h in horizons], col, lw=0.6, alpha=0.35)
+    m.line(e, n, col, lw=1.3)
+    if len(n):
+        m.marker(e[0], n[0], col, 6.0)
+    wn, we = mean_wind_ne(result)
+    speed = math.hypot(wn, we)
+    if speed > 0.05:
+        arrow_px = 0.08 * m.w  # true direction on the map (the panel is not square)
+        m.arrow((0.12, 0.88), (0.12 + arrow_px * we / speed / m.w, 0.88 + arrow_px * wn / speed / m.h), "tab:red")
+        chart.text(*m.frac(0.12, 0.81), f"wind {speed:.1f} m/s", size=8, color="tab:red", ha="center")
+    m.box()
+    m.title("top-down map (north up), o = start")
+    m.legend([LegendEntry("path", PATH_COLOR, "--", 1.2), LegendEntry(f"{name} track", col, "-", 1.3)]
+             + ([LegendEntry(f"{name} horizons (every {step}th)" if step > 1 else f"{name} horizons", col, "-", 0.6)]
+                if horizons else []), loc="lower right")
 
-    ax_v = fig.add_subplot(gs[2, 1], sharex=ax_x)
-    _draw_series(ax_v, runs, "airspeed_mps", ylabel="airspeed [m/s]")
-    if "airspeed_mps" in result.setpoints:
-        ax_v.axhline(result.setpoints["airspeed_mps"], color="k", lw=0.6, ls=":")
-    ax_h = ax_v.twinx()
-    ax_h.plot(result.columns["t_s"], result.columns["alt_m"], color="tab:green", lw=1.0)
-    ax_h.set_ylabel("altitude [m]", color="tab:green")
-    ax_v.set_xlabel("t [s]")
+    # time series, sharing the time axis
+    t = np.asarray(c["t_s"], dtype=float)
+    tlim = data_limits(t)
+    x = chart.panel(*cells[0][1], tlim, data_limits(c["xtrack_m"]))
+    x.frame(x_labels=False, ylabel="cross-track [m]")
+    x.line(t, c["xtrack_m"], col)
+    x.vline(result.settle_s, lw=0.6, ls=":")
+    x.box()
+    x.title(f"xtrack rms {metrics['xtrack_rms_m']:.2f} m, settled rms "
+            f"{metrics['xtrack_rms_settled_m']:.2f} m (settle_s: dotted)", size=9)
 
-    # fewer ticks and no repeated time labels: matplotlib builds every tick as artists at
-    # draw time, the largest cost of this figure
-    for ax in (ax_map, ax_x, ax_b, ax_v, ax_h):
-        ax.xaxis.set_major_locator(MaxNLocator(nbins=5))
-        ax.yaxis.set_major_locator(MaxNLocator(nbins=5))
-    for ax in (ax_x, ax_b):
-        ax.tick_params(labelbottom=False)
+    lim = math.degrees(result.bank_limit_rad)
+    bank, bank_ref = np.asarray(c["bank_rad"]) * deg, np.asarray(c["bank_ref_rad"]) * deg
+    b = chart.panel(*cells[1][1], tlim, data_limits(bank, bank_ref, np.array([lim, -lim])))
+    b.frame(x_labels=False, ylabel="bank [deg]")
+    b.line(t, bank, col)
+    b.line(t, bank_ref, col, ls="--")
+    for sgn in (1.0, -1.0):
+        b.hline(sgn * lim, lw=0.8, ls=":")
+    b.box()
+    b.legend([LegendEntry(f"{name} bank", col), LegendEntry(f"{name} bank_ref", col, "--"),
+              LegendEntry("bank limit", "k", ":", 0.8)])
+
+    sp = result.setpoints.get("airspeed_mps")
+    v = chart.panel(*cells[2][1], tlim, data_limits(c["airspeed_mps"], np.array([] if sp is None else [sp])))
+    h = chart.panel(*cells[2][1], tlim, data_limits(c["alt_m"]))
+    v.frame(xlabel="t [s]", ylabel="airspeed [m/s]")
+    h.frame(y_side="right", grid=False, ticks_x=False, ylabel="altitude [m]", label_color=ALT_COLOR)
+    v.line(t, c["airspeed_mps"], col)
+    if sp is not None:
+        v.hline(float(sp), lw=0.6, ls=":")
+    h.line(t, c["alt_m"], ALT_COLOR)
+    v.box()
     status = "completed" if result.completed else f"FAILED: {result.failure}"
-    fig.suptitle(f"{result.scenario_name} / {result.controller} / {result.plant} ({status}); "
-                 f"guidance knew: {run_knowledge(result)}", fontsize=11)
-    return _save(fig, path)
+    chart.text(chart.width / 2.0, chart.height * 0.98, f"{result.scenario_name} / {name} / {result.plant} "
+               f"({status}); guidance knew: {run_knowledge(result)}", size=11, ha="center", va="top")
+    return chart.save(path)
 
 
 def plot_comparison(runs: Mapping[str, RunResult], path: str | Path) -> Path:
