@@ -53,6 +53,17 @@ def _font(size_px: float) -> ImageFont.FreeTypeFont:
                               layout_engine=ImageFont.Layout.BASIC)
 
 
+def _blend(buf: np.ndarray, x0: int, y0: int, alpha: np.ndarray, rgb: tuple[int, int, int]) -> None:
+    """Paint ``rgb`` into ``buf`` (H, W, 4) with coverage ``alpha`` (h, w) at top-left pixel (x0, y0), clipped."""
+    h, w = alpha.shape
+    ya, yb, xa, xb = max(0, y0), min(buf.shape[0], y0 + h), max(0, x0), min(buf.shape[1], x0 + w)
+    if ya >= yb or xa >= xb:
+        return
+    a = alpha[ya - y0:yb - y0, xa - x0:xb - x0, None]
+    region = buf[ya:yb, xa:xb, :3]
+    region[...] = np.rint(region * (1.0 - a) + np.asarray(rgb, dtype=np.float32) * a)
+
+
 def _rgb8(color: str) -> tuple[int, int, int]:
     return tuple(round(255 * v) for v in to_rgba(color)[:3])
 
@@ -214,24 +225,21 @@ class Chart:
                      xlim, ylim, equal=equal)
 
     def pixels(self) -> np.ndarray:
-        """The finished canvas with its text, (H, W, 3) uint8 rows from the top."""
-        img = Image.fromarray(np.asarray(self.renderer.buffer_rgba())[:, :, :3])
-        draw = ImageDraw.Draw(img)
+        """The finished canvas with its text, (H, W, 4) uint8 rows from the top (a view of
+        the renderer's buffer)."""
+        buf = np.asarray(self.renderer.buffer_rgba())
         for x, y, s, size, color, anchor, rotation in self._texts:
-            font, fill = self.font(size), _rgb8(color)
-            if rotation == 0.0:
-                draw.text((x, y), s, font=font, fill=fill, anchor=anchor)
-                continue
-            # rotated: drawn on a mask the text's size, turned, then pasted in its colour
+            font = self.font(size)
             left, top, right, bottom = font.getbbox(s, anchor=anchor)
-            mask = Image.new("L", (math.ceil(right - left) + 2, math.ceil(bottom - top) + 2), 0)
-            ImageDraw.Draw(mask).text((1 - left, 1 - top), s, font=font, fill=255, anchor=anchor)
-            # turned counter-clockwise, mask pixel (u, v) goes to (v, width - 1 - u): the
-            # anchor (1 - left, 1 - top) to (1 - top, width - 2 + left)
-            ay = mask.width - 2 + left
-            mask = mask.transpose(Image.Transpose.ROTATE_90)
-            img.paste(fill, (round(x - (1 - top)), round(y - ay)), mask)
-        return np.asarray(img)
+            mask = Image.new("L", (math.ceil(right - left), math.ceil(bottom - top)), 0)
+            ImageDraw.Draw(mask).text((-left, -top), s, font=font, fill=255, anchor=anchor)
+            alpha = np.asarray(mask, dtype=np.float32) / 255.0
+            if rotation:  # counter-clockwise about the anchor: (left, top) offsets turn to (top, -right)
+                alpha = np.rot90(alpha)
+                left, top = top, -right
+            _blend(buf, round(x + left), round(y + top), alpha, _rgb8(color))
+        self._texts.clear()
+        return buf
 
     def save(self, path: str | Path) -> Path:
         """Write the canvas as PNG (:func:`harness.png.write_png`)."""
