@@ -139,19 +139,34 @@ def run_dir_complete(path: str | Path) -> bool:
     return (p / METRICS_FILE).is_file() and not (p / INCOMPLETE_MARKER).exists()
 
 
+def _column_text(values: np.ndarray) -> list[str]:
+    """``repr`` of every float of a column (the shortest text that round-trips). A column
+    of few distinct values (segment, latency, a steady wind) has each value converted
+    once; distinct by bit pattern, so ``-0.0`` stays ``-0.0``."""
+    if len(values) >= 32:
+        bits = np.ascontiguousarray(values, dtype=float).view(np.int64)
+        distinct, index = np.unique(bits, return_inverse=True)
+        if 2 * len(distinct) <= len(values):
+            text = [repr(v) for v in distinct.view(float).tolist()]
+            return [text[i] for i in index.tolist()]
+    return [repr(v) for v in values.tolist()]
+
+
 def write_timeseries_csv(result: RunResult, path: str | Path) -> Path:
     """Write the ``timeseries.csv`` columns (header = :data:`COLUMNS`), one row per guidance step.
 
-    Floats use the shortest repr that round-trips exactly; NaN is written as ``nan``."""
+    Floats use the shortest repr that round-trips exactly (``repr``); NaN is written as
+    ``nan``. The text is what :func:`csv.writer` writes for the same rows (no field ever
+    needs quoting), built column by column."""
     n = len(result.columns["t_s"])
     data = np.column_stack([np.asarray(result.columns[k], dtype=float) for k in COLUMNS]) if n else \
         np.zeros((0, len(COLUMNS)))
     path = Path(path)
     with atomic_path(path) as tmp, tmp.open("w", newline="") as f:
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow(COLUMNS)
+        f.write(",".join(COLUMNS) + "\n")
         for i in range(0, n, CSV_BLOCK_ROWS):
-            w.writerows(data[i:i + CSV_BLOCK_ROWS].tolist())
+            cols = [_column_text(data[i:i + CSV_BLOCK_ROWS, j]) for j in range(len(COLUMNS))]
+            f.write("\n".join(map(",".join, zip(*cols))) + "\n")
     return path
 
 

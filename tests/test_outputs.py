@@ -63,6 +63,38 @@ def test_csv_header_and_values_round_trip_exactly(run_dir: tuple[Path, RunResult
         np.testing.assert_array_equal(back[name], res.columns[name], err_msg=name)
 
 
+def test_csv_text_is_what_the_csv_module_writes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Column-wise text (each distinct value of a repetitive column converted once) is byte
+    for byte the text of ``csv.writer`` over the same rows: -0.0, nan, inf, tiny and huge
+    values, integers as floats, in short and repetitive columns and across blocks."""
+    import csv
+    import io
+
+    from harness import outputs
+
+    rng = np.random.default_rng(7)
+    n = 70
+    special = np.array([0.0, -0.0, np.nan, np.inf, -np.inf, 1e-5, 1e16, 1e15, 5e-324, 1.0, -3.0, 0.1])
+    res = circle_run(duration_s=n / 20.0)
+    cols = dict(res.columns)
+    for j, name in enumerate(COLUMNS):
+        if j % 3 == 0:
+            cols[name] = rng.choice(special, n)  # few distinct values
+        elif j % 3 == 1:
+            cols[name] = rng.normal(size=n) * 10.0 ** rng.integers(-8, 18, n)  # all distinct
+        else:
+            cols[name] = np.where(rng.random(n) < 0.5, -0.0, 0.0)  # signed zeros only
+    res.columns = cols
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(COLUMNS)
+    w.writerows(np.column_stack([cols[k] for k in COLUMNS]).tolist())
+    for block in (outputs.CSV_BLOCK_ROWS, 40):  # one block; blocks of 40 and 30 rows
+        monkeypatch.setattr(outputs, "CSV_BLOCK_ROWS", block)
+        outputs.write_timeseries_csv(res, tmp_path / "t.csv")
+        assert (tmp_path / "t.csv").read_text() == buf.getvalue(), block
+
+
 def test_metrics_recomputed_from_csv_agree(run_dir: tuple[Path, RunResult, dict]) -> None:
     out, res, _ = run_dir
     stored = json.loads((out / "metrics.json").read_text())
