@@ -196,10 +196,11 @@ def write_run_dir(result: RunResult, scenario: Scenario, out_dir: str | Path, *,
     """Write a complete run directory and return the metrics.
 
     The directory is created if needed (use :func:`prepare_out_dir` with ``marker=True``
-    first to refuse an existing one and mark it incomplete during the flight). Files are
-    written atomically in the order scenario, CSV, metrics, then the PNG (drawn in a worker
-    thread) beside the rrd, so a failure late in the chain still leaves the data; the
-    :data:`INCOMPLETE_MARKER` is removed last, after both have finished.
+    first to refuse an existing one and mark it incomplete during the flight). Every file
+    is written atomically: scenario, CSV, metrics, then the rrd in this thread, while the
+    PNG is drawn in a worker thread beside them, so a failure of the PNG still leaves the
+    data (its error is raised once the rest is written); the :data:`INCOMPLETE_MARKER` is
+    removed last, after both threads have finished.
     ``rrd=False`` skips ``run.rrd``; ``spawn``/``connect_url`` stream the recording live as
     well (also without a file).
     """
@@ -208,16 +209,16 @@ def write_run_dir(result: RunResult, scenario: Scenario, out_dir: str | Path, *,
     marker = out / INCOMPLETE_MARKER
     if not marker.exists():
         marker.write_text(_MARKER_TEXT)
-    dump_scenario(scenario, out / SCENARIO_FILE)
-    write_timeseries_csv(result, out / TIMESERIES_FILE)
     metrics = compute_metrics(result)
-    write_json(metrics, out / METRICS_FILE)
-    # the PNG is drawn in a worker thread while the recording is written (rerun encodes and
-    # writes outside the GIL, so the two overlap); both are finished, and a failure of
-    # either raised, before the marker goes
+    # the PNG is drawn in a worker thread while the data files and the recording are
+    # written (its zlib pass, rerun's encoding and the fsyncs run outside the GIL, so
+    # they overlap); both are finished, and a failure of either raised, before the marker goes
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="summary-png") as pool:
         png = pool.submit(_write_summary, result, metrics, out / SUMMARY_FILE)
         try:
+            dump_scenario(scenario, out / SCENARIO_FILE)
+            write_timeseries_csv(result, out / TIMESERIES_FILE)
+            write_json(metrics, out / METRICS_FILE)
             if rrd or spawn or connect_url:
                 record_run(result, out / RRD_FILE if rrd else None, spawn=spawn, connect_url=connect_url)
         finally:
