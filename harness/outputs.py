@@ -30,7 +30,8 @@ import numpy as np
 
 from harness.atomic import atomic_path, is_partial, write_text_atomic
 from harness.metrics import compute_metrics
-from harness.plots import plot_summary
+from harness.plots import summary_chart
+from harness.png import write_png
 from harness.recording import record_run
 from harness.runlog import COLUMNS, RunResult
 from harness.scenario import Scenario, dump_scenario
@@ -185,10 +186,11 @@ def write_json(obj: Mapping[str, Any], path: str | Path) -> Path:
     return write_text_atomic(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
 
 
-def _write_summary(result: RunResult, metrics: Mapping[str, Any], path: Path) -> None:
-    """``summary.png`` written atomically."""
+def _write_png_atomic(pixels: np.ndarray, dpi: float, path: Path) -> None:
+    """``summary.png`` from finished pixels, written atomically (zlib and the file I/O
+    release the GIL, so this overlaps the recording)."""
     with atomic_path(path) as tmp:
-        plot_summary(result, metrics, tmp)
+        write_png(pixels, tmp, dpi=dpi)
 
 
 def write_run_dir(result: RunResult, scenario: Scenario, out_dir: str | Path, *, rrd: bool = True,
@@ -197,10 +199,10 @@ def write_run_dir(result: RunResult, scenario: Scenario, out_dir: str | Path, *,
 
     The directory is created if needed (use :func:`prepare_out_dir` with ``marker=True``
     first to refuse an existing one and mark it incomplete during the flight). Every file
-    is written atomically: scenario, CSV, metrics, then the rrd in this thread, while the
-    PNG is drawn in a worker thread beside them, so a failure of the PNG still leaves the
-    data (its error is raised once the rest is written); the :data:`INCOMPLETE_MARKER` is
-    removed last, after both threads have finished.
+    is written atomically, in the order scenario, CSV, metrics, the PNG's figure (encoded
+    and written in a worker thread) beside the rrd, so a failure late in the chain still
+    leaves the data, and a failed PNG still the recording (its error is raised after);
+    the :data:`INCOMPLETE_MARKER` is removed last, after both have finished.
     ``rrd=False`` skips ``run.rrd``; ``spawn``/``connect_url`` stream the recording live as
     well (also without a file).
     """
@@ -209,20 +211,29 @@ def write_run_dir(result: RunResult, scenario: Scenario, out_dir: str | Path, *,
     marker = out / INCOMPLETE_MARKER
     if not marker.exists():
         marker.write_text(_MARKER_TEXT)
+    dump_scenario(scenario, out / SCENARIO_FILE)
+    write_timeseries_csv(result, out / TIMESERIES_FILE)
     metrics = compute_metrics(result)
-    # the PNG is drawn in a worker thread while the data files and the recording are
-    # written (its zlib pass, rerun's encoding and the fsyncs run outside the GIL, so
-    # they overlap); both are finished, and a failure of either raised, before the marker goes
+    write_json(metrics, out / METRICS_FILE)
+    # the figure is drawn here (Python and the GIL throughout), then encoded and written in
+    # a worker thread while the recording is written: the zlib pass, the file I/O and
+    # rerun's encoding run outside the GIL and overlap. A drawing thread beside the
+    # recording was slower: every call into rerun gives up the GIL and waited up to a
+    # switch interval (5 ms) to get it back from a thread drawing in Python.
+    png_error: BaseException | None = None
+    try:
+        chart = summary_chart(result, metrics)
+        pixels = chart.pixels()
+    except Exception as e:  # noqa: BLE001 - raised once the recording is written
+        png_error, pixels = e, None
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="summary-png") as pool:
-        png = pool.submit(_write_summary, result, metrics, out / SUMMARY_FILE)
+        png = None if pixels is None else pool.submit(_write_png_atomic, pixels, chart.dpi, out / SUMMARY_FILE)
         try:
-            dump_scenario(scenario, out / SCENARIO_FILE)
-            write_timeseries_csv(result, out / TIMESERIES_FILE)
-            write_json(metrics, out / METRICS_FILE)
             if rrd or spawn or connect_url:
                 record_run(result, out / RRD_FILE if rrd else None, spawn=spawn, connect_url=connect_url)
         finally:
-            png_error = png.exception()
+            if png is not None:
+                png_error = png.exception()
     if png_error is not None:
         raise png_error
     marker.unlink()

@@ -140,8 +140,13 @@ def _save(fig: Figure, path: str | Path) -> Path:
 
 # --------------------------------------------------------------------------- figures
 def plot_summary(result: RunResult, metrics: Mapping[str, Any], path: str | Path) -> Path:
-    """Write ``summary.png``: map, cross-track, bank and bank reference (with limits),
-    airspeed and altitude against time. Returns the path written.
+    """Write ``summary.png`` (:func:`summary_chart`). Returns the path written."""
+    return summary_chart(result, metrics).save(path)
+
+
+def summary_chart(result: RunResult, metrics: Mapping[str, Any]) -> Chart:
+    """The ``summary.png`` figure: map, cross-track, bank and bank reference (with limits),
+    airspeed and altitude against time; :meth:`Chart.save` writes it.
 
     Drawn with :mod:`harness.chart` (straight onto the Agg renderer, fixed layout): the
     same figure through matplotlib's ``Figure`` took ~0.2 s, more than a short flight."""
@@ -218,7 +223,7 @@ def plot_summary(result: RunResult, metrics: Mapping[str, Any], path: str | Path
     status = "completed" if result.completed else f"FAILED: {result.failure}"
     chart.text(chart.width / 2.0, chart.height * 0.98, f"{result.scenario_name} / {name} / {result.plant} "
                f"({status}); guidance knew: {run_knowledge(result)}", size=11, ha="center", va="top")
-    return chart.save(path)
+    return chart
 
 
 def plot_comparison(runs: Mapping[str, RunResult], path: str | Path) -> Path:
