@@ -2,20 +2,25 @@
 
 A matplotlib :class:`~matplotlib.figure.Figure` builds every axis, tick, label and legend
 entry as an artist and lays them out before drawing: for the five axes of a summary
-figure that was ~150 ms per run, ten times the drawing itself. Here the same renderer
-(same antialiasing, same DejaVu Sans text, same line styles) is called directly: a
-:class:`Chart` is a pixel canvas, a :class:`Panel` a rectangle on it with data limits,
-ticks from :class:`matplotlib.ticker.MaxNLocator`, a grid, labels and a legend. Nothing
-is laid out automatically: positions are fixed fractions of the figure, and text is
-measured only where it is centred or right-aligned.
+figure that was ~150 ms per run, ten times the drawing itself. Here lines, markers and
+boxes go straight to the same renderer (same antialiasing, same line styles and dash
+patterns), and text is rendered by Pillow's FreeType from matplotlib's own DejaVu Sans
+(matplotlib's text path re-renders every glyph through Python, ~1 ms per label) and
+blended in last, over everything else. A :class:`Chart` is a pixel canvas, a
+:class:`Panel` a rectangle on it with data limits, ticks from
+:class:`matplotlib.ticker.MaxNLocator`, a grid, labels and a legend. Nothing is laid out
+automatically: positions are fixed fractions of the figure.
 
 Coordinates: panel rectangles in figure fractions from the bottom left (as matplotlib's
-``subplots_adjust``), sizes of lines and text in points (1/72 inch).
+``subplots_adjust``), pixel points from the bottom left, sizes of lines and text in
+points (1/72 inch). Not thread-safe per chart; separate charts may be drawn in separate
+threads.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -47,8 +52,10 @@ _ANCHOR_H = {"left": "l", "center": "m", "right": "r"}
 _ANCHOR_V = {"baseline": "s", "bottom": "d", "center": "m", "top": "a"}
 
 
-@lru_cache(maxsize=16)
-def _font(size_px: float) -> ImageFont.FreeTypeFont:
+@lru_cache(maxsize=64)
+def _font(size_px: float, thread_id: int) -> ImageFont.FreeTypeFont:
+    """The face at ``size_px`` pixels, one per thread (a FreeType face must not be shared
+    between threads; matplotlib keys its font cache by thread the same way)."""
     return ImageFont.truetype(findfont(FontProperties(family="DejaVu Sans")), size_px,
                               layout_engine=ImageFont.Layout.BASIC)
 
@@ -176,6 +183,7 @@ class Chart:
 
     def rect(self, x0: float, y0: float, x1: float, y1: float, *, edge: str | None, face: str | None,
              lw: float = 0.8, alpha: float = 1.0) -> None:
+        """A rectangle between pixel corners: edge colour (width ``lw`` points) and/or fill."""
         path = MplPath([(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)], closed=True)
         gc = self.gc(edge or "k", lw if edge else 0.0, alpha=alpha)
         self.renderer.draw_path(gc, path, _IDENTITY, to_rgba(face) if face else None)
@@ -183,7 +191,7 @@ class Chart:
     def font(self, size: float) -> ImageFont.FreeTypeFont:
         """DejaVu Sans (matplotlib's default face, from its data folder) at ``size`` points."""
         if size not in self._fonts:
-            self._fonts[size] = _font(round(self.pt(size) * 4) / 4)
+            self._fonts[size] = _font(round(self.pt(size) * 4) / 4, threading.get_ident())
         return self._fonts[size]
 
     def text(self, x_px: float, y_px: float, s: str, *, size: float = 10.0, color: str = "k",
@@ -278,19 +286,24 @@ class Panel:
     # data
     def line(self, x: np.ndarray, y: np.ndarray, color: str, lw: float = 1.0, ls: str = "-",
              alpha: float = 1.0) -> None:
+        """A polyline through data points, clipped to the panel (``lw`` points)."""
         self.chart.polyline(self.px(x, y), color, lw, ls, alpha, self.clip)
 
     def lines(self, strips: Sequence[tuple[np.ndarray, np.ndarray]], color: str, lw: float = 1.0,
               alpha: float = 1.0) -> None:
+        """Several polylines ``(x, y)`` in data units as one path (one artist's cost)."""
         self.chart.polylines([self.px(x, y) for x, y in strips], color, lw, alpha, self.clip)
 
     def hline(self, y: float, color: str = "k", lw: float = 0.8, ls: str = "-") -> None:
+        """A horizontal line across the panel at data ``y``."""
         self.line(np.array(self.xlim), np.array([y, y]), color, lw, ls)
 
     def vline(self, x: float, color: str = "k", lw: float = 0.8, ls: str = "-") -> None:
+        """A vertical line across the panel at data ``x``."""
         self.line(np.array([x, x]), np.array(self.ylim), color, lw, ls)
 
     def marker(self, x: float, y: float, color: str, size_pt: float = 6.0) -> None:
+        """A circle marker at a data point (skipped outside the panel)."""
         (px, py), = self.px(x, y)
         if self.x0 <= px <= self.x0 + self.w and self.y0 <= py <= self.y0 + self.h:
             self.chart.marker(px, py, color, size_pt)
@@ -335,6 +348,7 @@ class Panel:
                    rotation=90.0, color=label_color)
 
     def box(self) -> None:
+        """The panel's frame, 0.8 pt black (drawn after the data)."""
         self.chart.rect(self.x0, self.y0, self.x0 + self.w, self.y0 + self.h, edge="k", face=None, lw=0.8)
 
     def title(self, s: str, size: float = 12.0) -> None:

@@ -96,3 +96,18 @@ def test_summary_png_shows_every_panel(tmp_path) -> None:
     green = (a[:, :, 1] > 120) & (a[:, :, 0] < 100) & (a[:, :, 2] < 100)
     assert green[lower, w // 2:].sum() > 200  # altitude on the lowest panel (over the airspeed)
     assert _ink(a[:40]).sum() > 500  # the title line
+
+
+def test_summary_charts_drawn_in_threads_equal_the_serial_one() -> None:
+    """Fonts are cached per thread: charts drawn at once in worker threads are pixel-identical."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from harness.plots import summary_chart
+
+    res = circle_run(duration_s=10.0)
+    metrics = compute_metrics(res)
+    serial = summary_chart(res, metrics).pixels().copy()
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        charts = list(pool.map(lambda _: summary_chart(res, metrics).pixels().copy(), range(3)))
+    for got in charts:
+        np.testing.assert_array_equal(got, serial)
