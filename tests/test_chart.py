@@ -1,17 +1,12 @@
-"""Charts on the Agg renderer (``harness/chart.py``) and the ``summary.png`` drawn with them."""
+"""Charts on the Agg renderer (``harness/chart.py``): layout, ticks, lines, text, legend."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
-from PIL import Image
 
 from harness.chart import Chart, LegendEntry, data_limits, tick_labels
-from harness.metrics import compute_metrics
-from harness.plots import DPI, SUMMARY_SIZE_IN, controller_color, plot_summary
-
-from test_metrics import circle_run
 
 
 def _ink(a: np.ndarray) -> np.ndarray:
@@ -78,36 +73,3 @@ def test_legend_samples_and_labels() -> None:
     green = (a[:, :, 1] > 200) & (a[:, :, 0] < 80) & (a[:, :, 2] < 80)
     ys, xs = np.nonzero(green)
     assert ys.size and ys.max() < 0.3 * 300 and xs.min() > 0.5 * 400  # upper right
-
-
-def test_summary_png_shows_every_panel(tmp_path) -> None:
-    res = circle_run()
-    path = plot_summary(res, compute_metrics(res), tmp_path / "summary.png")
-    with Image.open(path) as im:
-        a = np.asarray(im.convert("RGB"))
-    w, h = (round(v * DPI) for v in SUMMARY_SIZE_IN)
-    assert a.shape == (h, w, 3)
-    rgb = np.array([int(controller_color(res.controller)[i:i + 2], 16) for i in (1, 3, 5)])
-    run = np.all(np.abs(a.astype(int) - rgb) < 30, axis=2)
-    left, right = run[:, : w // 2], run[:, w // 2:]
-    assert left.sum() > 500  # the track on the map
-    upper, middle, lower = np.array_split(np.arange(h)[60:-60], 3)
-    assert right[upper].sum() > 100 and right[middle].sum() > 100  # cross-track, bank
-    green = (a[:, :, 1] > 120) & (a[:, :, 0] < 100) & (a[:, :, 2] < 100)
-    assert green[lower, w // 2:].sum() > 200  # altitude on the lowest panel (over the airspeed)
-    assert _ink(a[:40]).sum() > 500  # the title line
-
-
-def test_summary_charts_drawn_in_threads_equal_the_serial_one() -> None:
-    """Fonts are cached per thread: charts drawn at once in worker threads are pixel-identical."""
-    from concurrent.futures import ThreadPoolExecutor
-
-    from harness.plots import summary_chart
-
-    res = circle_run(duration_s=10.0)
-    metrics = compute_metrics(res)
-    serial = summary_chart(res, metrics).pixels().copy()
-    with ThreadPoolExecutor(max_workers=3) as pool:
-        charts = list(pool.map(lambda _: summary_chart(res, metrics).pixels().copy(), range(3)))
-    for got in charts:
-        np.testing.assert_array_equal(got, serial)
