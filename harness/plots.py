@@ -1,7 +1,10 @@
 """Static figures of a run (``summary.png``) and of a comparison (``compare.png``).
 
-Matplotlib is used through :class:`matplotlib.figure.Figure` with the Agg canvas only (no
-pyplot, no global backend change, no display needed). Maps are top-down with east on the
+``summary.png``, written once per run, is drawn with :mod:`harness.chart` straight onto
+the Agg renderer (fixed layout, a fraction of a ``Figure``'s cost); the comparison and
+campaign figures use :class:`matplotlib.figure.Figure` with the Agg canvas. Neither uses
+pyplot, changes the global backend or needs a display; PNGs are encoded by
+:mod:`harness.png`. Maps are top-down with east on the
 x axis and north on the y axis, equal aspect, so the picture is the path as seen from above
 with north up.
 """
