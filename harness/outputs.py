@@ -30,7 +30,8 @@ import numpy as np
 
 from harness.atomic import atomic_path, is_partial, write_text_atomic
 from harness.metrics import compute_metrics
-from harness.plots import plot_summary
+from harness.plots import summary_chart
+from harness.png import write_png
 from harness.recording import record_run
 from harness.runlog import COLUMNS, RunResult
 from harness.scenario import Scenario, dump_scenario
@@ -139,19 +140,34 @@ def run_dir_complete(path: str | Path) -> bool:
     return (p / METRICS_FILE).is_file() and not (p / INCOMPLETE_MARKER).exists()
 
 
+def _column_text(values: np.ndarray) -> list[str]:
+    """``repr`` of every float of a column (the shortest text that round-trips). A column
+    of few distinct values (segment, latency, a steady wind) has each value converted
+    once; distinct by bit pattern, so ``-0.0`` stays ``-0.0``."""
+    if len(values) >= 32:
+        bits = np.ascontiguousarray(values, dtype=float).view(np.int64)
+        distinct, index = np.unique(bits, return_inverse=True)
+        if 2 * len(distinct) <= len(values):
+            text = [repr(v) for v in distinct.view(float).tolist()]
+            return [text[i] for i in index.tolist()]
+    return [repr(v) for v in values.tolist()]
+
+
 def write_timeseries_csv(result: RunResult, path: str | Path) -> Path:
     """Write the ``timeseries.csv`` columns (header = :data:`COLUMNS`), one row per guidance step.
 
-    Floats use the shortest repr that round-trips exactly; NaN is written as ``nan``."""
+    Floats use the shortest repr that round-trips exactly (``repr``); NaN is written as
+    ``nan``. The text is what :func:`csv.writer` writes for the same rows (no field ever
+    needs quoting), built column by column."""
     n = len(result.columns["t_s"])
     data = np.column_stack([np.asarray(result.columns[k], dtype=float) for k in COLUMNS]) if n else \
         np.zeros((0, len(COLUMNS)))
     path = Path(path)
     with atomic_path(path) as tmp, tmp.open("w", newline="") as f:
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow(COLUMNS)
+        f.write(",".join(COLUMNS) + "\n")
         for i in range(0, n, CSV_BLOCK_ROWS):
-            w.writerows(data[i:i + CSV_BLOCK_ROWS].tolist())
+            cols = [_column_text(data[i:i + CSV_BLOCK_ROWS, j]) for j in range(len(COLUMNS))]
+            f.write("\n".join(map(",".join, zip(*cols))) + "\n")
     return path
 
 
@@ -170,10 +186,11 @@ def write_json(obj: Mapping[str, Any], path: str | Path) -> Path:
     return write_text_atomic(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
 
 
-def _write_summary(result: RunResult, metrics: Mapping[str, Any], path: Path) -> None:
-    """``summary.png`` written atomically."""
+def _write_png_atomic(pixels: np.ndarray, dpi: float, path: Path) -> None:
+    """``summary.png`` from finished pixels, written atomically (zlib and the file I/O
+    release the GIL, so this overlaps the recording)."""
     with atomic_path(path) as tmp:
-        plot_summary(result, metrics, tmp)
+        write_png(pixels, tmp, dpi=dpi)
 
 
 def write_run_dir(result: RunResult, scenario: Scenario, out_dir: str | Path, *, rrd: bool = True,
@@ -181,10 +198,11 @@ def write_run_dir(result: RunResult, scenario: Scenario, out_dir: str | Path, *,
     """Write a complete run directory and return the metrics.
 
     The directory is created if needed (use :func:`prepare_out_dir` with ``marker=True``
-    first to refuse an existing one and mark it incomplete during the flight). Files are
-    written atomically in the order scenario, CSV, metrics, then the PNG (drawn in a worker
-    thread) beside the rrd, so a failure late in the chain still leaves the data; the
-    :data:`INCOMPLETE_MARKER` is removed last, after both have finished.
+    first to refuse an existing one and mark it incomplete during the flight). Every file
+    is written atomically, in the order scenario, CSV, metrics, the PNG's figure (encoded
+    and written in a worker thread) beside the rrd, so a failure late in the chain still
+    leaves the data, and a failed PNG still the recording (its error is raised after);
+    the :data:`INCOMPLETE_MARKER` is removed last, after both have finished.
     ``rrd=False`` skips ``run.rrd``; ``spawn``/``connect_url`` stream the recording live as
     well (also without a file).
     """
@@ -197,16 +215,25 @@ def write_run_dir(result: RunResult, scenario: Scenario, out_dir: str | Path, *,
     write_timeseries_csv(result, out / TIMESERIES_FILE)
     metrics = compute_metrics(result)
     write_json(metrics, out / METRICS_FILE)
-    # the PNG is drawn in a worker thread while the recording is written (rerun encodes and
-    # writes outside the GIL, so the two overlap); both are finished, and a failure of
-    # either raised, before the marker goes
+    # the figure is drawn here (Python and the GIL throughout), then encoded and written in
+    # a worker thread while the recording is written: the zlib pass, the file I/O and
+    # rerun's encoding run outside the GIL and overlap. A drawing thread beside the
+    # recording was slower: every call into rerun gives up the GIL and waited up to a
+    # switch interval (5 ms) to get it back from a thread drawing in Python.
+    png_error: BaseException | None = None
+    try:
+        chart = summary_chart(result, metrics)
+        pixels = chart.pixels()
+    except Exception as e:  # noqa: BLE001 - raised once the recording is written
+        png_error, pixels = e, None
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="summary-png") as pool:
-        png = pool.submit(_write_summary, result, metrics, out / SUMMARY_FILE)
+        png = None if pixels is None else pool.submit(_write_png_atomic, pixels, chart.dpi, out / SUMMARY_FILE)
         try:
             if rrd or spawn or connect_url:
                 record_run(result, out / RRD_FILE if rrd else None, spawn=spawn, connect_url=connect_url)
         finally:
-            png_error = png.exception()
+            if png is not None:
+                png_error = png.exception()
     if png_error is not None:
         raise png_error
     marker.unlink()
