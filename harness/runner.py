@@ -204,6 +204,10 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     bank_ref = 0.0
     bar = progress_bar(options.progress, round(duration_s, 1), f"{scn.name}/{name}", bar_format=_SIM_BAR_FORMAT)
     first = True
+    # the per-plant-step calls as local names (the loop below runs 120 times a simulated second)
+    dt_s, wind_at, command_at = PLANT_DT_S, wind.__call__, delay.at
+    if ap is not None:
+        set_wind, measure, ap_step, apply = plant.set_wind, plant.measurements, ap.step, plant.apply
     wall0 = time.perf_counter()
     k = 0
     # Objects alive before the loop (scenario, JSBSim wrapper, earlier runs' plots in a
@@ -212,7 +216,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     gc.freeze()
     try:
         while k <= n_steps:
-            t_s = k * PLANT_DT_S
+            t_s = k * dt_s
             if k % decim == 0:
                 if stop_requested():
                     failure = interrupted_failure(t_s)
@@ -278,12 +282,12 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                     break
             if k == n_steps:
                 break
-            w = wind(t_s + PLANT_DT_S)
-            applied = delay.at(k)
+            w = wind_at(t_s + dt_s)
+            applied = command_at(k)
             if ap is not None:
-                plant.set_wind(w)
-                c = ap.step(applied, v_cmd, h_sp, *plant.measurements())
-                plant.apply(c.aileron, c.elevator, c.rudder, c.throttle)
+                set_wind(w)
+                aileron, elevator, rudder, throttle, _, _ = ap_step(applied, v_cmd, h_sp, *measure())
+                apply(aileron, elevator, rudder, throttle)
             else:
                 plant.step(applied, w)
             k += 1

@@ -44,6 +44,10 @@ class WindField:
         self._gusts = [OneMinusCosineGust(g.start_s, g.duration_s, (g.north_mps, g.east_mps, g.down_mps))
                        for g in wind.gusts]
         self.turbulence = wind.turbulence
+        #: The wind at every time when there is no schedule and no gust (the field is asked
+        #: every plant step), else None.
+        self.constant: tuple[float, float, float] | None = (
+            tuple(self._change_v[0]) if not wind.schedule and not self._gusts else None)
 
     def steady_at(self, t_s: float) -> tuple[float, float, float]:
         """The scheduled steady wind in force at ``t_s``."""
@@ -52,6 +56,8 @@ class WindField:
 
     def __call__(self, t_s: float, position_ne: tuple[float, float] | None = None) -> tuple[float, float, float]:
         """Mean air-mass velocity at time ``t_s`` (uniform in space), m/s NED."""
+        if self.constant is not None:
+            return self.constant
         n, e, d = self.steady_at(t_s)
         for g in self._gusts:
             gn, ge, gd = g.at(t_s)

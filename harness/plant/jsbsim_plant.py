@@ -35,6 +35,24 @@ TURB_SEVERITY = {"light": 3, "moderate": 4, "severe": 6}
 TURB_WIND20_MPS = {"light": 7.7, "moderate": 15.4, "severe": 23.1}
 
 
+#: JSBSim properties behind :class:`InnerMeasurements`, in its order (before unit conversion).
+_MEASUREMENT_PROPERTIES: tuple[str, ...] = (
+    "attitude/phi-rad", "attitude/theta-rad", "velocities/p-rad_sec", "velocities/q-rad_sec",
+    "velocities/r-rad_sec", "velocities/vtrue-fps", "position/h-sl-ft", "velocities/v-down-fps",
+    "accelerations/Ny",
+)
+
+#: JSBSim properties :meth:`JSBSimPlant.state` reads, in the order it unpacks them.
+_STATE_PROPERTIES: tuple[str, ...] = (
+    "velocities/v-north-fps", "velocities/v-east-fps", "velocities/v-down-fps",
+    "atmosphere/total-wind-north-fps", "atmosphere/total-wind-east-fps", "atmosphere/total-wind-down-fps",
+    "position/lat-geod-rad", "position/long-gc-rad", "position/h-sl-ft", "velocities/vtrue-fps",
+    "attitude/phi-rad", "velocities/phidot-rad_sec", "velocities/p-rad_sec", "velocities/q-rad_sec",
+    "velocities/r-rad_sec", "attitude/theta-rad", "attitude/psi-rad", "aero/alpha-rad", "aero/beta-rad",
+    "fcs/throttle-pos-norm", "accelerations/Ny",
+)
+
+
 class PlantError(RuntimeError):
     """The JSBSim model could not be loaded, initialised or trimmed."""
 
@@ -126,8 +144,13 @@ class JSBSimPlant:
         pm = self.fdm.get_property_manager()
         self._set_cmd = tuple(pm.get_node(f"fcs/{n}-cmd-norm").set_double_value
                               for n in ("aileron", "elevator", "rudder", "throttle"))
+        # and the getters of what the autopilot reads every plant step (the same values as
+        # ``fdm[name]``, without the name lookup)
+        self._get_meas = tuple(pm.get_node(name).get_double_value for name in _MEASUREMENT_PROPERTIES)
+        self._get_state = tuple(pm.get_node(name).get_double_value for name in _STATE_PROPERTIES)
         self.trim: dict[str, float] = {}
         self._wind_fps = (math.nan, math.nan, math.nan)
+        self._wind_mps: tuple[float, float, float] | None = None
         self._turbulence: tuple[int, int, float, int] | None = None
 
     # ------------------------------------------------------------------ set-up
@@ -237,11 +260,23 @@ class JSBSimPlant:
         if not fdm.run_ic():
             raise PlantError("JSBSim run_ic failed when adding the wind")
         self._wind_fps = (math.nan, math.nan, math.nan)  # run_ic reset the atmosphere's wind
+        self._wind_mps = None
         self.set_wind(wind_ned_mps)
 
     # ------------------------------------------------------------------ stepping
     def set_wind(self, wind_ned_mps: tuple[float, float, float]) -> None:
-        """Set the mean air-mass velocity (NED, blowing toward, m/s); turbulence adds to it."""
+        """Set the mean air-mass velocity (NED, blowing toward, m/s); turbulence adds to it.
+
+        Called every plant step; the same wind as the previous call costs one comparison.
+
+        Parameters
+        ----------
+        wind_ned_mps : ``(north, east, down)`` air-mass velocity, m/s (any sequence of three)
+        """
+        wind_ned_mps = tuple(wind_ned_mps)  # (a tuple is returned as it is)
+        if wind_ned_mps == self._wind_mps:
+            return
+        self._wind_mps = wind_ned_mps
         w = (wind_ned_mps[0] * FPS_PER_MPS, wind_ned_mps[1] * FPS_PER_MPS, wind_ned_mps[2] * FPS_PER_MPS)
         if w != self._wind_fps:
             fdm = self.fdm
@@ -269,46 +304,32 @@ class JSBSimPlant:
         return self.fdm.get_sim_time()
 
     def measurements(self) -> InnerMeasurements:
-        """The autopilot's inputs (cheap: read every plant step)."""
-        fdm = self.fdm
-        return InnerMeasurements(
-            fdm["attitude/phi-rad"], fdm["attitude/theta-rad"],
-            fdm["velocities/p-rad_sec"], fdm["velocities/q-rad_sec"], fdm["velocities/r-rad_sec"],
-            fdm["velocities/vtrue-fps"] * M_PER_FT, fdm["position/h-sl-ft"] * M_PER_FT,
-            -fdm["velocities/v-down-fps"] * M_PER_FT, fdm["accelerations/Ny"] * G_MPS2,
-        )
+        """The autopilot's inputs (cheap: read every plant step through cached property nodes)."""
+        phi, theta, p, q, r, vt_fps, h_ft, vd_fps, ny = self._get_meas
+        return InnerMeasurements(phi(), theta(), p(), q(), r(), vt_fps() * M_PER_FT, h_ft() * M_PER_FT,
+                                 -vd_fps() * M_PER_FT, ny() * G_MPS2)
 
     def state(self) -> AircraftState:
         """Full typed state (SI, NED); wind is the true air-mass velocity incl. turbulence."""
-        fdm = self.fdm
-        vn = fdm["velocities/v-north-fps"] * M_PER_FT
-        ve = fdm["velocities/v-east-fps"] * M_PER_FT
-        vd = fdm["velocities/v-down-fps"] * M_PER_FT
-        wn = fdm["atmosphere/total-wind-north-fps"] * M_PER_FT
-        we = fdm["atmosphere/total-wind-east-fps"] * M_PER_FT
-        wd = fdm["atmosphere/total-wind-down-fps"] * M_PER_FT
-        north = (fdm["position/lat-geod-rad"] - self._lat0) * self._r_north
-        east = (fdm["position/long-gc-rad"] - self._lon0) * self._r_east
-        return AircraftState.of(
-            t_s=fdm.get_sim_time(),
-            north_m=north, east_m=east, alt_m=fdm["position/h-sl-ft"] * M_PER_FT,
-            airspeed_mps=fdm["velocities/vtrue-fps"] * M_PER_FT,
-            groundspeed_mps=math.hypot(vn, ve),
-            vn_mps=vn, ve_mps=ve, vd_mps=vd,
-            heading_air_rad=math.atan2(ve - we, vn - wn),
-            course_rad=math.atan2(ve, vn),
-            bank_rad=fdm["attitude/phi-rad"],
-            bank_rate_rps=fdm["velocities/phidot-rad_sec"],
-            p_rps=fdm["velocities/p-rad_sec"], q_rps=fdm["velocities/q-rad_sec"],
-            r_rps=fdm["velocities/r-rad_sec"],
-            pitch_rad=fdm["attitude/theta-rad"],
-            yaw_rad=wrap_pi(fdm["attitude/psi-rad"]),
-            alpha_rad=fdm["aero/alpha-rad"], beta_rad=fdm["aero/beta-rad"],
-            throttle=fdm["fcs/throttle-pos-norm"],
-            wind_n_mps=wn, wind_e_mps=we, wind_d_mps=wd,
-            climb_rate_mps=-vd,
-            lateral_accel_mps2=fdm["accelerations/Ny"] * G_MPS2,
-        )
+        (v_north, v_east, v_down, wind_north, wind_east, wind_down, lat, lon, h_sl, vtrue, phi, phidot,
+         p, q, r, theta, psi, alpha, beta, throttle, ny) = self._get_state
+        vn = v_north() * M_PER_FT
+        ve = v_east() * M_PER_FT
+        vd = v_down() * M_PER_FT
+        wn = wind_north() * M_PER_FT
+        we = wind_east() * M_PER_FT
+        wd = wind_down() * M_PER_FT
+        return AircraftState.from_dict({
+            "t_s": self.fdm.get_sim_time(),
+            "north_m": (lat() - self._lat0) * self._r_north, "east_m": (lon() - self._lon0) * self._r_east,
+            "alt_m": h_sl() * M_PER_FT, "airspeed_mps": vtrue() * M_PER_FT,
+            "groundspeed_mps": math.hypot(vn, ve), "vn_mps": vn, "ve_mps": ve, "vd_mps": vd,
+            "heading_air_rad": math.atan2(ve - we, vn - wn), "course_rad": math.atan2(ve, vn),
+            "bank_rad": phi(), "bank_rate_rps": phidot(), "p_rps": p(), "q_rps": q(), "r_rps": r(),
+            "pitch_rad": theta(), "yaw_rad": wrap_pi(psi()), "alpha_rad": alpha(), "beta_rad": beta(),
+            "throttle": throttle(), "wind_n_mps": wn, "wind_e_mps": we, "wind_d_mps": wd,
+            "climb_rate_mps": -vd, "lateral_accel_mps2": ny() * G_MPS2,
+        })
 
     def get(self, prop: str) -> float:
         """Read any JSBSim property (for tests and diagnostics)."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,11 +54,30 @@ class AircraftState:
 
     @classmethod
     def of(cls, **fields: float) -> AircraftState:
-        """The state from every field by keyword (a per-step fast path; all fields required).
+        """The state from every field by keyword (all fields required).
 
-        Equal to ``AircraftState(**fields)`` at about a third of its cost: the frozen
-        dataclass's ``__init__`` sets each of the 26 fields through ``object.__setattr__``
-        (about 4 us a state), here they go into the instance dictionary at once.
+        Equal to ``AircraftState(**fields)``; see :meth:`from_dict` for the per-step path.
+
+        Raises
+        ------
+        TypeError : a field missing or unknown
+        """
+        return cls.from_dict(fields)
+
+    @classmethod
+    def from_dict(cls, fields: dict[str, float]) -> AircraftState:
+        """The state from a dictionary of every field (the per-step fast path).
+
+        Equal to ``AircraftState(**fields)`` at a fraction of its cost: the frozen
+        dataclass's ``__init__`` sets each of the 26 fields through ``object.__setattr__``,
+        and a call with 26 keyword arguments alone costs about as much as building the
+        dictionary; here a dictionary display at the call site becomes the instance
+        dictionary as it is. The state takes the dictionary over: the caller must not
+        change it afterwards.
+
+        Parameters
+        ----------
+        fields : every field of the state by name (SI units, NED)
 
         Raises
         ------
@@ -65,9 +85,9 @@ class AircraftState:
         """
         if fields.keys() != _FIELD_SET:
             missing, unknown = _FIELD_SET - fields.keys(), fields.keys() - _FIELD_SET
-            raise TypeError(f"AircraftState.of: missing {sorted(missing)}, unknown {sorted(unknown)}")
+            raise TypeError(f"AircraftState: missing {sorted(missing)}, unknown {sorted(unknown)}")
         state = object.__new__(cls)
-        state.__dict__.update(fields)
+        object.__setattr__(state, "__dict__", fields)
         return state
 
     @property
@@ -91,12 +111,19 @@ class AircraftState:
         ``throttle`` may be NaN (:data:`NOT_MODELLED` fields), never infinite.
         """
         d = self.__dict__  # plain floats: math.isfinite is ~20x cheaper than a numpy array check
-        for f in _CHECKED_FIELDS:
-            if not math.isfinite(d[f]):
+        # a finite sum means every term is finite (a NaN or an infinity cannot add up to a
+        # finite number); only a sum that is not finite needs the field-by-field check
+        if not math.isfinite(sum(_checked_values(d))):
+            for f in _CHECKED_FIELDS:
+                if not math.isfinite(d[f]):
+                    return False
+        for f in NOT_MODELLED:
+            if math.isinf(d[f]):
                 return False
-        return not any(math.isinf(d[f]) for f in NOT_MODELLED)
+        return True
 
 
 _FIELD_SET: frozenset[str] = frozenset(AircraftState.__dataclass_fields__)
 _CHECKED_FIELDS: tuple[str, ...] = tuple(f for f in AircraftState.__dataclass_fields__ if f not in NOT_MODELLED)
 """Fields :meth:`AircraftState.is_finite` requires to be finite."""
+_checked_values = operator.itemgetter(*_CHECKED_FIELDS)
