@@ -31,6 +31,9 @@ COLUMNS: tuple[str, ...] = (
 
 #: Rows per block of :class:`RunLog` (the log grows by whole blocks, never by copying).
 BLOCK_ROWS: int = 4096
+#: Bytes of NMPC horizons :class:`HorizonStore` gathers before it writes them (256 KiB:
+#: about 400 horizons of 40 stages).
+SPOOL_FLUSH_BYTES: int = 1 << 18
 
 
 class HorizonStore:
@@ -46,6 +49,10 @@ class HorizonStore:
 
     Behaves as a read-only sequence of ``(K, 2)`` arrays ``[n, e]`` (m): ``len``,
     iteration, integer and slice indexing. Pickles by value.
+
+    Horizons are gathered in memory up to :data:`SPOOL_FLUSH_BYTES` and written in one
+    call (one system call per guidance step cost about as much as the rest of the
+    logging); a read writes what is gathered first.
     """
 
     def __init__(self) -> None:
@@ -53,18 +60,28 @@ class HorizonStore:
         self._file = tempfile.TemporaryFile(prefix="harness-horizons-")  # noqa: SIM115
         self._offsets = array("q")
         self._rows = array("q")
-        self._end = 0
+        self._end = 0  # bytes stored, written or gathered
+        self._pending = bytearray()  # gathered, not yet written (they start at _end - len)
 
     def append(self, predicted_ne: np.ndarray) -> None:
         """Store one horizon (shape (K, 2), ``[n, e]`` in m)."""
         a = np.ascontiguousarray(predicted_ne, dtype="<f8").reshape(-1, 2)
-        data = a.tobytes()
-        os.pwrite(self._file.fileno(), data, self._end)
         self._offsets.append(self._end)
         self._rows.append(a.shape[0])
-        self._end += len(data)
+        self._pending += a.tobytes()
+        self._end += 16 * a.shape[0]
+        if len(self._pending) >= SPOOL_FLUSH_BYTES:
+            self._flush()
+
+    def _flush(self) -> None:
+        """Write the gathered horizons to the file."""
+        pending = self._pending
+        if pending:
+            os.pwrite(self._file.fileno(), pending, self._end - len(pending))
+            pending.clear()
 
     def _read(self, i: int) -> np.ndarray:
+        self._flush()
         k = self._rows[i]
         data = os.pread(self._file.fileno(), 16 * k, self._offsets[i])
         return np.frombuffer(data, dtype="<f8").reshape(k, 2).copy()

@@ -79,7 +79,7 @@ def test_needs_a_fix_to_start():
     sens = SensorSettings(preset="typical")
     nav = NavigationFilter(NavigationSettings(), sens.gnss)
     empty = SensorSample(t_s=0.0, dt_s=0.0, gnss=(), airspeed_mps=14.0, roll_rad=0.0, pitch_rad=0.0,
-                         yaw_rad=0.0, roll_rate_rps=0.0, delta_vel_ned_mps=np.zeros(3))
+                         yaw_rad=0.0, roll_rate_rps=0.0, delta_vel_ned=(0.0, 0.0, 0.0))
     with pytest.raises(ValueError, match="GNSS fix"):
         nav.update(empty)
 

@@ -7,7 +7,7 @@ import pickle
 import numpy as np
 import pytest
 
-from harness.runlog import BLOCK_ROWS, COLUMNS, HorizonStore, RunLog
+from harness.runlog import BLOCK_ROWS, COLUMNS, SPOOL_FLUSH_BYTES, HorizonStore, RunLog
 
 
 def test_rows_across_blocks_come_back_in_order():
@@ -42,6 +42,19 @@ def test_horizon_store_round_trips_exactly():
         store[4]
     copy = pickle.loads(pickle.dumps(store))
     assert len(copy) == 4 and all(np.array_equal(a, b) for a, b in zip(copy, hs))
+
+
+def test_horizons_gathered_past_a_flush_and_read_between_appends_come_back_exactly():
+    rng = np.random.default_rng(2)
+    n = 3 * SPOOL_FLUSH_BYTES // (41 * 16) + 7  # three flushes and a gathered remainder
+    hs = [rng.normal(size=(41, 2)) for _ in range(n)]
+    store = HorizonStore()
+    for i, h in enumerate(hs):
+        store.append(h)
+        if i % 250 == 0:  # a read in the middle writes what was gathered so far
+            np.testing.assert_array_equal(store[i], h)
+    assert len(store._pending) < SPOOL_FLUSH_BYTES  # memory holds less than one flush
+    assert len(store) == n and all(np.array_equal(a, b) for a, b in zip(store, hs))
 
 
 def test_run_log_keeps_horizons_out_of_memory():

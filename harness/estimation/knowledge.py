@@ -92,17 +92,18 @@ class Knowledge:
         self.airspeed_scale = float(west.airspeed_scale)
         scale = self.airspeed_scale if self.airspeed_scale > 0.0 else 1.0
         yaw = wrap_pi(sample.yaw_rad)
-        # built field by field with the fast constructor (dataclasses.replace costs more than the rest)
-        est = AircraftState.of(
-            t_s=state.t_s, north_m=north, east_m=east, alt_m=-down,
-            airspeed_mps=sample.airspeed_mps / scale, groundspeed_mps=math.hypot(vn, ve),
-            vn_mps=vn, ve_mps=ve, vd_mps=vd, heading_air_rad=yaw, course_rad=wrap_pi(math.atan2(ve, vn)),
-            bank_rad=sample.roll_rad, bank_rate_rps=sample.roll_rate_rps,
-            p_rps=state.p_rps, q_rps=state.q_rps, r_rps=state.r_rps, pitch_rad=sample.pitch_rad,
-            yaw_rad=yaw, alpha_rad=math.nan, beta_rad=math.nan, throttle=state.throttle,
-            wind_n_mps=w_n, wind_e_mps=w_e, wind_d_mps=0.0, climb_rate_mps=-vd,
-            lateral_accel_mps2=state.lateral_accel_mps2,
-        )
+        # a dictionary display into the fast constructor (dataclasses.replace, or keyword
+        # arguments, cost more than the rest of this method)
+        est = AircraftState.from_dict({
+            "t_s": state.t_s, "north_m": north, "east_m": east, "alt_m": -down,
+            "airspeed_mps": sample.airspeed_mps / scale, "groundspeed_mps": math.hypot(vn, ve),
+            "vn_mps": vn, "ve_mps": ve, "vd_mps": vd, "heading_air_rad": yaw,
+            "course_rad": wrap_pi(math.atan2(ve, vn)), "bank_rad": sample.roll_rad,
+            "bank_rate_rps": sample.roll_rate_rps, "p_rps": state.p_rps, "q_rps": state.q_rps,
+            "r_rps": state.r_rps, "pitch_rad": sample.pitch_rad, "yaw_rad": yaw, "alpha_rad": math.nan,
+            "beta_rad": math.nan, "throttle": state.throttle, "wind_n_mps": w_n, "wind_e_mps": w_e,
+            "wind_d_mps": 0.0, "climb_rate_mps": -vd, "lateral_accel_mps2": state.lateral_accel_mps2,
+        })
         return Observation(est, np.array((w_n, w_e, w_d)))
 
 

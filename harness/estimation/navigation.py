@@ -139,13 +139,13 @@ class NavigationFilter:
         k12 = ppp * i12 + ppv * i22
         k21 = ppv * i11 + pvv * i12
         k22 = ppv * i12 + pvv * i22
-        zp, zv = fix.pos_ned_m, fix.vel_ned_mps
+        zp0, zp1, zp2 = fix.pos_ned
+        zv0, zv1, zv2 = fix.vel_ned
         ep0, ep1, ep2 = e.pos
         ev0, ev1, ev2 = e.vel
-        zv0, zv1, zv2 = float(zv[0]), float(zv[1]), float(zv[2])
-        yp0, yv0 = float(zp[0]) + zv0 * shift - ep0, zv0 - ev0  # innovations per axis
-        yp1, yv1 = float(zp[1]) + zv1 * shift - ep1, zv1 - ev1
-        yp2, yv2 = float(zp[2]) + zv2 * shift - ep2, zv2 - ev2
+        yp0, yv0 = zp0 + zv0 * shift - ep0, zv0 - ev0  # innovations per axis
+        yp1, yv1 = zp1 + zv1 * shift - ep1, zv1 - ev1
+        yp2, yv2 = zp2 + zv2 * shift - ep2, zv2 - ev2
         dp0, dv0 = k11 * yp0 + k12 * yv0, k21 * yp0 + k22 * yv0  # corrections per axis
         dp1, dv1 = k11 * yp1 + k12 * yv1, k21 * yp1 + k22 * yv1
         dp2, dv2 = k11 * yp2 + k12 * yv2, k21 * yp2 + k22 * yv2
@@ -172,8 +172,8 @@ class NavigationFilter:
             raise ValueError(f"navigation filter needs a GNSS fix in its first sample (t = {sample.t_s} s)")
         fix = sample.gnss[0]
         age = sample.t_s - fix.t_valid_s
-        vel = tuple(float(v) for v in fix.vel_ned_mps)
-        pos = tuple(float(p) + v * age for p, v in zip(fix.pos_ned_m, vel))
+        vel = tuple(float(v) for v in fix.vel_ned)
+        pos = tuple(float(p) + v * age for p, v in zip(fix.pos_ned, vel))
         self._hist.append(_Entry(sample.t_s, 0.0, pos, vel, self._r_pos, 0.0, self._r_vel))
         for extra in sample.gnss[1:]:
             self._fuse(extra)
@@ -198,8 +198,7 @@ class NavigationFilter:
             last = hist[-1]
             t = sample.t_s
             dt = t - last.t
-            dv = sample.delta_vel_ned_mps
-            d0, d1, d2 = float(dv[0]), float(dv[1]), float(dv[2])
+            d0, d1, d2 = sample.delta_vel_ned
             p0, p1, p2 = last.pos
             v0, v1, v2 = last.vel
             pos = (p0 + (v0 + 0.5 * d0) * dt, p1 + (v1 + 0.5 * d1) * dt, p2 + (v2 + 0.5 * d2) * dt)

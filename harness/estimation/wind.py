@@ -219,7 +219,7 @@ class WindEstimator:
         WindEstimate
             wind (NED, blowing toward) and airspeed scale after this call
         """
-        vn, ve, vd = float(vel_ned_mps[0]), float(vel_ned_mps[1]), float(vel_ned_mps[2])
+        vn, ve, vd = vel_ned_mps
         if self._x is None:
             self._initialise((vn, ve, vd), airspeed_meas_mps, yaw_rad, 1.0, INIT_SCALE_SIGMA ** 2)
             return self._estimate()
@@ -239,9 +239,10 @@ class WindEstimator:
             tas_ok = self._fuse(-k * rn / a, -k * re / a, a, tas_innov, self._r_tas, AIRSPEED_GATE_SD,
                                 learn)
         # sideslip: body-y / body-x of the air-relative velocity
-        cr, sr = math.cos(roll_rad), math.sin(roll_rad)
-        cp, sp = math.cos(pitch_rad), math.sin(pitch_rad)
-        cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
+        cos, sin = math.cos, math.sin
+        cr, sr = cos(roll_rad), sin(roll_rad)
+        cp, sp = cos(pitch_rad), sin(pitch_rad)
+        cy, sy = cos(yaw_rad), sin(yaw_rad)
         r00, r10, r20 = cp * cy, cp * sy, -sp
         r01, r11, r21 = sr * sp * cy - cr * sy, sr * sp * sy + cr * cy, sr * cp
         rn, re = vn - x[0], ve - x[1]

@@ -70,13 +70,23 @@ class GnssFix:
     Attributes
     ----------
     t_valid_s : time the fix refers to (s); it arrives ``latency_s`` later
-    pos_ned_m : measured position ``(north, east, down)`` (m, NED; down = -altitude)
-    vel_ned_mps : measured ground velocity ``(v_n, v_e, v_d)`` (m/s, NED)
+    pos_ned : measured position ``(north, east, down)`` as floats (m, NED; down = -altitude)
+    vel_ned : measured ground velocity ``(v_n, v_e, v_d)`` as floats (m/s, NED)
     """
 
     t_valid_s: float
-    pos_ned_m: np.ndarray
-    vel_ned_mps: np.ndarray
+    pos_ned: tuple[float, float, float]
+    vel_ned: tuple[float, float, float]
+
+    @property
+    def pos_ned_m(self) -> np.ndarray:
+        """Measured position ``(north, east, down)`` as a new array (m, NED)."""
+        return np.array(self.pos_ned)
+
+    @property
+    def vel_ned_mps(self) -> np.ndarray:
+        """Measured ground velocity ``(v_n, v_e, v_d)`` as a new array (m/s, NED)."""
+        return np.array(self.vel_ned)
 
 
 @dataclass(eq=False, slots=True)
@@ -93,10 +103,10 @@ class SensorSample:
     roll_rad, pitch_rad : measured Euler roll (bank) and pitch (rad)
     yaw_rad : measured body heading, wrapped to [-pi, pi) (rad, clockwise from north)
     roll_rate_rps : measured Euler roll rate (rad/s)
-    delta_vel_ned_mps : IMU change of ground velocity since the previous sample (m/s,
-        NED): the true change plus ``accel_sigma_mps2 * dt_s`` times a standard normal
-        per axis (white noise on the mean acceleration over the interval); zero at the
-        first sample
+    delta_vel_ned : IMU change of ground velocity since the previous sample as floats
+        (m/s, NED): the true change plus ``accel_sigma_mps2 * dt_s`` times a standard
+        normal per axis (white noise on the mean acceleration over the interval); zero at
+        the first sample
     """
 
     t_s: float
@@ -107,7 +117,12 @@ class SensorSample:
     pitch_rad: float
     yaw_rad: float
     roll_rate_rps: float
-    delta_vel_ned_mps: np.ndarray
+    delta_vel_ned: tuple[float, float, float]
+
+    @property
+    def delta_vel_ned_mps(self) -> np.ndarray:
+        """:attr:`delta_vel_ned` as a new array (m/s, NED)."""
+        return np.array(self.delta_vel_ned)
 
 
 class SensorSuite:
@@ -155,6 +170,10 @@ class SensorSuite:
         self._next_slot = 0
         self._pending: deque[tuple[float, GnssFix]] = deque()
         self._prev: AircraftState | None = None
+        #: The interval of the last attitude-error step (s) and its factors (decay, then
+        #: the noise gains per axis), reused while the interval repeats.
+        self._att_dt = math.nan
+        self._att_factors = (0.0, 0.0, 0.0, 0.0)
 
     # ------------------------------------------------------------------ internals
     def _take_fix(self, state: AircraftState) -> GnssFix:
@@ -168,8 +187,8 @@ class SensorSuite:
             self._drift = (d0, d1, d2)
         self._t_last_fix = state.t_s
         ps, vs = self._pos_sigma, self._vel_sigma
-        pos = np.array([state.north_m + ps * z0 + d0, state.east_m + ps * z1 + d1, -state.alt_m + ps * z2 + d2])
-        vel = np.array([state.vn_mps + vs * z3, state.ve_mps + vs * z4, state.vd_mps + vs * z5])
+        pos = (state.north_m + ps * z0 + d0, state.east_m + ps * z1 + d1, -state.alt_m + ps * z2 + d2)
+        vel = (state.vn_mps + vs * z3, state.ve_mps + vs * z4, state.vd_mps + vs * z5)
         return GnssFix(float(state.t_s), pos, vel)
 
     def _gnss(self, state: AircraftState) -> tuple[GnssFix, ...]:
@@ -215,22 +234,24 @@ class SensorSuite:
         z0, z1, z2, z3 = self._z_att.take(4)
         e0, e1, e2 = self._att_err
         if prev is not None:
-            tau = self._att_tau
-            a = math.exp(-dt / tau) if tau > 0.0 else 0.0  # Gauss-Markov, exact discretisation
-            c = math.sqrt(max(1.0 - a * a, 0.0))
-            s0, s1, s2 = self._att_sigma
-            e0, e1, e2 = a * e0 + c * s0 * z0, a * e1 + c * s1 * z1, a * e2 + c * s2 * z2
+            if dt != self._att_dt:  # Gauss-Markov, exact discretisation (the same dt: the same factors)
+                tau = self._att_tau
+                a = math.exp(-dt / tau) if tau > 0.0 else 0.0
+                c = math.sqrt(max(1.0 - a * a, 0.0))
+                s0, s1, s2 = self._att_sigma
+                self._att_dt, self._att_factors = dt, (a, c * s0, c * s1, c * s2)
+            a, cs0, cs1, cs2 = self._att_factors
+            e0, e1, e2 = a * e0 + cs0 * z0, a * e1 + cs1 * z1, a * e2 + cs2 * z2
             self._att_err = (e0, e1, e2)
         roll_rate = state.bank_rate_rps + self._rate_sigma_rad * z3
         i0, i1, i2 = self._z_imu.take(3)
         if prev is None:
-            dvel = np.zeros(3)
+            dvel = (0.0, 0.0, 0.0)
         else:
             c = self._accel_sigma * dt
-            dvel = np.array([state.vn_mps - prev.vn_mps + c * i0, state.ve_mps - prev.ve_mps + c * i1,
-                             state.vd_mps - prev.vd_mps + c * i2])
+            dvel = (state.vn_mps - prev.vn_mps + c * i0, state.ve_mps - prev.ve_mps + c * i1,
+                    state.vd_mps - prev.vd_mps + c * i2)
         self._prev = state
-        return SensorSample(t_s=float(state.t_s), dt_s=float(dt), gnss=fixes, airspeed_mps=float(airspeed),
-                            roll_rad=float(state.bank_rad + e0), pitch_rad=float(state.pitch_rad + e1),
-                            yaw_rad=float(wrap_pi(state.yaw_rad + e2)), roll_rate_rps=float(roll_rate),
-                            delta_vel_ned_mps=dvel)
+        return SensorSample(float(state.t_s), float(dt), fixes, float(airspeed), float(state.bank_rad + e0),
+                            float(state.pitch_rad + e1), float(wrap_pi(state.yaw_rad + e2)), float(roll_rate),
+                            dvel)
