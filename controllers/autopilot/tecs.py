@@ -98,7 +98,7 @@ class Tecs:
 
         # ---- throttle from total energy rate
         cos_b = math.cos(bank_rad)
-        cos_b = 0.3 if 0.3 > cos_b else cos_b
+        cos_b = 0.3 if cos_b < 0.3 else cos_b
         ste_dot_sp = spe_dot_sp + ske_dot_sp + g.roll_throttle_comp * (1.0 / cos_b - 1.0)
         ste_err = ste_dot_sp - (spe_dot + ske_dot)
         k_thr = self._k_thr

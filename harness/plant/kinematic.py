@@ -134,12 +134,12 @@ class KinematicPlant:
         v = self._airspeed_mps
         vn, ve = v * math.cos(xi) + wn, v * math.sin(xi) + we
         xi_dot = G_MPS2 * math.tan(mu) / v
-        return AircraftState.of(
-            t_s=self.t_s, north_m=n, east_m=e, alt_m=self._alt_m, airspeed_mps=v,
-            groundspeed_mps=math.hypot(vn, ve), vn_mps=vn, ve_mps=ve, vd_mps=0.0,
-            heading_air_rad=wrap_pi(xi), course_rad=wrap_pi(math.atan2(ve, vn)), bank_rad=mu,
-            bank_rate_rps=q_mu, p_rps=q_mu, q_rps=xi_dot * math.sin(mu), r_rps=xi_dot * math.cos(mu),
-            pitch_rad=0.0, yaw_rad=wrap_pi(xi), alpha_rad=0.0, beta_rad=0.0, throttle=math.nan,
-            wind_n_mps=wn, wind_e_mps=we, wind_d_mps=wd, climb_rate_mps=0.0,
-            lateral_accel_mps2=v * xi_dot,
-        )
+        return AircraftState.from_dict({
+            "t_s": self.t_s, "north_m": n, "east_m": e, "alt_m": self._alt_m, "airspeed_mps": v,
+            "groundspeed_mps": math.hypot(vn, ve), "vn_mps": vn, "ve_mps": ve, "vd_mps": 0.0,
+            "heading_air_rad": wrap_pi(xi), "course_rad": wrap_pi(math.atan2(ve, vn)), "bank_rad": mu,
+            "bank_rate_rps": q_mu, "p_rps": q_mu, "q_rps": xi_dot * math.sin(mu), "r_rps": xi_dot * math.cos(mu),
+            "pitch_rad": 0.0, "yaw_rad": wrap_pi(xi), "alpha_rad": 0.0, "beta_rad": 0.0, "throttle": math.nan,
+            "wind_n_mps": wn, "wind_e_mps": we, "wind_d_mps": wd, "climb_rate_mps": 0.0,
+            "lateral_accel_mps2": v * xi_dot,
+        })

@@ -117,10 +117,7 @@ class AircraftState:
             for f in _CHECKED_FIELDS:
                 if not math.isfinite(d[f]):
                     return False
-        for f in NOT_MODELLED:
-            if math.isinf(d[f]):
-                return False
-        return True
+        return not any(math.isinf(d[f]) for f in NOT_MODELLED)
 
 
 _FIELD_SET: frozenset[str] = frozenset(AircraftState.__dataclass_fields__)
