@@ -35,6 +35,20 @@ def test_of_requires_every_field_and_no_other() -> None:
         AircraftState.of(**values(speed=1.0))
 
 
+def test_from_dict_equals_the_constructor_and_checks_the_fields() -> None:
+    assert AircraftState.from_dict(values()) == AircraftState(**values())
+    v = values()
+    del v["north_m"]
+    with pytest.raises(TypeError, match="missing.*north_m"):
+        AircraftState.from_dict(v)
+
+
+def test_is_finite_checks_fields_one_by_one_when_their_sum_overflows() -> None:
+    big = values(north_m=1e308, east_m=1e308)  # finite fields whose sum is infinite
+    assert AircraftState.from_dict(big).is_finite()
+    assert not AircraftState.from_dict({**big, "alt_m": math.nan}).is_finite()
+
+
 @pytest.mark.parametrize("field", ["north_m", "bank_rad", "wind_e_mps", "lateral_accel_mps2"])
 def test_is_finite_flags_nan_and_inf(field: str) -> None:
     assert AircraftState.of(**values()).is_finite()

@@ -23,3 +23,14 @@ def test_one_minus_cosine_gust_shape():
     field = WindField(Wind.model_validate({"steady": {"north_mps": 1}, "gusts": [
         {"start_s": 10, "duration_s": 4, "east_mps": 6}]}))
     assert field(12.0) == pytest.approx((1.0, 6.0, 0.0))
+
+
+def test_a_steady_wind_alone_is_a_constant_and_a_schedule_or_gust_is_not():
+    steady = WindField(Wind.model_validate({"steady": {"speed_mps": 10, "from_deg": 90}}))
+    assert steady.constant == (0.0, -10.0, 0.0)
+    assert all(steady(t) == steady.constant for t in (0.0, 7.5, 1e4))
+    assert WindField(Wind.model_validate({"steady": {"north_mps": 1}, "schedule": [
+        {"at_s": 5, "steady": {"north_mps": 2}}]})).constant is None
+    gusty = WindField(Wind.model_validate({"steady": {"north_mps": 1}, "gusts": [
+        {"start_s": 10, "duration_s": 4, "east_mps": 6}]}))
+    assert gusty.constant is None and gusty(0.0) == (1.0, 0.0, 0.0)
