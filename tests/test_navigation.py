@@ -30,8 +30,8 @@ def _errors(sens: SensorSettings, seed: int, duration_s: float, naive: bool = Fa
             sample = dataclasses.replace(sample, gnss=tuple(
                 dataclasses.replace(f, t_valid_s=sample.t_s) for f in sample.gnss))
         est = nav.update(sample)
-        out.append((s.t_s, *(est.pos_ned_m[:2] - [s.north_m, s.east_m]),
-                    *(est.vel_ned_mps[:2] - [s.vn_mps, s.ve_mps]), est.pos_sigma_m, est.vel_sigma_mps))
+        out.append((s.t_s, *(np.array(est.pos_ned)[:2] - [s.north_m, s.east_m]),
+                    *(np.array(est.vel_ned)[:2] - [s.vn_mps, s.ve_mps]), est.pos_sigma_m, est.vel_sigma_mps))
     return np.array(out)
 
 
@@ -43,8 +43,8 @@ def test_ideal_sensors_give_the_truth():
     for s in _manoeuvring(60.0):
         est = nav.update(suite.sample(s))
         assert est.t_s == s.t_s
-        worst_p = max(worst_p, float(np.abs(est.pos_ned_m - [s.north_m, s.east_m, -s.alt_m]).max()))
-        worst_v = max(worst_v, float(np.abs(est.vel_ned_mps - [s.vn_mps, s.ve_mps, s.vd_mps]).max()))
+        worst_p = max(worst_p, float(np.abs(np.array(est.pos_ned) - [s.north_m, s.east_m, -s.alt_m]).max()))
+        worst_v = max(worst_v, float(np.abs(np.array(est.vel_ned) - [s.vn_mps, s.ve_mps, s.vd_mps]).max()))
     assert worst_p < 1e-9 and worst_v < 1e-9
 
 
@@ -92,9 +92,9 @@ def test_short_run_pinned():
     suite, nav = SensorSuite(sens, 7), NavigationFilter(NavigationSettings(), sens.gnss)
     for s in fly(9.95, 0.05, 14.0, lambda t: 0.0 if t < 4.0 else 0.25, lambda t: (4.0, -3.0, 0.0)):
         est = nav.update(suite.sample(s))
-    np.testing.assert_allclose(est.pos_ned_m, [152.83172553216923, 20.035493373895953, -100.13538108575015],
+    np.testing.assert_allclose(np.array(est.pos_ned), [152.83172553216923, 20.035493373895953, -100.13538108575015],
                                rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(est.vel_ned_mps, [5.514122717339554, 10.937281513800315, -0.0028310959887481073],
+    np.testing.assert_allclose(np.array(est.vel_ned), [5.514122717339554, 10.937281513800315, -0.0028310959887481073],
                                rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose([est.pos_sigma_m, est.vel_sigma_mps], [0.12925223199668115, 0.09028689867491813],
                                rtol=1e-9, atol=1e-9)

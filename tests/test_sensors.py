@@ -37,16 +37,16 @@ def test_ideal_sensors_give_the_truth_exactly():
         assert len(out.gnss) == 1
         fix = out.gnss[0]
         assert fix.t_valid_s == s.t_s
-        np.testing.assert_array_equal(fix.pos_ned_m, [s.north_m, s.east_m, -s.alt_m])
-        np.testing.assert_array_equal(fix.vel_ned_mps, [s.vn_mps, s.ve_mps, s.vd_mps])
+        np.testing.assert_array_equal(np.array(fix.pos_ned), [s.north_m, s.east_m, -s.alt_m])
+        np.testing.assert_array_equal(np.array(fix.vel_ned), [s.vn_mps, s.ve_mps, s.vd_mps])
         assert (out.airspeed_mps, out.roll_rad, out.pitch_rad, out.roll_rate_rps) == (
             s.airspeed_mps, s.bank_rad, s.pitch_rad, s.bank_rate_rps)
         assert out.yaw_rad == s.yaw_rad
         if prev is None:
-            assert out.dt_s == 0.0 and not out.delta_vel_ned_mps.any()
+            assert out.dt_s == 0.0 and not np.array(out.delta_vel_ned).any()
         else:
             assert out.dt_s == pytest.approx(DT)
-            np.testing.assert_array_equal(out.delta_vel_ned_mps,
+            np.testing.assert_array_equal(np.array(out.delta_vel_ned),
                                           [s.vn_mps - prev.vn_mps, s.ve_mps - prev.ve_mps, s.vd_mps - prev.vd_mps])
         prev = s
 
@@ -60,13 +60,13 @@ def test_white_noise_levels():
     for s in states:
         out = suite.sample(s)
         fix = out.gnss[0]
-        pos.append(fix.pos_ned_m - [s.north_m, s.east_m, -s.alt_m])
-        vel.append(fix.vel_ned_mps - [s.vn_mps, s.ve_mps, s.vd_mps])
+        pos.append(np.array(fix.pos_ned) - [s.north_m, s.east_m, -s.alt_m])
+        vel.append(np.array(fix.vel_ned) - [s.vn_mps, s.ve_mps, s.vd_mps])
         tas.append(out.airspeed_mps - 1.04 * s.airspeed_mps)
         att.append([out.roll_rad - s.bank_rad, out.pitch_rad - s.pitch_rad,
                     out.yaw_rad - s.yaw_rad, out.roll_rate_rps - s.bank_rate_rps])
         if out.dt_s > 0:
-            dv.append(out.delta_vel_ned_mps / out.dt_s)  # true change is zero here
+            dv.append(np.array(out.delta_vel_ned) / out.dt_s)  # true change is zero here
     rel = 0.05  # 6000 samples: the standard error of a std estimate is ~0.9 %
     np.testing.assert_allclose(np.std(pos, axis=0), 0.5, rtol=rel)
     np.testing.assert_allclose(np.std(vel, axis=0), 0.15, rtol=rel)
@@ -82,7 +82,7 @@ def test_gauss_markov_drift_std_and_correlation():
     sens = _settings(gnss={"rate_hz": 20.0, "pos_sigma_m": 0.0, "pos_drift_sigma_m": 2.0,
                                "pos_drift_tau_s": tau, "latency_s": 0.0})
     suite = SensorSuite(sens, seed=5)
-    err = np.array([suite.sample(s).gnss[0].pos_ned_m[:2] - [s.north_m, s.east_m] for s in _states(40000)])
+    err = np.array([np.array(suite.sample(s).gnss[0].pos_ned)[:2] - [s.north_m, s.east_m] for s in _states(40000)])
     # 2000 s = 400 time constants: the std estimate is good to ~5 %
     np.testing.assert_allclose(err.std(axis=0), 2.0, rtol=0.12)
     lag = round(tau / DT)
@@ -137,8 +137,8 @@ def test_seeded_and_streams_independent():
     def run(seed: int, sens: SensorSettings) -> tuple[np.ndarray, np.ndarray]:
         suite = SensorSuite(sens, seed)
         out = [suite.sample(s) for s in states]
-        return (np.array([o.gnss[0].pos_ned_m for o in out if o.gnss]),
-                np.array([[o.airspeed_mps, o.yaw_rad, *o.delta_vel_ned_mps] for o in out]))
+        return (np.array([o.gnss[0].pos_ned for o in out if o.gnss]),
+                np.array([[o.airspeed_mps, o.yaw_rad, *o.delta_vel_ned] for o in out]))
 
     a_gnss, a_rest = run(7, _settings())
     b_gnss, b_rest = run(7, _settings())

@@ -40,7 +40,7 @@ def _run(duration_s, yaw_rate, wind, preset="typical", seed=1, scale=1.0, tuning
     for s in fly(duration_s, DT, V, yaw_rate, wind):
         smp = suite.sample(s)
         ne = nav.update(smp)
-        e = west.update(smp.dt_s, ne.vel_ned_mps, smp.airspeed_mps, smp.roll_rad, smp.pitch_rad, smp.yaw_rad)
+        e = west.update(smp.dt_s, ne.vel_ned, smp.airspeed_mps, smp.roll_rad, smp.pitch_rad, smp.yaw_rad)
         rows.append((s.t_s, *e.wind_ne_mps, s.wind_n_mps, s.wind_e_mps, e.airspeed_scale, *e.wind_sigma_ne_mps))
     return np.array(rows), west
 
@@ -160,9 +160,9 @@ def test_jsbsim_flight_with_typical_sensors():
         s = plant.state()
         smp = suite.sample(s)
         ne = nav.update(smp)
-        e = west.update(smp.dt_s, ne.vel_ned_mps, smp.airspeed_mps, smp.roll_rad, smp.pitch_rad, smp.yaw_rad)
+        e = west.update(smp.dt_s, ne.vel_ned, smp.airspeed_mps, smp.roll_rad, smp.pitch_rad, smp.yaw_rad)
         rows.append((s.t_s, *(e.wind_ne_mps - [s.wind_n_mps, s.wind_e_mps]),
-                     *(ne.pos_ned_m[:2] - [s.north_m, s.east_m]), e.airspeed_scale))
+                     *(np.array(ne.pos_ned)[:2] - [s.north_m, s.east_m]), e.airspeed_scale))
         ref = math.radians(25.0) * (1 if (g // 300) % 2 else -1) if g >= 100 else 0.0
         for _ in range(6):
             plant.set_wind((6.0, 3.0, 0.0))

@@ -29,8 +29,6 @@ import math
 from collections import deque
 from dataclasses import dataclass
 
-import numpy as np
-
 from harness.scenario import GnssSensor, NavigationSettings
 from harness.sensors.suite import GnssFix, SensorSample
 
@@ -59,16 +57,6 @@ class NavEstimate:
     vel_ned: tuple[float, float, float]
     pos_sigma_m: float
     vel_sigma_mps: float
-
-    @property
-    def pos_ned_m(self) -> np.ndarray:
-        """Position ``(north, east, down)`` as a new array (m, NED; down = -altitude)."""
-        return np.array(self.pos_ned)
-
-    @property
-    def vel_ned_mps(self) -> np.ndarray:
-        """Ground velocity ``(v_n, v_e, v_d)`` as a new array (m/s, NED)."""
-        return np.array(self.vel_ned)
 
 
 class _Entry:

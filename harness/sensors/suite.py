@@ -78,16 +78,6 @@ class GnssFix:
     pos_ned: tuple[float, float, float]
     vel_ned: tuple[float, float, float]
 
-    @property
-    def pos_ned_m(self) -> np.ndarray:
-        """Measured position ``(north, east, down)`` as a new array (m, NED)."""
-        return np.array(self.pos_ned)
-
-    @property
-    def vel_ned_mps(self) -> np.ndarray:
-        """Measured ground velocity ``(v_n, v_e, v_d)`` as a new array (m/s, NED)."""
-        return np.array(self.vel_ned)
-
 
 @dataclass(eq=False, slots=True)
 class SensorSample:
@@ -118,11 +108,6 @@ class SensorSample:
     yaw_rad: float
     roll_rate_rps: float
     delta_vel_ned: tuple[float, float, float]
-
-    @property
-    def delta_vel_ned_mps(self) -> np.ndarray:
-        """:attr:`delta_vel_ned` as a new array (m/s, NED)."""
-        return np.array(self.delta_vel_ned)
 
 
 class SensorSuite:
