@@ -40,7 +40,7 @@ TITLE_Y = 1.01
 measures every tick label's box first, ~10 % of a figure's drawing time."""
 #: Size of ``summary.png``, inches (at :data:`DPI`: 1430 x 880 pixels).
 SUMMARY_SIZE_IN = (13.0, 8.0)
-ALT_COLOR = "tab:green"
+ALT_COLOR = "tab:purple"  # not a controller colour (NPFG is green)
 _GRID = {"left": 0.06, "right": 0.94, "bottom": 0.07, "top": 0.92, "wspace": 0.22, "hspace": 0.28}
 
 
@@ -213,13 +213,18 @@ def summary_chart(result: RunResult, metrics: Mapping[str, Any]) -> Chart:
     b.legend([LegendEntry(f"{name} bank", col), LegendEntry(f"{name} bank_ref", col, "--"),
               LegendEntry("bank limit", "k", ":", 0.8)])
 
+    # the airspeed TECS was asked to track: the setpoint, or a guidance law's reference (NPFG)
+    ref = np.asarray(c["airspeed_ref_mps"], dtype=float) if "airspeed_ref_mps" in c else None
     sp = result.setpoints.get("airspeed_mps")
-    v = chart.panel(*cells[2][1], tlim, data_limits(c["airspeed_mps"], np.array([] if sp is None else [sp])))
+    extra = ref[np.isfinite(ref)] if ref is not None else np.array([] if sp is None else [sp])
+    v = chart.panel(*cells[2][1], tlim, data_limits(c["airspeed_mps"], extra))
     h = chart.panel(*cells[2][1], tlim, data_limits(c["alt_m"]))
     v.frame(xlabel="t [s]", ylabel="airspeed [m/s]")
     h.frame(y_side="right", grid=False, ticks_x=False, ylabel="altitude [m]", label_color=ALT_COLOR)
     v.line(t, c["airspeed_mps"], col)
-    if sp is not None:
+    if ref is not None:
+        v.line(t, ref, "k", lw=0.6, ls=":")
+    elif sp is not None:
         v.hline(float(sp), lw=0.6, ls=":")
     h.line(t, c["alt_m"], ALT_COLOR)
     v.box()

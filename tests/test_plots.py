@@ -31,8 +31,8 @@ def test_summary_png_shows_every_panel(tmp_path) -> None:
     assert left.sum() > 500  # the track on the map
     upper, middle, lower = np.array_split(np.arange(h)[60:-60], 3)
     assert right[upper].sum() > 100 and right[middle].sum() > 100  # cross-track, bank
-    green = (a[:, :, 1] > 120) & (a[:, :, 0] < 100) & (a[:, :, 2] < 100)
-    assert green[lower, w // 2:].sum() > 200  # altitude on the lowest panel (over the airspeed)
+    purple = (a[:, :, 0] > 120) & (a[:, :, 1] < 130) & (a[:, :, 2] > 160)  # tab:purple, 148/103/189
+    assert purple[lower, w // 2:].sum() > 200  # altitude on the lowest panel (over the airspeed)
     assert _ink(a[:40]).sum() > 500  # the title line
 
 
