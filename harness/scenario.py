@@ -1022,13 +1022,14 @@ def check_document_size(doc: Any, source: str) -> None:
                 stack.append((v, path + (str(k),)))
 
 
-def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
-    """Read, override and validate a scenario file (safe YAML loader only).
+def read_scenario_doc(path: str | Path) -> dict[str, Any]:
+    """The raw mapping of a scenario file, read as ``harness run`` reads it (safe YAML loader
+    only), a relative ``aircraft`` folder anchored at the file's folder; not yet validated.
 
     Anything wrong with the file raises :class:`ScenarioError`: missing, larger than
     :data:`MAX_FILE_BYTES`, not UTF-8 text, not YAML (tags other than the standard ones
     included), nested too deeply or expanding to too many values
-    (:func:`check_document_size`), or failing validation."""
+    (:func:`check_document_size`), or not a mapping."""
     path = Path(path)
     source = str(path)
     if not path.is_file():
@@ -1056,6 +1057,14 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
     if not isinstance(doc, dict):
         raise ScenarioError(source, "", "a scenario must be a YAML mapping")
     anchor_aircraft_path(doc, path.resolve().parent)
+    return doc
+
+
+def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
+    """Read (:func:`read_scenario_doc`), override and validate a scenario file; anything wrong
+    raises :class:`ScenarioError` naming the file and field."""
+    source = str(Path(path))
+    doc = read_scenario_doc(path)
     if overrides:
         try:
             apply_overrides(doc, overrides)

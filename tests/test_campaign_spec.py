@@ -12,7 +12,7 @@ import yaml
 from harness.campaign import CAMPAIGN_ROOT
 from harness.campaign.spec import flatten_value, load_campaign, override_text, run_id_of
 from harness.cli import main
-from harness.scenario import ScenarioError, load_scenario
+from harness.scenario import ScenarioError, load_scenario, resolve_scenario_path
 
 from support import CAMPAIGN_24
 
@@ -45,6 +45,28 @@ def test_each_run_is_the_base_scenario_with_its_overrides(tmp_path: Path) -> Non
         assert run_id_of(alone, r.controller) == r.run_id
         assert r.resolved.guidance.controller == r.controller
         assert r.resolved.duration_s == 8 and r.resolved.wind.turbulence.severity == "light"
+
+
+def test_a_base_scenario_is_read_as_harness_run_reads_it(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A relative aircraft folder in a base scenario is taken from that scenario's folder, as
+    `harness run` takes it, wherever the campaign file and the working directory are."""
+    import shutil
+
+    from harness.resources import AIRCRAFT_ROOT
+
+    plane = tmp_path / "planes" / "techpod"
+    shutil.copytree(AIRCRAFT_ROOT / "techpod", plane)
+    base = tmp_path / "scenarios" / "own.yaml"
+    base.parent.mkdir()
+    shipped = yaml.safe_load(resolve_scenario_path("line_calm").read_text())
+    base.write_text(yaml.safe_dump({**shipped, "aircraft": "../planes/techpod"}))
+    (tmp_path / "camps").mkdir()
+    camp = tmp_path / "camps" / "c.yaml"
+    camp.write_text(f"name: own\nscenarios: [{base}]\ncontrollers: [l1]\nset: {{duration_s: 5}}\n")
+    monkeypatch.chdir(tmp_path / "camps")
+    c = load_campaign(camp)
+    assert [r.resolved.aircraft for r in c.runs] == [str(plane.resolve())]
+    assert c.runs[0].resolved == load_scenario(base, ["duration_s=5", "guidance.controller=l1", "seed=0"])
 
 
 def test_run_id_changes_with_anything_resolved(tmp_path: Path) -> None:

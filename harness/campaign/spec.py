@@ -47,6 +47,7 @@ from harness.scenario import (
     ScenarioError,
     _loc_to_path,
     apply_overrides,
+    read_scenario_doc,
     resolve_scenario_path,
     validate_scenario,
 )
@@ -395,12 +396,10 @@ def _expand(spec: CampaignFile, path: Path, text: str) -> Campaign:
     roll_models: dict[str, Any] = {}
     for si, ref in enumerate(spec.scenarios):
         base_path = _resolve_base(ref, path)
-        try:
-            base_doc, _ = _read_yaml(base_path, "scenario")
+        try:  # read exactly as `harness run BASE` reads it (size, text, depth, aircraft folder)
+            base_doc = read_scenario_doc(base_path)
         except ScenarioError as e:
             raise ScenarioError(source, f"scenarios.{si}", f"{ref}: {e.message}") from None
-        if not isinstance(base_doc, dict):
-            raise ScenarioError(source, f"scenarios.{si}", f"{base_path}: a scenario must be a YAML mapping")
         for overrides, cols in conditions:
             for seed in spec.seeds if spec.seeds is not None else [None]:
                 for controller in spec.controllers:
