@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import time
 from collections import deque
 from collections.abc import Callable, Mapping
@@ -24,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from harness.atomic import write_text_atomic
 from harness.campaign import table
 from harness.campaign.backends import Backend
 from harness.campaign.spec import Campaign, PlannedRun
@@ -213,10 +213,8 @@ def run_campaign(campaign: Campaign, out: Path, backend: Backend, *, progress: b
     out.mkdir(parents=True, exist_ok=True)
     from harness.outputs import write_json
 
-    tmp = out / f"{PLAN_JSON}.tmp"
-    write_json(plan_document(campaign), tmp)
-    os.replace(tmp, out / PLAN_JSON)  # plan.json marks a campaign directory: whole or absent
-    (out / CAMPAIGN_COPY).write_text(campaign.text)
+    write_json(plan_document(campaign), out / PLAN_JSON)  # atomic: plan.json marks a campaign directory
+    write_text_atomic(out / CAMPAIGN_COPY, campaign.text)
     rows = _previous_rows(out, campaign)
     resumed = len(rows)
     columns = table.table_columns(campaign.varied_columns)
@@ -301,7 +299,7 @@ def finalize(cr: CampaignRun) -> dict[str, Any]:
              "resumed_runs": cr.resumed, "stopped_by_signal": cr.stopped_by.signum if cr.stopped_by else None}
     doc = stats.summarize(df, conditions, campaign.spec.controllers, campaign=campaign.name, extra=extra)
     write_json(doc, out / SUMMARY_JSON)
-    (out / SUMMARY_MD).write_text(stats.summary_markdown(doc))
+    write_text_atomic(out / SUMMARY_MD, stats.summary_markdown(doc))
     figures.write_figures(df, campaign.varied_columns, campaign.spec.controllers, out / figures.FIGURES_DIR)
     return doc
 

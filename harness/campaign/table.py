@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import csv
 import io
-import os
 from collections.abc import Iterable, Mapping, Sequence
 from functools import lru_cache
 from pathlib import Path
@@ -21,6 +20,8 @@ from typing import Any, TextIO
 
 import numpy as np
 import pandas as pd
+
+from harness.atomic import atomic_path
 
 RUNS_CSV = "runs.csv"
 RUNS_PARQUET = "runs.parquet"
@@ -122,14 +123,10 @@ class RunsCsv:
     def __init__(self, path: Path, columns: Sequence[str], rows: Iterable[Mapping[str, str]] = ()) -> None:
         self.path = Path(path)
         self.columns = list(columns)
-        tmp = self.path.with_suffix(".csv.tmp")
-        with tmp.open("w", newline="") as f:
+        with atomic_path(self.path) as tmp, tmp.open("w", newline="") as f:  # whole or absent
             f.write(csv_line(self.columns))
             for r in rows:
                 f.write(csv_line([r.get(c, "") for c in self.columns]))
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.path)
         self._f: TextIO | None = self.path.open("a", newline="")
 
     def append(self, row: Mapping[str, str]) -> None:
