@@ -107,7 +107,7 @@ def run_case(horizon: int, codegen: bool, repeats: int, qp: str = "native") -> d
     roll = RollModel()
     t0 = time.perf_counter()
     nmpc = NmpcGuidance(math.radians(35.0), NmpcSettings(horizon=horizon, codegen=codegen), roll)
-    if qp != nmpc.solver.qp_path:  # the reference path, built the same way
+    if qp == "conic" and nmpc.solver.qp_path != "conic":  # the reference path, built the same way
         nmpc.solver = RtiSolver(nmpc.ocp, codegen=codegen, qp=qp)
     build_s = time.perf_counter() - t0
 
