@@ -77,13 +77,12 @@ def _rgb8(color: str) -> tuple[int, int, int]:
 
 @dataclass(frozen=True)
 class LegendEntry:
-    """One legend row: a line sample (``ls``) and/or a marker, then the label."""
+    """One legend row: a line sample (``ls``), then the label."""
 
     label: str
     color: str
     ls: str | None = "-"
     lw: float = 1.0
-    marker: bool = False
 
 
 def tick_labels(ticks: Sequence[float]) -> list[str]:
@@ -373,8 +372,6 @@ class Panel:
             ym = y1 - border - row * (i + 0.5)
             if e.ls:
                 c.polyline(np.array([[x0 + border, ym], [x0 + border + sample, ym]]), e.color, e.lw, e.ls)
-            if e.marker:
-                c.marker(x0 + border + sample / 2.0, ym, e.color, 6.0)
             c.text(x0 + border + sample + gap, ym, e.label, size=size, va="center")
 
     def arrow(self, start: tuple[float, float], end: tuple[float, float], color: str, lw: float = 2.0) -> None:

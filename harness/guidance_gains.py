@@ -60,7 +60,7 @@ def guidance_file(aircraft: str) -> Path:
 
 def tunable_settings(guidance: Any) -> dict[str, BaseModel]:
     """Controller name -> its settings model on ``guidance`` for every tunable controller
-    that exists in this build (``guidance.npfg`` only once NPFG is present)."""
+    (a ``guidance`` section without one of them leaves it out)."""
     out = {}
     for ctrl in TUNABLE:
         settings = getattr(guidance, ctrl, None)
@@ -94,7 +94,7 @@ def tuned_gains(aircraft: str, settings_types: dict[str, type[BaseModel]]) -> di
         if ctrl not in TUNABLE:
             raise GainsFileError(f"{path}: {ctrl}: unknown controller section; tunable: {', '.join(TUNABLE)}")
         if ctrl not in settings_types:
-            continue  # e.g. an npfg section read by a build without NPFG
+            continue  # a law the caller did not ask for
         if not isinstance(section, dict):
             raise GainsFileError(f"{path}: {ctrl}: expected a mapping with {', '.join(TUNABLE[ctrl])}")
         values = {k: v for k, v in section.items() if k != PROVENANCE_KEY}

@@ -19,7 +19,6 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
 from harness.chart import Chart, LegendEntry, data_limits
@@ -80,7 +79,7 @@ def mean_wind_ne(result: RunResult) -> tuple[float, float]:
 
 
 # --------------------------------------------------------------------------- panels
-def _draw_map(ax: Axes, runs: Mapping[str, RunResult], *, show_horizons: bool) -> None:
+def _draw_map(ax: Axes, runs: Mapping[str, RunResult]) -> None:
     """Top-down map: path (from the first run), tracks, start markers, mean wind arrow."""
     first = next(iter(runs.values()))
     for i, pts in enumerate(sample_path(first.path)):
@@ -89,11 +88,6 @@ def _draw_map(ax: Axes, runs: Mapping[str, RunResult], *, show_horizons: bool) -
     for i, (name, r) in enumerate(runs.items()):
         col = controller_color(name, i)
         n, e = r.columns["north_m"], r.columns["east_m"]
-        if show_horizons and r.horizons_ne:
-            step = max(1, len(r.horizons_ne) // 40)
-            # one artist for all horizons (a Line2D each cost ~0.5 ms to build and draw)
-            ax.add_collection(LineCollection([h[:, ::-1] for h in r.horizons_ne[::step]], colors=col,
-                                             linewidths=0.6, alpha=0.35))
         ax.plot(e, n, color=col, lw=1.3, label=f"{name} track")
         if len(n):
             ax.plot(e[0], n[0], marker="o", color=col, ms=6, mec="k", ls="none")
@@ -128,13 +122,9 @@ def _draw_bank_limits(ax: Axes, bank_limit_rad: float) -> None:
 
 
 def _save(fig: Figure, path: str | Path) -> Path:
-    """Draw ``fig`` on the Agg canvas at :data:`DPI` and write it (a ``.png`` through
-    :func:`harness.png.write_png`, any other suffix through ``savefig``)."""
+    """Draw ``fig`` on the Agg canvas at :data:`DPI` and write it as PNG
+    (:func:`harness.png.write_png`)."""
     path = Path(path)
-    if path.suffix.lower() != ".png":
-        FigureCanvasAgg(fig)
-        fig.savefig(path, dpi=DPI)
-        return path
     fig.set_dpi(DPI)
     canvas = FigureCanvasAgg(fig)
     canvas.draw()
@@ -242,7 +232,7 @@ def plot_comparison(runs: Mapping[str, RunResult], path: str | Path) -> Path:
     first = next(iter(runs.values()))
     fig = Figure(figsize=(13, 8))
     gs = fig.add_gridspec(3, 2, width_ratios=(1.1, 1.0), **_GRID)
-    _draw_map(fig.add_subplot(gs[:, 0]), runs, show_horizons=False)
+    _draw_map(fig.add_subplot(gs[:, 0]), runs)
     ax_x = fig.add_subplot(gs[0, 1])
     _draw_series(ax_x, runs, "xtrack_m", ylabel="cross-track [m]")
     ax_x.legend(loc="upper right", fontsize=7)
@@ -266,7 +256,7 @@ def plot_map_panels(panels: Mapping[str, Mapping[str, RunResult]], path: str | P
     fig = Figure(figsize=(5.2 * len(panels), 5.4))
     for k, (name, runs) in enumerate(panels.items()):
         ax = fig.add_subplot(1, len(panels), k + 1)
-        _draw_map(ax, runs, show_horizons=False)
+        _draw_map(ax, runs)
         ax.set_title(name, fontsize=10)
     if title:
         fig.suptitle(title, fontsize=11)

@@ -12,7 +12,7 @@ import pytest
 from harness.cli import main
 from harness.outputs import read_timeseries_csv
 from harness.reproduce import HOLDS, NOT_EVALUATED, NOT_HELD, PARTLY, VERDICTS, Case, CaseOutcome, paper_cases
-from harness.reproduce.cases import CALM, CALM_SCENARIOS, PX4_GAINS_OVERRIDE, SIMULATION, baselines
+from harness.reproduce.cases import BASELINES, CALM, CALM_SCENARIOS, PX4_GAINS_OVERRIDE, SIMULATION
 from harness.reproduce.claims import (
     claim_bank_bound,
     claim_horizon,
@@ -156,12 +156,12 @@ def test_every_baseline_flies_tuned_and_with_px4_defaults_on_the_calm_missions()
     for quick in (True, False):
         calm = {(c.scenario, c.controller, PX4_GAINS_OVERRIDE in c.overrides) for c in paper_cases(quick)
                 if c.group == CALM}
-        assert "l1" in baselines()
+        assert set(BASELINES) == {"l1", "npfg"}  # both of PX4's guidance laws
         for name in CALM_SCENARIOS:
-            for ctrl in baselines():
+            for ctrl in BASELINES:
                 assert {(name, ctrl, False), (name, ctrl, True)} <= calm
         strong = {c.controller for c in paper_cases(quick) if c.group != CALM and c.group != SIMULATION}
-        assert strong == {"nmpc", *baselines()}
+        assert strong == {"nmpc", *BASELINES}
 
 
 # --------------------------------------------------------------------------- the real suite

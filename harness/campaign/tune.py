@@ -72,16 +72,10 @@ DEFAULT_MATCH_TOL: float = 1e-9
 
 # --------------------------------------------------------------------------- checks
 def tunable_controllers() -> dict[str, type]:
-    """Controller -> its settings model, for the tunable controllers of this build."""
-    from controllers.registry import available
+    """Controller -> its settings model, for the tunable controllers."""
     from harness.scenario import GuidanceSettings
 
-    out = {}
-    for ctrl in TUNABLE:
-        field = GuidanceSettings.model_fields.get(ctrl)
-        if field is not None and ctrl in available():
-            out[ctrl] = field.annotation
-    return out
+    return {ctrl: GuidanceSettings.model_fields[ctrl].annotation for ctrl in TUNABLE}
 
 
 def check_controller(ctrl: str) -> type:
@@ -90,9 +84,7 @@ def check_controller(ctrl: str) -> type:
 
     have = tunable_controllers()
     if ctrl not in have:
-        missing = [c for c in TUNABLE if c not in have]
-        note = f" ({', '.join(missing)} not in this build)" if missing else ""
-        raise BadInput(f"controller {ctrl!r} cannot be tuned; tunable: {', '.join(have)}{note}")
+        raise BadInput(f"controller {ctrl!r} cannot be tuned; tunable: {', '.join(have)}")
     return have[ctrl]
 
 

@@ -149,7 +149,6 @@ class JSBSimPlant:
         self._get_meas = tuple(pm.get_node(name).get_double_value for name in _MEASUREMENT_PROPERTIES)
         self._get_state = tuple(pm.get_node(name).get_double_value for name in _STATE_PROPERTIES)
         self.trim: dict[str, float] = {}
-        self._wind_fps = (math.nan, math.nan, math.nan)
         self._wind_mps: tuple[float, float, float] | None = None
         self._turbulence: tuple[int, int, float, int] | None = None
 
@@ -259,8 +258,7 @@ class JSBSimPlant:
         fdm["ic/r-rad_sec"] = 0.0
         if not fdm.run_ic():
             raise PlantError("JSBSim run_ic failed when adding the wind")
-        self._wind_fps = (math.nan, math.nan, math.nan)  # run_ic reset the atmosphere's wind
-        self._wind_mps = None
+        self._wind_mps = None  # run_ic reset the atmosphere's wind
         self.set_wind(wind_ned_mps)
 
     # ------------------------------------------------------------------ stepping
@@ -277,13 +275,10 @@ class JSBSimPlant:
         if wind_ned_mps == self._wind_mps:
             return
         self._wind_mps = wind_ned_mps
-        w = (wind_ned_mps[0] * FPS_PER_MPS, wind_ned_mps[1] * FPS_PER_MPS, wind_ned_mps[2] * FPS_PER_MPS)
-        if w != self._wind_fps:
-            fdm = self.fdm
-            fdm["atmosphere/wind-north-fps"] = w[0]
-            fdm["atmosphere/wind-east-fps"] = w[1]
-            fdm["atmosphere/wind-down-fps"] = w[2]
-            self._wind_fps = w
+        fdm = self.fdm
+        fdm["atmosphere/wind-north-fps"] = wind_ned_mps[0] * FPS_PER_MPS
+        fdm["atmosphere/wind-east-fps"] = wind_ned_mps[1] * FPS_PER_MPS
+        fdm["atmosphere/wind-down-fps"] = wind_ned_mps[2] * FPS_PER_MPS
 
     def apply(self, aileron: float, elevator: float, rudder: float, throttle: float) -> None:
         """Apply normalised commands and advance one ``dt_s``.

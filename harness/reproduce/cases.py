@@ -40,14 +40,6 @@ BASELINES: tuple[str, ...] = ("l1", "npfg")
 PX4_GAINS_OVERRIDE = "guidance.baseline_gains=px4"
 
 
-def baselines() -> list[str]:
-    """The baseline laws of :data:`BASELINES` that this build's controller registry has."""
-    from controllers.registry import available
-
-    have = set(available())
-    return [c for c in BASELINES if c in have]
-
-
 def flies_px4_gains(case: Case) -> bool:
     """Whether a baseline case flies PX4's default gains (else the aircraft's tuned ones)."""
     return PX4_GAINS_OVERRIDE in case.overrides
@@ -100,7 +92,7 @@ def paper_cases(quick: bool = False) -> list[Case]:
     cases = simulation_cases("paper_table")
     if not quick:
         cases += simulation_cases("acado_sim")
-    base = baselines()
+    base = list(BASELINES)
     cases.append(Case(case_id="strong-wind-nmpc", group=STRONG_WIND, scenario=STRONG_WIND_SCENARIO,
                       controller="nmpc", label="nmpc"))
     cases += [Case(case_id=f"strong-wind-{c}", group=STRONG_WIND, scenario=STRONG_WIND_SCENARIO, controller=c,

@@ -363,8 +363,8 @@ def claim_l1_similar(outcomes: Mapping[str, CaseOutcome]) -> Claim:
               "is judged on L1 with the aircraft's tuned gains (`harness tune l1`, the harness default): the "
               "paper's flights compared the NMPC with an L1 set up for their aircraft, not with PX4's "
               "airframe-independent defaults. The same test with PX4's defaults (period 20 s, damping 0.75) "
-              "is reported beside it and named in the evidence; it does not change the verdict. NPFG, when "
-              "present, is listed for reference.",
+              "is reported beside it and named in the evidence; it does not change the verdict. NPFG is "
+              "listed for reference.",
               header=("mission", "NMPC settled RMS [m]", "L1 tuned: period / damping", "L1 tuned settled RMS [m]",
                       "similar (tuned)", "L1 PX4 defaults settled RMS [m]", "similar (PX4 defaults)",
                       "NPFG tuned / PX4 defaults settled RMS [m]"))
@@ -436,8 +436,8 @@ def comparison_strong_wind(outcomes: Mapping[str, CaseOutcome]) -> Claim:
     c = Claim("E1", "Harness comparison: NMPC vs L1 in the strong-wind loiter on JSBSim",
               "Not a claim of the paper (its strong-wind results are simulations of its own model, and "
               "it does not claim the NMPC beats L1); reported because users ask.",
-              "holds when the NMPC's settled RMS cross-track is below L1's (tuned gains); NPFG, when present, "
-              "is listed for reference.",
+              "holds when the NMPC's settled RMS cross-track is below L1's (tuned gains); NPFG is listed for "
+              "reference.",
               header=("controller", "gains: period / damping", "settled RMS [m]", "settled max [m]",
                       "bank ref max [deg]"),
               figure="strong_wind_jsbsim.png")

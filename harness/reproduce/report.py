@@ -47,7 +47,7 @@ SETUP_DIFFERENCES: tuple[str, ...] = (
     "(+-250 deg/s); only the bank reference is bounded, as a hard constraint.",
     "Flight tests: replaced by the JSBSim Techpod with a Pixhawk-like inner loop in calm air; the paper's "
     "flight missions' geometry is not published, so loiter, box and Dubins missions of similar size stand in.",
-    "Baselines: L1 (and NPFG when present) fly with gains tuned for the Techpod by `harness tune` on "
+    "Baselines: L1 and NPFG fly with gains tuned for the Techpod by `harness tune` on "
     "training scenarios distinct from these missions (docs/tuning.md); the paper does not publish its L1 gains. "
     "The calm missions also fly them with PX4's parameter defaults.",
     "What guidance knows: the simulation study gives the NMPC the true state and wind, as the paper did; the "

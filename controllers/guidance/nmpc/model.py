@@ -137,7 +137,6 @@ class LateralModel:
     f_expl : SX, explicit ODE right-hand side ``x_dot(x, u, p)``
     y, y_e : SX, stage outputs ``[e_t, e_chi, mu, q_mu, mu_r]`` and terminal outputs
         ``[e_t, e_chi, mu, q_mu]`` (the cost's terms: ``e_t`` is bounded in excess wind)
-    e_t : SX, the cross-track error itself, m
     switch : SX, 1 when the switch condition holds at ``x`` (against the current segment)
     f_dyn : Function ``(x, u, p) -> x_dot``
     f_out : Function ``(x, u, p) -> y``
@@ -151,7 +150,6 @@ class LateralModel:
     f_expl: ca.SX
     y: ca.SX
     y_e: ca.SX
-    e_t: ca.SX
     switch: ca.SX
     f_dyn: ca.Function
     f_out: ca.Function
@@ -426,7 +424,7 @@ def export_lateral_model() -> LateralModel:
     y = ca.vertcat(y_e, mu_r)
 
     return LateralModel(
-        x=x, u=u, p=p, f_expl=f_expl, y=y, y_e=y_e, e_t=e_t, switch=switch,
+        x=x, u=u, p=p, f_expl=f_expl, y=y, y_e=y_e, switch=switch,
         f_dyn=ca.Function("fw_lateral_dyn", [x, u, p], [f_expl], ["x", "u", "p"], ["xdot"]),
         f_out=ca.Function("fw_lateral_y", [x, u, p], [y], ["x", "u", "p"], ["y"]),
         f_out_e=ca.Function("fw_lateral_y_e", [x, p], [y_e], ["x", "p"], ["y_e"]),
