@@ -17,9 +17,10 @@ import os
 import sys
 from pathlib import Path
 
+from harness.errors import EXIT_FAILED, EXIT_OK, BadInput
+
 log = logging.getLogger(__name__)
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 SWEEP_PREFIX = "sweep"
 
 
@@ -47,10 +48,6 @@ def add_sweep_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
 
 
-class _BadInput(Exception):
-    pass
-
-
 def _out_dir(args, name: str) -> Path:
     from harness.outputs import DEFAULT_RUNS_ROOT, utc_stamp
 
@@ -59,9 +56,20 @@ def _out_dir(args, name: str) -> Path:
     if args.resume:
         found = sorted(p for p in DEFAULT_RUNS_ROOT.glob(f"{SWEEP_PREFIX}-{name}-*") if p.is_dir())
         if not found:
-            raise _BadInput(f"--resume: no {DEFAULT_RUNS_ROOT}/{SWEEP_PREFIX}-{name}-*/ to resume; give --out DIR")
+            raise BadInput(f"--resume: no {DEFAULT_RUNS_ROOT}/{SWEEP_PREFIX}-{name}-*/ to resume; give --out DIR")
         return found[-1]
     return DEFAULT_RUNS_ROOT / f"{SWEEP_PREFIX}-{name}-{utc_stamp()}"
+
+
+def check_backend_choice(jobs: int | None, scheduler: str | None) -> None:
+    """``--jobs`` and ``--scheduler`` exclude each other (:class:`~harness.errors.BadInput`)."""
+    if scheduler and jobs is not None:
+        raise BadInput("give either --jobs (local processes) or --scheduler (Dask), not both")
+
+
+def backend_text(backend, scheduler: str | None) -> str:
+    """Where a campaign runs, for the log and the console: the scheduler or the processes."""
+    return scheduler or f"{backend.jobs} local process{'es' if backend.jobs != 1 else ''}"
 
 
 def make_backend(jobs: int | None, scheduler: str | None):
@@ -77,24 +85,22 @@ def make_backend(jobs: int | None, scheduler: str | None):
 
 
 def run_sweep(args) -> int:
-    """``harness sweep``; a bad campaign file raises :class:`~harness.scenario.ScenarioError`
-    (reported by the caller with exit 2), other bad input is reported here."""
+    """``harness sweep``; a bad campaign file raises :class:`~harness.scenario.ScenarioError`,
+    other bad input :class:`~harness.errors.BadInput` (both reported by the caller, exit 2)."""
     from harness.campaign.backends import BackendError
     from harness.campaign.execute import CampaignDirError, check_campaign_dir, finalize, run_campaign
     from harness.campaign.spec import load_campaign, resolve_campaign_path
 
     campaign = load_campaign(resolve_campaign_path(args.campaign))
+    check_backend_choice(args.jobs, args.scheduler)
+    out = _out_dir(args, campaign.name)
     try:
-        if args.scheduler and args.jobs is not None:
-            raise _BadInput("give either --jobs (local processes) or --scheduler (Dask), not both")
-        out = _out_dir(args, campaign.name)
         check_campaign_dir(out, campaign, must_exist=args.resume)
         backend = make_backend(args.jobs, args.scheduler)
-    except (_BadInput, CampaignDirError, BackendError) as e:
-        print(f"harness sweep: error: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    except (CampaignDirError, BackendError) as e:
+        raise BadInput(str(e)) from None
 
-    where = args.scheduler or f"{backend.jobs} local process{'es' if backend.jobs != 1 else ''}"
+    where = backend_text(backend, args.scheduler)
     log.info("campaign %s: %d runs on %s into %s", campaign.name, len(campaign.runs), where, out)
     cr = run_campaign(campaign, out, backend, progress=False if args.no_progress else None)
     doc = finalize(cr)
@@ -153,7 +159,6 @@ def run_tune(args) -> int:
         existing_gains,
         write_tuning,
     )
-    from harness.errors import BadInput
     from harness.guidance_gains import guidance_file
     from harness.outputs import DEFAULT_RUNS_ROOT, utc_stamp
 
@@ -166,8 +171,7 @@ def run_tune(args) -> int:
     existing = existing_gains(target) if args.write else {}
     if args.write and not os.access(target.parent, os.W_OK):
         raise BadInput(f"--write: cannot write into the aircraft folder {target.parent}")
-    if args.scheduler and args.jobs is not None:
-        raise BadInput("give either --jobs (local processes) or --scheduler (Dask), not both")
+    check_backend_choice(args.jobs, args.scheduler)
     out = args.out or DEFAULT_RUNS_ROOT / f"{TUNE_PREFIX}-{ctrl}-{utc_stamp()}"
     try:
         check_campaign_dir(out, campaign)
@@ -175,7 +179,7 @@ def run_tune(args) -> int:
     except (CampaignDirError, BackendError) as e:
         raise BadInput(str(e)) from None
 
-    where = args.scheduler or f"{backend.jobs} local process{'es' if backend.jobs != 1 else ''}"
+    where = backend_text(backend, args.scheduler)
     print(f"tuning {ctrl} for aircraft {aircraft}: {len(campaign.runs)} runs of campaign {campaign.name} "
           f"on {where} into {out}")
     print(f"objective: {OBJECTIVE_TEXT}")
