@@ -19,6 +19,7 @@ Conventions
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -76,6 +77,15 @@ def _setpoint(result: RunResult, key: str) -> float:
         raise ValueError(f"RunResult.setpoints lacks {key!r} (needed for the *_err_rms metrics)") from None
 
 
+def estimate_errors(columns: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Per row, how far what guidance knew was from the truth: horizontal position error, m,
+    and horizontal wind error, m/s (from the CSV's ``est_*`` and true columns)."""
+    c = columns
+    pos_err = np.hypot(c["est_north_m"] - c["north_m"], c["est_east_m"] - c["east_m"])
+    wind_err = np.hypot(c["est_wind_n_mps"] - c["wind_n_mps"], c["est_wind_e_mps"] - c["wind_e_mps"])
+    return pos_err, wind_err
+
+
 def compute_metrics(result: RunResult) -> dict[str, Any]:
     """The metrics of one run (``docs/metrics.md``) (JSON-ready: Python ``int``/``float``/``bool``/``str``/``None``).
 
@@ -100,6 +110,7 @@ def compute_metrics(result: RunResult) -> dict[str, Any]:
     alt_err = np.asarray(c["alt_m"], dtype=float) - _setpoint(result, "alt_m")
     # against the airspeed TECS was asked to track: the setpoint, or a guidance law's reference
     tas_err = np.asarray(c["airspeed_mps"], dtype=float) - np.asarray(c["airspeed_ref_mps"], dtype=float)
+    pos_err, wind_err = estimate_errors(c)
 
     stats: dict[str, float | None] = {
         "xtrack_rms_m": _rms(c["xtrack_m"]),
@@ -118,9 +129,8 @@ def compute_metrics(result: RunResult) -> dict[str, Any]:
         "airspeed_ref_max_mps": _max_abs(c["airspeed_ref_mps"]),
         # what guidance knew: its position and wind against the truth, and the cross-track
         # error of the position it was given (the part a guidance law can act on)
-        "est_pos_err_rms_m": _rms(np.hypot(c["est_north_m"] - c["north_m"], c["est_east_m"] - c["east_m"])),
-        "est_wind_err_rms_mps": _rms(np.hypot(c["est_wind_n_mps"] - c["wind_n_mps"],
-                                              c["est_wind_e_mps"] - c["wind_e_mps"])),
+        "est_pos_err_rms_m": _rms(pos_err),
+        "est_wind_err_rms_mps": _rms(wind_err),
         "est_xtrack_rms_settled_m": _rms(c["est_xtrack_m"][settled]),
         "latency_ms_mean": _mean(c["latency_ms"]),
         "latency_ms_max": _max_abs(c["latency_ms"]),

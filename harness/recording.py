@@ -47,6 +47,7 @@ import rerun.blueprint as rrb
 
 from harness.atomic import atomic_path
 from harness.estimation.knowledge import knowledge_label
+from harness.metrics import estimate_errors
 from harness.plots import controller_color, sample_path
 from harness.runlog import RunResult
 
@@ -160,7 +161,7 @@ def log_run(rec: rr.RecordingStream, result: RunResult, *, prefix: str = "", col
     rec.send_columns(entity(prefix, "world/wind"), indexes=[sim_time(t[okw])],
                      columns=rr.Arrows3D.columns(origins=pos[okw], vectors=wind[okw]))
 
-    _log_knowledge(rec, result, prefix, rgb, t, pos, wind, okw)
+    _log_knowledge(rec, result, prefix, rgb, t, pos, okw)
 
     if len(result.horizons_ne):
         h_t = np.asarray(result.horizons_t_s, dtype=float)
@@ -207,7 +208,7 @@ def _log_lookahead(rec: rr.RecordingStream, result: RunResult, prefix: str, rgb:
 
 
 def _log_knowledge(rec: rr.RecordingStream, result: RunResult, prefix: str, rgb: list[int], t: np.ndarray,
-                   pos: np.ndarray, wind: np.ndarray, okw: np.ndarray) -> None:
+                   pos: np.ndarray, okw: np.ndarray) -> None:
     """What guidance knew beside the truth: estimated track, wind arrow, their errors, a label."""
     c = result.columns
     est = _enu(c["est_north_m"], c["est_east_m"], c["alt_m"])
@@ -223,8 +224,7 @@ def _log_knowledge(rec: rr.RecordingStream, result: RunResult, prefix: str, rgb:
     rec.send_columns(entity(prefix, "world/wind_estimate"), indexes=[sim_time(t[okw])],
                      columns=rr.Arrows3D.columns(origins=pos[okw], vectors=west[okw]))
     label = f"{prefix} " if prefix else ""
-    pos_err = np.hypot(c["est_north_m"] - c["north_m"], c["est_east_m"] - c["east_m"])
-    wind_err = np.hypot(c["est_wind_n_mps"] - c["wind_n_mps"], c["est_wind_e_mps"] - c["wind_e_mps"])
+    pos_err, wind_err = estimate_errors(c)
     _send_scalar(rec, entity(prefix, "estimate/pos_err_m"), t, pos_err, f"{label}position error [m]", rgb)
     _send_scalar(rec, entity(prefix, "estimate/wind_err_mps"), t, wind_err, f"{label}wind error [m/s]",
                  [round(v + 0.55 * (255 - v)) for v in rgb])
