@@ -203,13 +203,13 @@ def run_tune(args) -> int:
 
 
 def _print_tuning(doc) -> None:
-    from harness.campaign.tune import fmt
+    from harness.campaign.stats import number_text
 
     ch, px4 = doc["chosen"], doc["px4_default"]
     best = sorted((c for c in doc["candidates"] if c["objective"] is not None), key=lambda c: c["objective"])[:5]
     print("best candidates (period s, damping: J):")
     for rec in best:
         print(f"  {rec['period_s']:g}, {rec['damping']:g}: {rec['objective']:.3f}")
-    print(f"chosen: period {ch['period_s']:g} s, damping {ch['damping']:g}, J = {fmt(ch['objective'])}; "
-          f"PX4 defaults {px4['period_s']:g} s / {px4['damping']:g}: J = {fmt(px4['objective'])} "
+    print(f"chosen: period {ch['period_s']:g} s, damping {ch['damping']:g}, J = {number_text(ch['objective'])}; "
+          f"PX4 defaults {px4['period_s']:g} s / {px4['damping']:g}: J = {number_text(px4['objective'])} "
           f"({doc['runs']} runs, {doc['failed_runs']} failed, {doc['wall_time_s']:.0f} s)")

@@ -164,7 +164,8 @@ def summarize(df: pd.DataFrame, conditions: pd.Series, controllers: Sequence[str
 
 
 # --------------------------------------------------------------------------- markdown
-def _num(v: float | None, fmt: str = ".3f") -> str:
+def number_text(v: float | None, fmt: str = ".3f") -> str:
+    """A number for a table (``fmt``), ``n/a`` for a missing or NaN one."""
     return "n/a" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
 
 
@@ -191,7 +192,8 @@ def summary_markdown(doc: Mapping[str, Any], *, max_failures: int = 50) -> str:
     for p in doc["paired"]:
         ci = "n/a" if p["ci95_low"] is None else f"[{p['ci95_low']:.3f}, {p['ci95_high']:.3f}]"
         lines.append(f"| {p['scenario']} | {p['a']} | {p['b']} | {p['metric']} | {p['n_pairs']} | "
-                     f"{_num(p['median_a'])} | {_num(p['median_b'])} | {_num(p['median_ratio'])} | {ci} | "
+                     f"{number_text(p['median_a'])} | {number_text(p['median_b'])} | "
+                     f"{number_text(p['median_ratio'])} | {ci} | "
                      f"{p['a_lower']} | {p['b_lower']} | {_p(p['wilcoxon_p'])} |")
     for title, key, with_cond in (("All conditions", "pooled", False), ("Per condition", "groups", True)):
         lines += ["", f"## {title}", ""]
@@ -202,8 +204,9 @@ def summary_markdown(doc: Mapping[str, Any], *, max_failures: int = 50) -> str:
             for m, s in g["metrics"].items():
                 cond = f"{g['condition']} | " if with_cond else ""
                 lines.append(f"| {g['scenario']} | {cond}{g['controller']} | {g['runs']} | {g['failed']} | "
-                             f"{g['interrupted']} | {m} | {s['n']} | {_num(s['median'])} | {_num(s['iqr'])} | "
-                             f"{_num(s['p95'])} | {_num(s['max'])} |")
+                             f"{g['interrupted']} | {m} | {s['n']} | {number_text(s['median'])} | "
+                             f"{number_text(s['iqr'])} | "
+                             f"{number_text(s['p95'])} | {number_text(s['max'])} |")
     if doc["not_completed"]:
         lines += ["", "## Runs not completed", "", "| run_id | scenario | controller | status | reason |",
                   "| --- | --- | --- | --- | --- |"]

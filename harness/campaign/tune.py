@@ -38,6 +38,7 @@ import pandas as pd
 import yaml
 
 from harness.campaign.spec import Campaign
+from harness.campaign.stats import number_text
 from harness.guidance_gains import PROVENANCE_KEY, TUNABLE, GainsFileError, px4_defaults, read_gains_file
 from harness.scenario import ScenarioError
 
@@ -243,10 +244,6 @@ def table_csv(table: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-def fmt(v: Any, fmt: str = ".3f") -> str:
-    return "n/a" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
-
-
 def tuning_markdown(doc: Mapping[str, Any], table: pd.DataFrame) -> str:
     """``tuning.md``: objective, training set, the objective matrix, chosen vs PX4 per scenario."""
     ctrl, ch, px4 = doc["controller"], doc["chosen"], doc["px4_default"]
@@ -255,8 +252,8 @@ def tuning_markdown(doc: Mapping[str, Any], table: pd.DataFrame) -> str:
     lines = [f"# harness tune {ctrl}", "",
              f"Aircraft `{doc['aircraft']}`, {doc['runs']} runs ({doc['failed_runs']} failed), "
              f"{doc['wall_time_s']:.0f} s wall; campaign `{doc['campaign']}`.", "",
-             f"**Chosen: period {ch['period_s']:g} s, damping {ch['damping']:g}, J = {fmt(ch['objective'])}** "
-             f"(PX4 defaults {px4['period_s']:g} s / {px4['damping']:g}: J = {fmt(px4['objective'])}).", "",
+             f"**Chosen: period {ch['period_s']:g} s, damping {ch['damping']:g}, J = {number_text(ch['objective'])}** "
+             f"(PX4 defaults {px4['period_s']:g} s / {px4['damping']:g}: J = {number_text(px4['objective'])}).", "",
              f"Objective: {doc['objective']}.", "", f"Choice: {doc['choice_rule']}.", "",
              f"Training scenarios: {', '.join(f'`{s}`' for s in doc['training'])}; seeds {doc['seeds']}.", "",
              "## J per candidate (rows: period [s], columns: damping)", "",
@@ -266,7 +263,7 @@ def tuning_markdown(doc: Mapping[str, Any], table: pd.DataFrame) -> str:
         cells = []
         for d in damps:
             hit = table[(table["period_s"] == p) & (table["damping"] == d)]
-            v = fmt(hit["objective"].iloc[0]) if len(hit) else ""
+            v = number_text(hit["objective"].iloc[0]) if len(hit) else ""
             if p == ch["period_s"] and d == ch["damping"]:
                 v = f"**{v}**"
             cells.append(v)
@@ -274,7 +271,7 @@ def tuning_markdown(doc: Mapping[str, Any], table: pd.DataFrame) -> str:
     lines += ["", "## s / s_px4 per training scenario", "",
               "| scenario | chosen | PX4 defaults |", "| --- | ---: | ---: |"]
     for s in doc["training"]:
-        lines.append(f"| {s} | {fmt(ch.get(f'ratio.{s}'))} | {fmt(px4.get(f'ratio.{s}'))} |")
+        lines.append(f"| {s} | {number_text(ch.get(f'ratio.{s}'))} | {number_text(px4.get(f'ratio.{s}'))} |")
     return "\n".join(lines) + "\n"
 
 
