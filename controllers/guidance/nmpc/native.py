@@ -454,12 +454,16 @@ class NativeRti:
                 "post": i[5] * 1e3, "native_call": self.call_s * 1e3}
 
 
+#: HPIPM's return statuses by name (both QP paths report them so).
+HPIPM_STATUS: dict[int, str] = {0: "ok", 1: "qp_max_iter", 2: "qp_min_step", 3: "qp_nan"}
+_STATUS_NAMES: dict[int, str] = {**HPIPM_STATUS, STATUS_LIN_FAILED: "linearisation_failed",
+                                 STATUS_NAN_IN_QP: "nan_in_qp", STATUS_POST_FAILED: "post_failed",
+                                 STATUS_NAN_IN_SOLUTION: "nan_in_solution"}
+
+
 def status_text(code: int) -> str:
-    """Name of a status of ``fw_rti_solve``."""
-    names = {STATUS_LIN_FAILED: "linearisation_failed", STATUS_NAN_IN_QP: "nan_in_qp",
-             STATUS_POST_FAILED: "post_failed", STATUS_NAN_IN_SOLUTION: "nan_in_solution",
-             0: "ok", 1: "qp_max_iter", 2: "qp_min_step", 3: "qp_nan"}
-    return names.get(int(code), f"qp_status_{int(code)}")
+    """Name of a status of ``fw_rti_solve`` (HPIPM's, or one of the ``STATUS_*`` failures)."""
+    return _STATUS_NAMES.get(int(code), f"qp_status_{int(code)}")
 
 
 def is_finite_result(w: np.ndarray, cost: np.ndarray) -> bool:

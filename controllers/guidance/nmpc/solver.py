@@ -70,7 +70,7 @@ CACHE_ENV: str = "FW_NMPC_CACHE_DIR"
 DEFAULT_CACHE_DIR: Path = Path.home() / ".cache" / "fw-nmpc-harness"
 _CFLAGS: tuple[str, ...] = ("-O3", "-fPIC", "-shared")
 _HPIPM_OK, _HPIPM_MAX_ITER = 0, 1
-_HPIPM_STATUS = {0: "ok", 1: "qp_max_iter", 2: "qp_min_step", 3: "qp_nan"}
+_HPIPM_STATUS = native.HPIPM_STATUS
 _WARNED_NO_COMPILER: set[str] = set()
 """Compiler names already reported missing (the warning is logged once per process)."""
 
@@ -495,9 +495,9 @@ class RtiSolver:
         status, ok, iters = "ok", True, 0
         t2 = t3 = t1
         if ret:
-            status, ok = "linearisation_failed", False
+            status, ok = native.status_text(native.STATUS_LIN_FAILED), False
         elif not all(np.all(np.isfinite(a)) for a in self._lin.res[:4]):
-            status, ok = "nan_in_qp", False
+            status, ok = native.status_text(native.STATUS_NAN_IN_QP), False
         else:
             t2 = pc()
             self._qp()
@@ -509,13 +509,13 @@ class RtiSolver:
             status = _HPIPM_STATUS.get(code, f"qp_status_{code}")
             ok = code in (_HPIPM_OK, _HPIPM_MAX_ITER)
             if ok and self._post():
-                status, ok = "post_failed", False
+                status, ok = native.status_text(native.STATUS_POST_FAILED), False
         t4 = pc()
         self._conic_parts = {"prep_lin": (t1 - t0) * 1e3, "qp_setup": (t2 - t1) * 1e3,
                               "qp_solve": (t3 - t2) * 1e3, "post": (t4 - t3) * 1e3}
         w_new, cost, e_t = self._post.res
         if ok and not native.is_finite_result(w_new, cost):
-            status, ok = "nan_in_solution", False
+            status, ok = native.status_text(native.STATUS_NAN_IN_SOLUTION), False
         if not ok:
             return self._failure(self._prep.res[0], status, iters, t0)
         return SolveResult(w=w_new.copy(), lam_g=self._lam_a.copy(), cost=float(cost[0]),
