@@ -88,7 +88,7 @@ def tuned_gains(aircraft: str, settings_types: dict[str, type[BaseModel]]) -> di
         missing or out of bounds (the message names the file and the field)
     """
     path = guidance_file(aircraft)
-    doc = read_gains_file(path)
+    doc = _gains_doc(path)  # only read here: no copy (every scenario validation comes here)
     out: dict[str, dict[str, float]] = {}
     for ctrl, section in doc.items():
         if ctrl not in TUNABLE:
@@ -123,10 +123,15 @@ def read_gains_file(path: Path) -> dict[str, Any]:
     GainsFileError
         not YAML, or not a mapping
     """
+    return copy.deepcopy(_gains_doc(path))
+
+
+def _gains_doc(path: Path) -> dict[str, Any]:
+    """The parsed ``guidance.yaml`` shared by every caller (not to be changed), once per version."""
     if not path.is_file():
         return {}
     st = path.stat()
-    return copy.deepcopy(_read_gains_file(str(path), st.st_mtime_ns, st.st_size))
+    return _read_gains_file(str(path), st.st_mtime_ns, st.st_size)
 
 
 @functools.lru_cache(maxsize=32)
