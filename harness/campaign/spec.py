@@ -228,14 +228,9 @@ def condition_label(varied: Mapping[str, Any]) -> str:
     return ", ".join(f"{k}={format(v, 'g') if isinstance(v, float) else v}" for k, v in varied.items())
 
 
-def run_id_of(resolved: Scenario, controller: str, roll_models: dict[str, Any] | None = None) -> str:
-    """16 hex digits of the SHA-256 of the resolved scenario (:meth:`Scenario.resolved_dict`)
-    and the controller. ``roll_models`` caches the aircraft's roll model file per aircraft
-    (parsing it is the slow part of resolving a scenario)."""
-    if resolved.roll_model is None and roll_models is not None:
-        if resolved.aircraft not in roll_models:
-            roll_models[resolved.aircraft] = resolved.resolved_roll_model()
-        resolved = resolved.model_copy(update={"roll_model": roll_models[resolved.aircraft]})
+def run_id_of(resolved: Scenario, controller: str) -> str:
+    """16 hex digits of the SHA-256 of the resolved scenario (:meth:`Scenario.resolved_dict`;
+    the aircraft's roll model file is parsed once per version on disk) and the controller."""
     doc = {"scenario": resolved.resolved_dict(), "controller": controller}
     blob = json.dumps(doc, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
@@ -393,7 +388,6 @@ def _expand(spec: CampaignFile, path: Path, text: str) -> Campaign:
     runs: list[PlannedRun] = []
     seen: dict[str, PlannedRun] = {}
     names: dict[str, str] = {}
-    roll_models: dict[str, Any] = {}
     for si, ref in enumerate(spec.scenarios):
         base_path = _resolve_base(ref, path)
         try:  # read exactly as `harness run BASE` reads it (size, text, depth, aircraft folder)
@@ -410,7 +404,7 @@ def _expand(spec: CampaignFile, path: Path, text: str) -> Campaign:
                         raise _FieldProblem(f"scenarios.{si}", f"scenario name {scn.name!r} is also the name of "
                                                                f"{names[scn.name]}; base scenarios need distinct names")
                     names[scn.name] = ref
-                    rid = run_id_of(scn, controller, roll_models)
+                    rid = run_id_of(scn, controller)
                     if rid in seen:
                         raise _FieldProblem(f"scenarios.{si}", f"two runs resolve to the same scenario "
                                             f"({seen[rid].condition} and {condition_label(cols)}); "
