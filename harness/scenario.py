@@ -905,13 +905,17 @@ def _roll_model_file(path: str, mtime_ns: int, size: int) -> RollModel:  # noqa:
 
 
 # --------------------------------------------------------------------------- loading
+#: A dotted scenario key path (``guidance.nmpc.horizon``), as ``--set`` and campaign files take it.
+DOTTED_KEY = re.compile(r"[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*")
+
+
 def parse_override(text: str) -> tuple[list[str], Any]:
     """``'a.b=v'`` -> (``['a', 'b']``, YAML-typed ``v``)."""
     if "=" not in text:
         raise ScenarioError("--set", text, "expected KEY.PATH=VALUE")
     key, _, raw = text.partition("=")
     key = key.strip()
-    if not re.fullmatch(r"[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*", key):
+    if not DOTTED_KEY.fullmatch(key):
         raise ScenarioError("--set", key, "not a dotted key path")
     try:
         value = yaml.safe_load(raw) if raw.strip() else None

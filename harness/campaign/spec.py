@@ -30,7 +30,6 @@ import hashlib
 import itertools
 import json
 import math
-import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,6 +42,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from harness.campaign import CAMPAIGN_ROOT
 from harness.resources import named_file
 from harness.scenario import (
+    DOTTED_KEY,
     Scenario,
     ScenarioError,
     _loc_to_path,
@@ -58,7 +58,6 @@ Keep = Literal["metrics", "timeseries", "all"]
 RESERVED_KEYS: dict[str, str] = {"seed": "seeds", "guidance.controller": "controllers"}
 #: Polar grid components are rounded to this many decimals (so 90 deg gives exactly 0 north).
 POLAR_DECIMALS: int = 12
-_DOTTED = re.compile(r"[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*")
 
 
 class _Model(BaseModel):
@@ -237,7 +236,7 @@ def run_id_of(resolved: Scenario, controller: str) -> str:
 
 
 def _check_key(origin: str, key: str) -> None:
-    if not _DOTTED.fullmatch(key):
+    if not DOTTED_KEY.fullmatch(key):
         raise _FieldProblem(origin, "not a dotted scenario key")
     if key in RESERVED_KEYS:
         raise _FieldProblem(origin, f"set {key} through the campaign's `{RESERVED_KEYS[key]}` field")
