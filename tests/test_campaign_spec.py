@@ -180,12 +180,12 @@ def test_unknown_grid_key_fails_before_any_run(tmp_path: Path) -> None:
 
 def test_shipped_wind_rose_expands() -> None:
     c = load_campaign(CAMPAIGN_ROOT / "wind_rose.yaml")
-    assert c.spec.controllers == ["nmpc", "l1"]
+    assert c.spec.controllers == ["nmpc", "l1", "npfg"]
     assert {r.scenario for r in c.runs} == {"loiter_strong_wind", "box"}
     speeds = sorted({r.varied["wind.steady.speed_mps"] for r in c.runs})
     assert speeds[0] == 0 and speeds[-1] == 12
     assert len({r.varied["wind.steady.from_deg"] for r in c.runs}) == 8
-    assert len(c.runs) == 2 * len(speeds) * 8 * 3 * 2
+    assert len(c.runs) == 2 * len(speeds) * 8 * 3 * 3
     assert all(r.resolved.wind.turbulence is not None for r in c.runs)
 
 
@@ -195,7 +195,7 @@ def test_shipped_estimate_error_expands_into_magnitude_x_direction(tmp_path: Pat
     path = CAMPAIGN_ROOT / "estimate_error.yaml"
     c = load_campaign(path)
     assert len({r.scenario for r in c.runs}) == 2
-    assert len(c.runs) == (1 + 3 * 8) * 3 * 2 * 2
+    assert len(c.runs) == (1 + 3 * 8) * 3 * 2 * 3
     _check_polar(c, "estimation.wind_error_ne_mps", lambda r: r.resolved.estimation.wind_error_ne_mps)
     doc = yaml.safe_load(path.read_text().replace("estimation.wind_error_ne_mps", "mission.center_m"))
     doc["scenarios"] = ["examples/circle_calm"]  # a mission with a centre
