@@ -403,8 +403,14 @@ class ImuSensor(_Model):
     """White noise on the mean NED acceleration over one guidance interval, m/s^2 per axis."""
 
 
-#: Sensor presets (``sensors.preset``); per-sensor keys override single entries. Sources
-#: of the ``typical`` numbers are in docs/sensors-and-estimation.md.
+def field_defaults(model: type[BaseModel]) -> dict[str, Any]:
+    """The field defaults of a pydantic model class, by field name (fields with a default only)."""
+    return {name: f.default for name, f in model.model_fields.items() if not f.is_required()}
+
+
+#: Sensor presets (``sensors.preset``); per-sensor keys override single entries. The
+#: ``typical`` numbers are the sensor models' field defaults (their sources are in
+#: docs/sensors-and-estimation.md).
 SENSOR_PRESETS: dict[str, dict[str, dict[str, float]]] = {
     "ideal": {
         "gnss": dict(rate_hz=20.0, pos_sigma_m=0.0, vel_sigma_mps=0.0, pos_drift_sigma_m=0.0,
@@ -414,11 +420,10 @@ SENSOR_PRESETS: dict[str, dict[str, dict[str, float]]] = {
         "imu": dict(accel_sigma_mps2=0.0),
     },
     "typical": {
-        "gnss": dict(rate_hz=5.0, pos_sigma_m=0.5, vel_sigma_mps=0.15, pos_drift_sigma_m=0.21,
-                     pos_drift_tau_s=1100.0, latency_s=0.1),
-        "airspeed": dict(sigma_mps=0.3, scale=1.0),
-        "attitude": dict(sigma_deg=0.3, heading_sigma_deg=1.0, rate_sigma_dps=0.5, error_tau_s=10.0),
-        "imu": dict(accel_sigma_mps2=0.35),
+        "gnss": field_defaults(GnssSensor),
+        "airspeed": field_defaults(AirspeedSensor),
+        "attitude": field_defaults(AttitudeSensor),
+        "imu": field_defaults(ImuSensor),
     },
 }
 DEFAULT_SENSOR_PRESET = "typical"

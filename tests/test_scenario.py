@@ -10,6 +10,10 @@ import yaml
 
 from harness.scenario import (
     NMPC_WEIGHT_PRESETS,
+    AirspeedSensor,
+    AttitudeSensor,
+    GnssSensor,
+    ImuSensor,
     ScenarioError,
     apply_overrides,
     dump_scenario,
@@ -102,6 +106,18 @@ def test_bad_preset_or_weight_names_the_field():
         validate_scenario({**BASE, "guidance": {"nmpc": {"weights": {"e_tt": 1.0}}}}, "f.yaml")
     with pytest.raises(ScenarioError, match=r"guidance\.nmpc\.weights\.e_t"):
         validate_scenario({**BASE, "guidance": {"nmpc": {"weights": {"e_t": -1.0}}}}, "f.yaml")
+
+
+def test_typical_sensors_are_the_sensor_models_documented_defaults():
+    """The default ``typical`` preset resolves to the numbers the sensor models (and their docs) state."""
+    sensors = validate_scenario(dict(BASE)).sensors
+    assert sensors.preset == "typical"
+    assert (sensors.gnss, sensors.airspeed, sensors.attitude, sensors.imu) == (
+        GnssSensor(), AirspeedSensor(), AttitudeSensor(), ImuSensor())
+    given = validate_scenario({**BASE, "sensors": {"preset": "typical", "gnss": {"latency_s": 0.2}}}).sensors
+    assert given.gnss == GnssSensor(latency_s=0.2)
+    ideal = validate_scenario({**BASE, "sensors": {"preset": "ideal", "gnss": {"latency_s": 0.2}}}).sensors
+    assert ideal.gnss.latency_s == 0.2 and ideal.gnss.pos_sigma_m == 0.0 and ideal.imu.accel_sigma_mps2 == 0.0
 
 
 @pytest.mark.parametrize("name", ["examples/dubins_5wp", "examples/gusty_turbulent_line", "paper/loiter_strong_wind"])
