@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from harness.cli import main
+from harness.compare import gains_text
 from harness.outputs import read_timeseries_csv
 from harness.reproduce import HOLDS, NOT_EVALUATED, NOT_HELD, PARTLY, VERDICTS, Case, CaseOutcome, paper_cases
 from harness.reproduce.cases import BASELINES, CALM, CALM_SCENARIOS, PX4_GAINS_OVERRIDE, SIMULATION
@@ -149,7 +150,8 @@ def test_l1_claim_is_judged_on_tuned_l1_with_px4_defaults_beside(tuned_rms, px4_
     for d in c.data:
         assert (d["l1_rms_settled_m"], d["l1_px4_rms_settled_m"]) == (tuned_rms, px4_rms)
         assert d["l1_gains"] == {"period_s": 14.0, "damping": 0.8, "source": "tuned"}
-    assert c.rows[0][2] == "14 s / 0.8 (tuned)"
+    # the gains cell is the run summary's wording of the gains (harness.compare.gains_text)
+    assert c.rows[0][2] == gains_text(runs[1].metrics) == "period 14 s, damping 0.8 (tuned)"
 
 
 def test_every_baseline_flies_tuned_and_with_px4_defaults_on_the_calm_missions() -> None:

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from harness.compare import gains_text
 from harness.frames import G_MPS2
 from harness.reproduce.cases import CALM, CALM_SCENARIOS, SIMULATION, STRONG_WIND, CaseOutcome, flies_px4_gains
 from harness.sysid import SysidResult
@@ -347,13 +348,6 @@ def claim_calm_accuracy(outcomes: Mapping[str, CaseOutcome]) -> Claim:
     return c
 
 
-def _gains_cell(o: CaseOutcome) -> str:
-    g = o.metrics.get("guidance_gains") or {}
-    if g.get("period_s") is None:
-        return "-"
-    return f"{g['period_s']:g} s / {g['damping']:g} ({g.get('source', '?')})"
-
-
 def claim_l1_similar(outcomes: Mapping[str, CaseOutcome]) -> Claim:
     c = Claim("C7", "In calm air L1 tracks about as well",
               "The same trajectories flown with L1 guidance in calm conditions give similar path "
@@ -365,7 +359,7 @@ def claim_l1_similar(outcomes: Mapping[str, CaseOutcome]) -> Claim:
               "airframe-independent defaults. The same test with PX4's defaults (period 20 s, damping 0.75) "
               "is reported beside it and named in the evidence; it does not change the verdict. NPFG is "
               "listed for reference.",
-              header=("mission", "NMPC settled RMS [m]", "L1 tuned: period / damping", "L1 tuned settled RMS [m]",
+              header=("mission", "NMPC settled RMS [m]", "L1 tuned gains", "L1 tuned settled RMS [m]",
                       "similar (tuned)", "L1 PX4 defaults settled RMS [m]", "similar (PX4 defaults)",
                       "NPFG tuned / PX4 defaults settled RMS [m]"))
     nmpc = {o.scenario.name: o for o in _group(outcomes, CALM, "nmpc") if not o.case.overrides}
@@ -394,7 +388,7 @@ def claim_l1_similar(outcomes: Mapping[str, CaseOutcome]) -> Claim:
         npfg_cell = ("-" if n_t is None and n_p is None else
                      f"{fmt_number(n_t.metrics['xtrack_rms_settled_m'] if n_t else None)} / "
                      f"{fmt_number(n_p.metrics['xtrack_rms_settled_m'] if n_p else None)}")
-        c.rows.append((name, fmt_number(a), _gains_cell(l1[name]), fmt_number(b), "yes" if ok[-1] else "no",
+        c.rows.append((name, fmt_number(a), gains_text(l1[name].metrics), fmt_number(b), "yes" if ok[-1] else "no",
                        fmt_number(p), "-" if p is None else ("yes" if ok_px4[-1] else "no"), npfg_cell))
         c.data.append({"mission": name, "nmpc_rms_settled_m": a, "l1_rms_settled_m": b, "similar": ok[-1],
                        "l1_gains": l1[name].metrics.get("guidance_gains"),
@@ -438,7 +432,7 @@ def comparison_strong_wind(outcomes: Mapping[str, CaseOutcome]) -> Claim:
               "it does not claim the NMPC beats L1); reported because users ask.",
               "holds when the NMPC's settled RMS cross-track is below L1's (tuned gains); NPFG is listed for "
               "reference.",
-              header=("controller", "gains: period / damping", "settled RMS [m]", "settled max [m]",
+              header=("controller", "gains", "settled RMS [m]", "settled max [m]",
                       "bank ref max [deg]"),
               figure="strong_wind_jsbsim.png")
     runs = _group(outcomes, STRONG_WIND)
@@ -449,7 +443,7 @@ def comparison_strong_wind(outcomes: Mapping[str, CaseOutcome]) -> Claim:
     by = {o.case.controller: o for o in runs}
     for name, o in by.items():
         m = o.metrics
-        c.rows.append((name, _gains_cell(o), fmt_number(m["xtrack_rms_settled_m"]),
+        c.rows.append((name, gains_text(o.metrics), fmt_number(m["xtrack_rms_settled_m"]),
                        fmt_number(m["xtrack_max_settled_m"]), fmt_number(m["bank_ref_max_abs_deg"], ".1f")))
         c.data.append({"controller": name, "rms_settled_m": m["xtrack_rms_settled_m"],
                        "max_settled_m": m["xtrack_max_settled_m"]})
