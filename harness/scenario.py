@@ -966,6 +966,30 @@ def _short_repr(value: Any, limit: int = 80) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+def validation_problem(error: ValidationError) -> tuple[str, str]:
+    """The dotted field path and the message of the first error pydantic reports, as a bad
+    input message shows them (``mission.radius_m``, ``Input should be greater than 0 (got -1)``).
+
+    Unknown keys read ``unknown key``, missing ones ``required key is missing``; a refused
+    value is shown (cut short) unless it is a mapping; a validator's own field path
+    (:class:`_FieldError`) takes the place of pydantic's.
+    """
+    err = error.errors()[0]
+    ctx_err = (err.get("ctx") or {}).get("error")
+    if isinstance(ctx_err, _FieldError):
+        return ctx_err.field, str(ctx_err)
+    msg = err["msg"]
+    if err["type"] == "extra_forbidden":
+        msg = "unknown key"
+    elif err["type"] == "missing":
+        msg = "required key is missing"
+    elif msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    shown = err["type"] not in ("missing", "extra_forbidden") and not isinstance(err.get("input"), dict)
+    extra = f" (got {_short_repr(err['input'])})" if shown else ""
+    return _loc_to_path(tuple(err["loc"])), msg + extra
+
+
 def validate_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
     """Validate a raw mapping; raise :class:`ScenarioError` naming the first bad field."""
     if not isinstance(doc, dict):
@@ -973,21 +997,7 @@ def validate_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
     try:
         return Scenario.model_validate(doc)
     except ValidationError as e:
-        err = e.errors()[0]
-        ctx_err = (err.get("ctx") or {}).get("error")
-        if isinstance(ctx_err, _FieldError):
-            raise ScenarioError(source, ctx_err.field, str(ctx_err)) from None
-        field = _loc_to_path(tuple(err["loc"]))
-        msg = err["msg"]
-        if err["type"] == "extra_forbidden":
-            msg = "unknown key"
-        elif err["type"] == "missing":
-            msg = "required key is missing"
-        elif msg.startswith("Value error, "):
-            msg = msg[len("Value error, "):]
-        shown = err["type"] not in ("missing", "extra_forbidden") and not isinstance(err.get("input"), dict)
-        extra = f" (got {_short_repr(err['input'])})" if shown else ""
-        raise ScenarioError(source, field, msg + extra) from None
+        raise ScenarioError(source, *validation_problem(e)) from None
 
 
 def resolve_scenario_path(text: str) -> Path:

@@ -12,7 +12,7 @@ import yaml
 from harness.campaign import CAMPAIGN_ROOT
 from harness.campaign.spec import flatten_value, load_campaign, override_text, run_id_of
 from harness.cli import main
-from harness.scenario import ScenarioError, load_scenario, resolve_scenario_path
+from harness.scenario import ScenarioError, load_scenario, resolve_scenario_path, validate_scenario
 
 from support import CAMPAIGN_24
 
@@ -167,6 +167,29 @@ def test_bad_campaign_exits_2_naming_file_and_field(tmp_path: Path, capsys: pyte
     assert rc == 2, err
     assert f"{camp}: {field}:" in err
     assert not out.exists()
+
+
+def _message(call, arg) -> tuple[str, str]:
+    with pytest.raises(ScenarioError) as e:
+        call(arg)
+    return e.value.field, e.value.message
+
+
+def test_campaign_fields_are_reported_in_the_scenario_fields_words(tmp_path: Path) -> None:
+    """A refused value, an unknown key and a missing key read the same in a campaign field as in a scenario field."""
+    scenario = {"name": "t", "duration_s": 10, "mission": {"type": "circle", "radius_m": 60}}
+    pairs = [
+        (CAMPAIGN_24.replace("seeds: [1, 2]", "seeds: [1, -2]"), "seeds.1", {**scenario, "seed": -2}, "seed"),
+        (CAMPAIGN_24 + "bogus: 1\n", "bogus", {**scenario, "bogus": 1}, "bogus"),
+        (_grid_plus("mission.center_m: {polar: {magnitude: [1]}}"), "grid.mission.center_m.polar.toward_deg",
+         {k: v for k, v in scenario.items() if k != "duration_s"}, "duration_s"),
+    ]
+    for text, campaign_field, doc, scenario_field in pairs:
+        in_campaign = _message(load_campaign, _write(tmp_path, text))
+        in_scenario = _message(validate_scenario, doc)
+        assert in_campaign[0] == campaign_field and in_scenario[0] == scenario_field
+        assert in_campaign[1] == in_scenario[1]
+    assert in_campaign[1] == "required key is missing"
 
 
 def test_unknown_grid_key_fails_before_any_run(tmp_path: Path) -> None:

@@ -45,11 +45,11 @@ from harness.scenario import (
     DOTTED_KEY,
     Scenario,
     ScenarioError,
-    _loc_to_path,
     apply_overrides,
     read_scenario_doc,
     resolve_scenario_path,
     validate_scenario,
+    validation_problem,
 )
 
 #: What each run leaves on disk besides its row in ``runs.csv``.
@@ -249,10 +249,8 @@ def _grid_axis(key: str, raw: Any) -> _Axis:
         try:
             polar = PolarAxis.model_validate(raw).polar
         except ValidationError as e:
-            err = e.errors()[0]
-            sub = _loc_to_path(tuple(err["loc"]))
-            raise _FieldProblem(f"{origin}.{sub}" if sub else origin,
-                                "unknown key" if err["type"] == "extra_forbidden" else err["msg"]) from None
+            sub, message = validation_problem(e)
+            raise _FieldProblem(f"{origin}.{sub}" if sub else origin, message) from None
         values, columns = [], []
         for m, d in itertools.product(polar.magnitude, polar.toward_deg):
             if m == 0.0 and any(v == [0.0, 0.0] for v in values):
@@ -338,9 +336,7 @@ def load_campaign(path: str | Path) -> Campaign:
     try:
         spec = CampaignFile.model_validate(doc)
     except ValidationError as e:
-        err = e.errors()[0]
-        msg = {"extra_forbidden": "unknown key", "missing": "required key is missing"}.get(err["type"], err["msg"])
-        raise ScenarioError(source, _loc_to_path(tuple(err["loc"])), msg) from None
+        raise ScenarioError(source, *validation_problem(e)) from None
     try:
         return _expand(spec, path, text)
     except _FieldProblem as e:
