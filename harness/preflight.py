@@ -3,8 +3,9 @@
 The scenario model already rejects what can be decided from the numbers alone
 (harness/envelope.py). What remains needs the plant: JSBSim's trimmer decides whether
 the initial state can be flown at all. :func:`check_trim` runs that trim on a
-throw-away plant (about 25 ms), so a command can refuse the scenario (exit 2) before it
-creates a run directory.
+throw-away plant built as the run builds it (:func:`harness.runner.trimmed_jsbsim_plant`,
+about 25 ms), so a command can refuse the scenario (exit 2) before it creates a run
+directory.
 """
 
 from __future__ import annotations
@@ -25,13 +26,12 @@ def check_trim(scn: Scenario, source: str) -> None:
     """
     if scn.plant != "jsbsim":
         return
-    from harness.plant.jsbsim_plant import JSBSimPlant, PlantError
-    from harness.runner import PLANT_DT_S
+    from harness.plant.jsbsim_plant import PlantError
+    from harness.runner import trimmed_jsbsim_plant
 
     ic = scn.initial
     try:
-        JSBSimPlant(scn.aircraft, PLANT_DT_S).reset(ic.north_m, ic.east_m, ic.alt_m, ic.airspeed_mps,
-                                                   ic.heading_rad, ic.bank_rad, WindField(scn.wind)(0.0))
+        trimmed_jsbsim_plant(scn, WindField(scn.wind))
     except PlantError as e:
         raise ScenarioError(source, "initial", f"the {scn.aircraft} cannot be trimmed in this state "
                             f"(airspeed {ic.airspeed_mps:g} m/s, altitude {ic.alt_m:g} m, bank "

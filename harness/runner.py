@@ -16,6 +16,7 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from controllers.autopilot import Autopilot, load_gains
 from controllers.guidance.base import Guidance, GuidanceInput
@@ -28,6 +29,10 @@ from harness.mission.tracker import MissionTracker
 from harness.runlog import RunLog, RunResult
 from harness.scenario import Scenario
 from harness.wind import WindField
+
+if TYPE_CHECKING:
+    from harness.plant.jsbsim_plant import JSBSimPlant
+    from harness.plant.state import AircraftState
 
 log = logging.getLogger(__name__)
 
@@ -121,19 +126,36 @@ def warnings_once() -> Iterator[None]:
         log.removeFilter(once)
 
 
+def trimmed_jsbsim_plant(scn: Scenario, wind: WindField) -> tuple[JSBSimPlant, AircraftState]:
+    """A fresh JSBSim plant of the scenario's aircraft (step :data:`PLANT_DT_S`), its seeded
+    turbulence set, trimmed at the scenario's initial state in the wind at t = 0.
+
+    Returns
+    -------
+    (plant, state) : the plant and its trimmed initial state (NED position in m from the
+        scenario origin, airspeed in m/s, angles in rad)
+
+    Raises
+    ------
+    harness.plant.jsbsim_plant.PlantError
+        the model cannot be loaded, initialised or trimmed in that state
+    """
+    from harness.plant.jsbsim_plant import JSBSimPlant  # imports JSBSim: only when used
+
+    ic = scn.initial
+    plant = JSBSimPlant(scn.aircraft, PLANT_DT_S)
+    if scn.wind.turbulence is not None:
+        tb = scn.wind.turbulence
+        plant.set_turbulence(tb.model, tb.severity, scn.seed, tb.wind_at_20ft_mps)
+    state = plant.reset(ic.north_m, ic.east_m, ic.alt_m, ic.airspeed_mps, ic.heading_rad, ic.bank_rad, wind(0.0))
+    return plant, state
+
+
 def _make_plant(scn: Scenario, wind: WindField):
     """Build and trim the plant; returns ``(plant, autopilot or None, initial state)``."""
     ic = scn.initial
-    w0 = wind(0.0)
     if scn.plant == "jsbsim":
-        from harness.plant.jsbsim_plant import JSBSimPlant
-
-        plant = JSBSimPlant(scn.aircraft, PLANT_DT_S)
-        if scn.wind.turbulence is not None:
-            tb = scn.wind.turbulence
-            plant.set_turbulence(tb.model, tb.severity, scn.seed, tb.wind_at_20ft_mps)
-        state = plant.reset(ic.north_m, ic.east_m, ic.alt_m, ic.airspeed_mps, ic.heading_rad,
-                            ic.bank_rad, w0)
+        plant, state = trimmed_jsbsim_plant(scn, wind)
         ap = Autopilot(load_gains(scn.aircraft), PLANT_DT_S, scn.guidance.bank_limit_rad)
         ap.reset(plant.trim["throttle"], plant.trim["pitch_rad"], state.airspeed_mps, state.bank_rad)
         return plant, ap, state

@@ -7,8 +7,9 @@ import pytest
 
 from harness.cli import main, resolve_scenario_path
 from harness.outputs import read_timeseries_csv
-from harness.runner import PLANT_DT_S, RunOptions, simulate
+from harness.runner import PLANT_DT_S, RunOptions, simulate, trimmed_jsbsim_plant
 from harness.scenario import load_scenario
+from harness.wind import WindField
 
 from support import check_run_dir
 
@@ -28,6 +29,20 @@ def test_same_seed_same_trajectory_other_seed_other_trajectory(controller):
         np.testing.assert_array_equal(a.columns[col], b.columns[col])
     assert not np.array_equal(a.columns["wind_n_mps"], c.columns["wind_n_mps"])
     assert not np.array_equal(a.columns["north_m"], c.columns["north_m"])
+
+
+def test_the_run_starts_from_the_plant_the_preflight_trims():
+    """``trimmed_jsbsim_plant`` (also the preflight's trim) is the run's plant: the run's first row is its
+    trimmed state exactly, seeded turbulence included."""
+    scn = load_scenario(resolve_scenario_path("gusty_turbulent_line"),
+                        ["duration_s=1", "initial.bank_deg=10", "initial.heading_deg=40"])
+    first = simulate(scn, "l1", options=RunOptions(progress=False)).columns
+    _, state = trimmed_jsbsim_plant(scn, WindField(scn.wind))
+    assert state.bank_rad == pytest.approx(np.radians(10)) and state.alt_m == pytest.approx(100.0, abs=1e-3)
+    shared = [k for k in first if hasattr(state, k)]
+    assert {"north_m", "airspeed_mps", "bank_rad", "throttle", "wind_n_mps", "wind_d_mps"} <= set(shared)
+    for k in shared:
+        assert first[k][0] == getattr(state, k), k
 
 
 def test_real_run_directory_passes_the_contract_checker(tmp_path):
