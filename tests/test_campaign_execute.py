@@ -16,6 +16,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from harness.campaign.execute import CampaignRun, run_table
 from harness.campaign.spec import load_campaign
 from harness.campaign.table import RUNS_CSV, WALL_TIME_COLUMNS, metric_dtypes, read_rows
 from harness.cli import main
@@ -162,6 +163,14 @@ def test_parquet_dtypes_and_summary(jobs1: Path) -> None:
         + [f"polar_{m}_wind.steady.png" for m in ("xtrack_rms_settled_m", "xtrack_max_settled_m")]
         + [f"{m}_vs_wind.steady.{k}.png" for m in ("xtrack_rms_settled_m", "xtrack_max_settled_m")
            for k in ("speed_mps", "from_deg")])
+
+
+def test_the_run_table_in_memory_is_the_parquet_file(jobs1: Path, campaign_file: Path) -> None:
+    """``run_table`` (what a tuning scores) is the table ``runs.parquet`` holds, value for value and dtype for dtype."""
+    campaign = load_campaign(campaign_file)
+    rows = {r["run_id"]: r for r in _rows(jobs1)}
+    cr = CampaignRun(campaign, jobs1, rows, stopped_by=None, elapsed_s=0.0, resumed=len(rows))
+    pd.testing.assert_frame_equal(run_table(cr), pd.read_parquet(jobs1 / "runs.parquet"))
 
 
 def test_rerun_into_same_dir_flies_nothing_again(jobs1: Path, campaign_file: Path, tmp_path: Path,

@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 from scipy import stats as sps
 
+from harness.campaign import stats
 from harness.campaign.stats import (
     bootstrap_median_ci,
     describe,
@@ -120,3 +121,27 @@ def test_summary_document_and_markdown() -> None:
     md = summary_markdown(doc)
     assert "# Campaign t" in md and "| all | a | b | xtrack_rms_settled_m | 11 |" in md
     assert "## Runs not completed" in md and "plant diverged" in md
+
+
+def test_summary_reads_each_metric_once_and_equals_the_parts(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``summarize`` computes each metric's values once and hands them to the group and paired
+    statistics: the same numbers as each computed on its own."""
+    df, cond = _table(n_seeds=5, seed=3)
+    df["failure"] = None
+    df.loc[[1, 6], ["status", "failure"]] = ["failed", "plant diverged"]
+    df.loc[[2, 9], "no_data"] = "xtrack_max_settled_m"
+    calls: list[str] = []
+    real = stats.metric_values
+
+    def counting(frame: pd.DataFrame, metric: str) -> np.ndarray:
+        calls.append(metric)
+        return real(frame, metric)
+
+    monkeypatch.setattr(stats, "metric_values", counting)
+    doc = summarize(df, cond, ["a", "b"], campaign="t")
+    assert sorted(calls) == sorted(stats.SUMMARY_METRICS)
+    assert doc["pooled"] == group_stats(df, cond, pooled=True)
+    assert doc["groups"] == group_stats(df, cond)
+    assert doc["paired"] == paired_stats(df, cond, ["a", "b"])
+    n = {m: sum(g["metrics"][m]["n"] for g in doc["pooled"]) for m in stats.SUMMARY_METRICS}
+    assert n == {"xtrack_rms_settled_m": len(df) - 2, "xtrack_max_settled_m": len(df) - 4}  # failed, no data

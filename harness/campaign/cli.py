@@ -148,7 +148,7 @@ def run_tune(args) -> int:
     no choice could be made (PX4's defaults or every candidate failed), 128 + signal when
     stopped (the tables of the finished runs are written; running again resumes)."""
     from harness.campaign.backends import BackendError
-    from harness.campaign.execute import CampaignDirError, check_campaign_dir, finalize, run_campaign
+    from harness.campaign.execute import CampaignDirError, check_campaign_dir, finalize, run_campaign, run_table
     from harness.campaign.spec import load_campaign, resolve_campaign_path
     from harness.campaign.tune import (
         CHOICE_TEXT,
@@ -185,12 +185,13 @@ def run_tune(args) -> int:
     print(f"objective: {OBJECTIVE_TEXT}")
     print(f"choice: {CHOICE_TEXT}")
     cr = run_campaign(campaign, out, backend, progress=False if args.no_progress else None)
-    summary = finalize(cr)
+    runs = run_table(cr)
+    summary = finalize(cr, runs)
     if cr.stopped_by is not None:
         print(f"stopped by signal {cr.stopped_by.signum}; run again with --out {out} to finish", file=sys.stderr)
         return cr.stopped_by.exit_status
     try:
-        doc = write_tuning(out, campaign, ctrl, settings_type, aircraft, failed_runs=int(summary["failed"]),
+        doc = write_tuning(out, campaign, runs, ctrl, settings_type, aircraft, failed_runs=int(summary["failed"]),
                            wall_time_s=float(summary["wall_time_s"]), write_to=target if args.write else None,
                            existing=existing)
     except ValueError as e:

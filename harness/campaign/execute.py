@@ -23,6 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
+
 from harness.atomic import write_text_atomic
 from harness.campaign import table
 from harness.campaign.backends import Backend
@@ -277,21 +279,35 @@ SUMMARY_JSON = "summary.json"
 SUMMARY_MD = "summary.md"
 
 
-def finalize(cr: CampaignRun) -> dict[str, Any]:
-    """Write ``runs.csv`` (plan order; cells unchanged), ``runs.parquet``, ``summary.json``,
-    ``summary.md`` and ``figures/`` for every run that has a row; return the summary."""
-    import pandas as pd
+def _with_rows(cr: CampaignRun) -> list[PlannedRun]:
+    """The planned runs that have a row, in plan order."""
+    return [r for r in cr.campaign.runs if r.run_id in cr.rows]
 
+
+def run_table(cr: CampaignRun) -> pd.DataFrame:
+    """The typed run table (the content of ``runs.parquet``): one row per run that has a
+    row in ``runs.csv``, in plan order."""
+    campaign = cr.campaign
+    rows = [cr.rows[r.run_id] for r in _with_rows(cr)]
+    varied_values = {c: [r.varied.get(c) for r in campaign.runs] for c in campaign.varied_columns}
+    return table.to_frame(rows, table.table_columns(campaign.varied_columns), table.column_dtypes(varied_values))
+
+
+def finalize(cr: CampaignRun, runs: pd.DataFrame | None = None) -> dict[str, Any]:
+    """Write ``runs.csv`` (plan order; cells unchanged), ``runs.parquet``, ``summary.json``,
+    ``summary.md`` and ``figures/`` for every run that has a row; return the summary.
+
+    ``runs`` is :func:`run_table` of ``cr`` when the caller has built it already (a tuning
+    scores the same table); it is built here otherwise.
+    """
     from harness.campaign import figures, stats
     from harness.outputs import write_json
 
     campaign, out = cr.campaign, cr.out
-    columns = table.table_columns(campaign.varied_columns)
-    planned = [r for r in campaign.runs if r.run_id in cr.rows]
-    rows = [cr.rows[r.run_id] for r in planned]
-    table.write_rows(out / table.RUNS_CSV, columns, rows)
-    varied_values = {c: [r.varied.get(c) for r in campaign.runs] for c in campaign.varied_columns}
-    df = table.to_frame(rows, columns, table.column_dtypes(varied_values))
+    planned = _with_rows(cr)
+    table.write_rows(out / table.RUNS_CSV, table.table_columns(campaign.varied_columns),
+                     [cr.rows[r.run_id] for r in planned])
+    df = run_table(cr) if runs is None else runs
     df.to_parquet(out / table.RUNS_PARQUET, index=False)
     conditions = pd.Series([r.condition for r in planned], dtype="string")
     attempts = _previous_attempts(out / SUMMARY_JSON) + [cr.elapsed_s]

@@ -59,13 +59,19 @@ def _counts(status: pd.Series) -> dict[str, int]:
     return {s: int((status == s).sum()) for s in ("completed", "failed", "interrupted")}
 
 
+def _metric_table(df: pd.DataFrame, metrics: Sequence[str]) -> dict[str, np.ndarray]:
+    """:func:`metric_values` of every metric, by metric."""
+    return {m: metric_values(df, m) for m in metrics}
+
+
 def group_stats(df: pd.DataFrame, conditions: pd.Series, metrics: Sequence[str] = SUMMARY_METRICS,
-                *, pooled: bool = False) -> list[dict[str, Any]]:
+                *, pooled: bool = False, values: Mapping[str, np.ndarray] | None = None) -> list[dict[str, Any]]:
     """Statistics per (scenario, condition, controller), or per (scenario, controller) when
-    ``pooled``; groups in order of first appearance."""
+    ``pooled``; groups in order of first appearance. ``values``: the :func:`metric_values`
+    of ``df`` by metric, when the caller has them already."""
     keys = ["scenario", "controller"] if pooled else ["scenario", "_condition", "controller"]
     work = df.assign(_condition=conditions.to_numpy())
-    values = {m: metric_values(work, m) for m in metrics}
+    values = _metric_table(df, metrics) if values is None else values
     out = []
     for key, idx in work.groupby(keys, sort=False).indices.items():
         g = dict(zip(keys, key))
@@ -126,11 +132,14 @@ def paired_comparison(a: np.ndarray, b: np.ndarray) -> dict[str, Any]:
 
 
 def paired_stats(df: pd.DataFrame, conditions: pd.Series, controllers: Sequence[str],
-                 metrics: Sequence[str] = SUMMARY_METRICS) -> list[dict[str, Any]]:
-    """Every controller pair, per scenario and over all scenarios (``scenario: "all"``)."""
+                 metrics: Sequence[str] = SUMMARY_METRICS, *,
+                 values: Mapping[str, np.ndarray] | None = None) -> list[dict[str, Any]]:
+    """Every controller pair, per scenario and over all scenarios (``scenario: "all"``).
+    ``values``: the :func:`metric_values` of ``df`` by metric, when the caller has them already."""
     work = df.assign(_condition=conditions.to_numpy())
+    values = _metric_table(df, metrics) if values is None else values
     for m in metrics:
-        work[f"_v_{m}"] = metric_values(work, m)
+        work[f"_v_{m}"] = values[m]
     key = ["scenario", "_condition", "seed"]
     scenarios = list(dict.fromkeys(work["scenario"]))
     out = []
@@ -153,9 +162,10 @@ def summarize(df: pd.DataFrame, conditions: pd.Series, controllers: Sequence[str
     doc: dict[str, Any] = {"campaign": campaign, "runs": len(df), **_counts(df["status"]),
                            "metrics": list(metrics), "controllers": list(controllers)}
     doc.update(extra or {})
-    doc["pooled"] = group_stats(df, conditions, metrics, pooled=True)
-    doc["groups"] = group_stats(df, conditions, metrics)
-    doc["paired"] = paired_stats(df, conditions, controllers, metrics)
+    values = _metric_table(df, metrics)
+    doc["pooled"] = group_stats(df, conditions, metrics, pooled=True, values=values)
+    doc["groups"] = group_stats(df, conditions, metrics, values=values)
+    doc["paired"] = paired_stats(df, conditions, controllers, metrics, values=values)
     bad = df[df["status"] != "completed"]
     doc["not_completed"] = [{"run_id": r.run_id, "scenario": r.scenario, "controller": r.controller,
                              "status": r.status, "failure": None if pd.isna(r.failure) else str(r.failure)}

@@ -299,13 +299,14 @@ def existing_gains(path: Path) -> dict[str, Any]:
         raise BadInput(str(e)) from None
 
 
-def write_tuning(out: Path, campaign: Campaign, ctrl: str, settings_type: type, aircraft: str, *,
-                 failed_runs: int, wall_time_s: float, write_to: Path | None = None,
+def write_tuning(out: Path, campaign: Campaign, runs: pd.DataFrame, ctrl: str, settings_type: type, aircraft: str,
+                 *, failed_runs: int, wall_time_s: float, write_to: Path | None = None,
                  existing: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """Score the finished tuning campaign in ``out`` and write ``tuning.csv``, ``tuning.json``,
-    ``tuning.md``, ``objective.png`` and, when ``write_to`` is given, the aircraft's
-    ``guidance.yaml`` (``existing`` sections of other controllers kept). Returns the
-    ``tuning.json`` document.
+    """Score the finished tuning campaign (``runs``: its run table, the content of
+    ``out/runs.parquet``, :func:`harness.campaign.execute.run_table`) and write into ``out``
+    ``tuning.csv``, ``tuning.json``, ``tuning.md``, ``objective.png`` and, when ``write_to``
+    is given, the aircraft's ``guidance.yaml`` (``existing`` sections of other controllers
+    kept). Returns the ``tuning.json`` document.
 
     Raises
     ------
@@ -319,7 +320,6 @@ def write_tuning(out: Path, campaign: Campaign, ctrl: str, settings_type: type, 
     from harness.outputs import write_json
     from harness.reproduce.report import git_commit
 
-    runs = pd.read_parquet(out / "runs.parquet")
     table = objective_table(runs, ctrl, settings_type)
     defaults = px4_defaults(settings_type, ctrl)
     chosen = choose(table, defaults)
