@@ -403,8 +403,14 @@ class ImuSensor(_Model):
     """White noise on the mean NED acceleration over one guidance interval, m/s^2 per axis."""
 
 
-#: Sensor presets (``sensors.preset``); per-sensor keys override single entries. Sources
-#: of the ``typical`` numbers are in docs/sensors-and-estimation.md.
+def field_defaults(model: type[BaseModel]) -> dict[str, Any]:
+    """The field defaults of a pydantic model class, by field name (fields with a default only)."""
+    return {name: f.default for name, f in model.model_fields.items() if not f.is_required()}
+
+
+#: Sensor presets (``sensors.preset``); per-sensor keys override single entries. The
+#: ``typical`` numbers are the sensor models' field defaults (their sources are in
+#: docs/sensors-and-estimation.md).
 SENSOR_PRESETS: dict[str, dict[str, dict[str, float]]] = {
     "ideal": {
         "gnss": dict(rate_hz=20.0, pos_sigma_m=0.0, vel_sigma_mps=0.0, pos_drift_sigma_m=0.0,
@@ -414,11 +420,10 @@ SENSOR_PRESETS: dict[str, dict[str, dict[str, float]]] = {
         "imu": dict(accel_sigma_mps2=0.0),
     },
     "typical": {
-        "gnss": dict(rate_hz=5.0, pos_sigma_m=0.5, vel_sigma_mps=0.15, pos_drift_sigma_m=0.21,
-                     pos_drift_tau_s=1100.0, latency_s=0.1),
-        "airspeed": dict(sigma_mps=0.3, scale=1.0),
-        "attitude": dict(sigma_deg=0.3, heading_sigma_deg=1.0, rate_sigma_dps=0.5, error_tau_s=10.0),
-        "imu": dict(accel_sigma_mps2=0.35),
+        "gnss": field_defaults(GnssSensor),
+        "airspeed": field_defaults(AirspeedSensor),
+        "attitude": field_defaults(AttitudeSensor),
+        "imu": field_defaults(ImuSensor),
     },
 }
 DEFAULT_SENSOR_PRESET = "typical"
@@ -961,6 +966,30 @@ def _short_repr(value: Any, limit: int = 80) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+def validation_problem(error: ValidationError) -> tuple[str, str]:
+    """The dotted field path and the message of the first error pydantic reports, as a bad
+    input message shows them (``mission.radius_m``, ``Input should be greater than 0 (got -1)``).
+
+    Unknown keys read ``unknown key``, missing ones ``required key is missing``; a refused
+    value is shown (cut short) unless it is a mapping; a validator's own field path
+    (:class:`_FieldError`) takes the place of pydantic's.
+    """
+    err = error.errors()[0]
+    ctx_err = (err.get("ctx") or {}).get("error")
+    if isinstance(ctx_err, _FieldError):
+        return ctx_err.field, str(ctx_err)
+    msg = err["msg"]
+    if err["type"] == "extra_forbidden":
+        msg = "unknown key"
+    elif err["type"] == "missing":
+        msg = "required key is missing"
+    elif msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    shown = err["type"] not in ("missing", "extra_forbidden") and not isinstance(err.get("input"), dict)
+    extra = f" (got {_short_repr(err['input'])})" if shown else ""
+    return _loc_to_path(tuple(err["loc"])), msg + extra
+
+
 def validate_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
     """Validate a raw mapping; raise :class:`ScenarioError` naming the first bad field."""
     if not isinstance(doc, dict):
@@ -968,21 +997,7 @@ def validate_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
     try:
         return Scenario.model_validate(doc)
     except ValidationError as e:
-        err = e.errors()[0]
-        ctx_err = (err.get("ctx") or {}).get("error")
-        if isinstance(ctx_err, _FieldError):
-            raise ScenarioError(source, ctx_err.field, str(ctx_err)) from None
-        field = _loc_to_path(tuple(err["loc"]))
-        msg = err["msg"]
-        if err["type"] == "extra_forbidden":
-            msg = "unknown key"
-        elif err["type"] == "missing":
-            msg = "required key is missing"
-        elif msg.startswith("Value error, "):
-            msg = msg[len("Value error, "):]
-        shown = err["type"] not in ("missing", "extra_forbidden") and not isinstance(err.get("input"), dict)
-        extra = f" (got {_short_repr(err['input'])})" if shown else ""
-        raise ScenarioError(source, field, msg + extra) from None
+        raise ScenarioError(source, *validation_problem(e)) from None
 
 
 def resolve_scenario_path(text: str) -> Path:
