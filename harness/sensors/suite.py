@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,25 +43,16 @@ _STREAMS: tuple[str, ...] = ("gnss", "airspeed", "attitude", "imu")
 _BLOCK: int = 4096
 
 
-class _Normals:
-    """Standard normals of one stream, drawn in blocks and handed out in order.
+def _normal_tuples(gen: np.random.Generator, n: int) -> Iterator[tuple[float, ...]]:
+    """Successive ``n``-tuples of one stream's standard normals, as Python floats.
 
-    ``take(n)`` returns, as a list of Python floats, exactly the numbers ``n`` successive
-    ``standard_normal`` calls of the generator would (numpy's normals come off the stream
-    in sequence), at a fraction of the per-call cost."""
-
-    def __init__(self, gen: np.random.Generator) -> None:
-        self._gen = gen
-        self._buf: list[float] = []
-        self._i = 0
-
-    def take(self, n: int) -> list[float]:
-        i = self._i
-        if i + n > len(self._buf):
-            self._buf = self._buf[i:] + self._gen.standard_normal(max(_BLOCK, n)).tolist()
-            i = 0
-        self._i = i + n
-        return self._buf[i:i + n]
+    Each ``next()`` gives exactly the numbers one ``standard_normal(n)`` call of the
+    generator would (numpy's normals come off the stream in sequence); they are drawn in
+    blocks of about :data:`_BLOCK`, so a sample costs one ``next()`` instead of a call into
+    numpy."""
+    size = n * max(1, _BLOCK // n)
+    while True:
+        yield from zip(*[iter(gen.standard_normal(size).tolist())] * n)
 
 
 @dataclass(eq=False, slots=True)
@@ -135,9 +127,11 @@ class SensorSuite:
     def __init__(self, settings: SensorSettings, seed: int) -> None:
         self.settings = settings
         children = np.random.SeedSequence(int(seed)).spawn(len(_STREAMS))
-        self._rng = {name: _Normals(np.random.Generator(np.random.PCG64(ss))) for name, ss in zip(_STREAMS, children)}
-        self._z_gnss, self._z_air = self._rng["gnss"], self._rng["airspeed"]
-        self._z_att, self._z_imu = self._rng["attitude"], self._rng["imu"]
+        gen = {name: np.random.Generator(np.random.PCG64(ss)) for name, ss in zip(_STREAMS, children)}
+        # normals per draw: GNSS 3 (the drift start, then three draws per fix), airspeed 1,
+        # attitude 4 per sample (three errors and the roll rate; the start below draws 3), IMU 3
+        self._z_gnss, self._z_air = _normal_tuples(gen["gnss"], 3), _normal_tuples(gen["airspeed"], 1)
+        self._z_imu = _normal_tuples(gen["imu"], 3)
         g = settings.gnss
         # the noise models as plain floats (read once; the hot path works without numpy)
         self._gnss_rate_hz, self._gnss_latency_s = g.rate_hz, g.latency_s
@@ -148,9 +142,11 @@ class SensorSuite:
         self._att_tau = a.error_tau_s
         self._rate_sigma_rad = math.radians(a.rate_sigma_dps)
         self._accel_sigma = settings.imu.accel_sigma_mps2
-        self._drift = tuple(z * self._drift_sigma for z in self._z_gnss.take(3))
+        self._drift = tuple(z * self._drift_sigma for z in next(self._z_gnss))
         self._att_sigma = tuple(np.radians([a.sigma_deg, a.sigma_deg, a.heading_sigma_deg]).tolist())
-        self._att_err = tuple(z * sd for z, sd in zip(self._z_att.take(3), self._att_sigma))  # stationary start
+        att_start = gen["attitude"].standard_normal(3).tolist()
+        self._att_err = tuple(z * sd for z, sd in zip(att_start, self._att_sigma))  # stationary start
+        self._z_att = _normal_tuples(gen["attitude"], 4)  # the stream after the start's draws
         self._t_last_fix: float | None = None
         self._next_slot = 0
         self._pending: deque[tuple[float, GnssFix]] = deque()
@@ -163,7 +159,8 @@ class SensorSuite:
     # ------------------------------------------------------------------ internals
     def _take_fix(self, state: AircraftState) -> GnssFix:
         """A fix of ``state`` at ``state.t_s`` (draws 9 normals from the GNSS stream)."""
-        z0, z1, z2, z3, z4, z5, z6, z7, z8 = self._z_gnss.take(9)
+        z_gnss = self._z_gnss
+        (z0, z1, z2), (z3, z4, z5), (z6, z7, z8) = next(z_gnss), next(z_gnss), next(z_gnss)
         d0, d1, d2 = self._drift
         if self._t_last_fix is not None and self._drift_sigma > 0.0:
             a = math.exp(-(state.t_s - self._t_last_fix) / self._drift_tau)
@@ -215,8 +212,8 @@ class SensorSuite:
         if dt < 0.0:
             raise ValueError(f"sensor sample times must increase: {state.t_s} after {prev.t_s}")
         fixes = self._gnss(state)
-        airspeed = self._as_scale * state.airspeed_mps + self._as_sigma * self._z_air.take(1)[0]
-        z0, z1, z2, z3 = self._z_att.take(4)
+        airspeed = self._as_scale * state.airspeed_mps + self._as_sigma * next(self._z_air)[0]
+        z0, z1, z2, z3 = next(self._z_att)
         e0, e1, e2 = self._att_err
         if prev is not None:
             if dt != self._att_dt:  # Gauss-Markov, exact discretisation (the same dt: the same factors)
@@ -229,7 +226,7 @@ class SensorSuite:
             e0, e1, e2 = a * e0 + cs0 * z0, a * e1 + cs1 * z1, a * e2 + cs2 * z2
             self._att_err = (e0, e1, e2)
         roll_rate = state.bank_rate_rps + self._rate_sigma_rad * z3
-        i0, i1, i2 = self._z_imu.take(3)
+        i0, i1, i2 = next(self._z_imu)
         if prev is None:
             dvel = (0.0, 0.0, 0.0)
         else:
