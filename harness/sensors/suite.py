@@ -234,6 +234,6 @@ class SensorSuite:
             dvel = (state.vn_mps - prev.vn_mps + c * i0, state.ve_mps - prev.ve_mps + c * i1,
                     state.vd_mps - prev.vd_mps + c * i2)
         self._prev = state
-        return SensorSample(float(state.t_s), float(dt), fixes, float(airspeed), float(state.bank_rad + e0),
-                            float(state.pitch_rad + e1), float(wrap_pi(state.yaw_rad + e2)), float(roll_rate),
-                            dvel)
+        # the measurements are sums with Python floats, floats already
+        return SensorSample(float(state.t_s), float(dt), fixes, airspeed, state.bank_rad + e0, state.pitch_rad + e1,
+                            wrap_pi(state.yaw_rad + e2), roll_rate, dvel)
