@@ -197,7 +197,9 @@ class WindEstimator:
 
     def _estimate(self) -> WindEstimate:
         x, p = self._x, self._p
-        return WindEstimate((x[0], x[1]), float(x[2]), (math.sqrt(max(p[0], 0.0)), math.sqrt(max(p[4], 0.0))))
+        v_n, v_e = p[0], p[4]  # variances; a negative one gives a sigma of 0
+        sqrt = math.sqrt
+        return WindEstimate((x[0], x[1]), x[2], (sqrt(0.0 if v_n < 0.0 else v_n), sqrt(0.0 if v_e < 0.0 else v_e)))
 
     # ------------------------------------------------------------------ public
     def update(self, dt_s: float, vel_ned_mps: Sequence[float] | np.ndarray, airspeed_meas_mps: float,
@@ -224,8 +226,9 @@ class WindEstimator:
             self._initialise((vn, ve, vd), airspeed_meas_mps, yaw_rad, 1.0, INIT_SCALE_SIGMA ** 2)
             return self._estimate()
         p, x = self._p, self._x
-        p[0] += self._qw * dt_s
-        p[4] += self._qw * dt_s
+        q_wind = self._qw * dt_s
+        p[0] += q_wind
+        p[4] += q_wind
         p[8] += self._qk * dt_s
         # airspeed: k |v - w|
         rn, re = vn - x[0], ve - x[1]
@@ -236,7 +239,8 @@ class WindEstimator:
         if a > 1e-6:
             k = x[2]
             tas_innov = airspeed_meas_mps - k * a
-            tas_ok = self._fuse(-k * rn / a, -k * re / a, a, tas_innov, self._r_tas, AIRSPEED_GATE_SD,
+            neg_k = -k
+            tas_ok = self._fuse(neg_k * rn / a, neg_k * re / a, a, tas_innov, self._r_tas, AIRSPEED_GATE_SD,
                                 learn)
         # sideslip: body-y / body-x of the air-relative velocity
         cos, sin = math.cos, math.sin
@@ -244,7 +248,8 @@ class WindEstimator:
         cp, sp = cos(pitch_rad), sin(pitch_rad)
         cy, sy = cos(yaw_rad), sin(yaw_rad)
         r00, r10, r20 = cp * cy, cp * sy, -sp
-        r01, r11, r21 = sr * sp * cy - cr * sy, sr * sp * sy + cr * cy, sr * cp
+        sr_sp = sr * sp
+        r01, r11, r21 = sr_sp * cy - cr * sy, sr_sp * sy + cr * cy, sr * cp
         rn, re = vn - x[0], ve - x[1]
         bx = r00 * rn + r10 * re + r20 * vd
         by = r01 * rn + r11 * re + r21 * vd
@@ -254,11 +259,11 @@ class WindEstimator:
             beta_innov = -beta
             beta_ok = self._fuse((-r01 + beta * r00) * inv, (-r11 + beta * r10) * inv, 0.0, beta_innov,
                                  self._r_beta, SIDESLIP_GATE_SD, learn)
-        self._tas_rejected_s = 0.0 if tas_ok else self._tas_rejected_s + dt_s
-        self._beta_rejected_s = 0.0 if beta_ok else self._beta_rejected_s + dt_s
+        tas_rejected = self._tas_rejected_s = 0.0 if tas_ok else self._tas_rejected_s + dt_s
+        beta_rejected = self._beta_rejected_s = 0.0 if beta_ok else self._beta_rejected_s + dt_s
         self.last_innovations = (tas_innov, beta_innov)
         self.last_fused = (tas_ok, beta_ok)
-        if max(self._tas_rejected_s, self._beta_rejected_s) > REINIT_AFTER_S:
+        if tas_rejected > REINIT_AFTER_S or beta_rejected > REINIT_AFTER_S:
             self._initialise((vn, ve, vd), airspeed_meas_mps, yaw_rad, x[2], self._p[8])
             self.resets += 1
         self._sanity()
