@@ -19,7 +19,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -29,9 +29,8 @@ from harness.runlog import RunResult
 from harness.scenario import Scenario
 
 
-@dataclass(frozen=True)
-class Observation:
-    """What guidance receives at one call.
+class Observation(NamedTuple):
+    """What guidance receives at one call (an immutable record).
 
     Attributes
     ----------
@@ -89,8 +88,9 @@ class Knowledge:
         vn, ve, vd = nav.vel_ned
         w_n, w_e = west.wind_ne
         w_n, w_e, w_d = w_n + e_n, w_e + e_e, 0.0 + e_d
-        self.airspeed_scale = float(west.airspeed_scale)
-        scale = self.airspeed_scale if self.airspeed_scale > 0.0 else 1.0
+        scale = self.airspeed_scale = west.airspeed_scale
+        if not scale > 0.0:
+            scale = 1.0
         yaw = wrap_pi(sample.yaw_rad)
         # a dictionary display into the fast constructor (dataclasses.replace, or keyword
         # arguments, cost more than the rest of this method)
