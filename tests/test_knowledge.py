@@ -60,6 +60,8 @@ def test_estimated_knowledge_hides_the_truth_and_is_seeded():
     assert sa.state.north_m != st.north_m and sa.state.bank_rad != st.bank_rad
     assert abs(sa.state.north_m - st.north_m) < 3.0
     assert abs(sa.state.airspeed_mps - 14.0) < 1.5
+    # the estimated state is built without the key check: it must name every field
+    assert sa.state.__dict__.keys() == {f.name for f in dataclasses.fields(AircraftState)}
 
 
 def test_ideal_sensors_give_the_true_position_through_the_run_loop():

@@ -41,6 +41,7 @@ def test_from_dict_equals_the_constructor_and_checks_the_fields() -> None:
     del v["north_m"]
     with pytest.raises(TypeError, match="missing.*north_m"):
         AircraftState.from_dict(v)
+    assert AircraftState.from_dict(values(), checked=False) == AircraftState(**values())
 
 
 def test_is_finite_checks_fields_one_by_one_when_their_sum_overflows() -> None:

@@ -93,7 +93,8 @@ class Knowledge:
             scale = 1.0
         yaw = wrap_pi(sample.yaw_rad)
         # a dictionary display into the fast constructor (dataclasses.replace, or keyword
-        # arguments, cost more than the rest of this method)
+        # arguments, cost more than the rest of this method), unchecked: the tests check
+        # that it names every field
         est = AircraftState.from_dict({
             "t_s": state.t_s, "north_m": north, "east_m": east, "alt_m": -down,
             "airspeed_mps": sample.airspeed_mps / scale, "groundspeed_mps": math.hypot(vn, ve),
@@ -103,7 +104,7 @@ class Knowledge:
             "r_rps": state.r_rps, "pitch_rad": sample.pitch_rad, "yaw_rad": yaw, "alpha_rad": math.nan,
             "beta_rad": math.nan, "throttle": state.throttle, "wind_n_mps": w_n, "wind_e_mps": w_e,
             "wind_d_mps": 0.0, "climb_rate_mps": -vd, "lateral_accel_mps2": state.lateral_accel_mps2,
-        })
+        }, checked=False)
         return Observation(est, np.array((w_n, w_e, w_d)))
 
 

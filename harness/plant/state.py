@@ -65,7 +65,7 @@ class AircraftState:
         return cls.from_dict(fields)
 
     @classmethod
-    def from_dict(cls, fields: dict[str, float]) -> AircraftState:
+    def from_dict(cls, fields: dict[str, float], *, checked: bool = True) -> AircraftState:
         """The state from a dictionary of every field (the per-step fast path).
 
         Equal to ``AircraftState(**fields)`` at a fraction of its cost: the frozen
@@ -78,12 +78,15 @@ class AircraftState:
         Parameters
         ----------
         fields : every field of the state by name (SI units, NED)
+        checked : compare the keys with the fields (about a third of the cost). Pass
+            False only for a dictionary display that names every field, at a call site
+            whose tests check the keys of the states it builds.
 
         Raises
         ------
-        TypeError : a field missing or unknown
+        TypeError : a field missing or unknown (``checked`` only)
         """
-        if fields.keys() != _FIELD_SET:
+        if checked and fields.keys() != _FIELD_SET:
             missing, unknown = _FIELD_SET - fields.keys(), fields.keys() - _FIELD_SET
             raise TypeError(f"AircraftState: missing {sorted(missing)}, unknown {sorted(unknown)}")
         state = object.__new__(cls)
