@@ -48,15 +48,25 @@ class NavEstimate:
     t_s : time (s)
     pos_ned : position ``(north, east, down)`` as floats (m, NED; down = -altitude)
     vel_ned : ground velocity ``(v_n, v_e, v_d)`` as floats (m/s, NED)
-    pos_sigma_m : 1-sigma position uncertainty per horizontal axis (m)
-    vel_sigma_mps : 1-sigma velocity uncertainty per horizontal axis (m/s)
+    pos_var_m2 : position variance per axis (m^2)
+    vel_var_m2ps2 : velocity variance per axis (m^2/s^2)
     """
 
     t_s: float
     pos_ned: tuple[float, float, float]
     vel_ned: tuple[float, float, float]
-    pos_sigma_m: float
-    vel_sigma_mps: float
+    pos_var_m2: float
+    vel_var_m2ps2: float
+
+    @property
+    def pos_sigma_m(self) -> float:
+        """1-sigma position uncertainty per horizontal axis (m)."""
+        return math.sqrt(self.pos_var_m2)
+
+    @property
+    def vel_sigma_mps(self) -> float:
+        """1-sigma velocity uncertainty per horizontal axis (m/s)."""
+        return math.sqrt(self.vel_var_m2ps2)
 
 
 class _Entry:
@@ -198,5 +208,4 @@ class NavigationFilter:
             for fix in sample.gnss:
                 self._fuse(fix)
         cur = hist[-1]
-        return NavEstimate(cur.t, cur.pos, cur.vel,
-                           math.sqrt(cur.ppp), math.sqrt(cur.pvv))
+        return NavEstimate(cur.t, cur.pos, cur.vel, cur.ppp, cur.pvv)

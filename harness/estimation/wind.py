@@ -76,12 +76,18 @@ class WindEstimate:
     ----------
     wind_ne : horizontal wind ``(w_n, w_e)`` as floats (m/s, NED, blowing toward)
     airspeed_scale : estimated airspeed scale, measured / true airspeed
-    wind_sigma_ne : 1-sigma of ``(w_n, w_e)`` as floats (m/s)
+    wind_var_ne : variances of ``(w_n, w_e)`` as floats (m^2/s^2)
     """
 
     wind_ne: tuple[float, float]
     airspeed_scale: float
-    wind_sigma_ne: tuple[float, float]
+    wind_var_ne: tuple[float, float]
+
+    @property
+    def wind_sigma_ne(self) -> tuple[float, float]:
+        """1-sigma of ``(w_n, w_e)`` as floats (m/s; 0 for a negative variance)."""
+        v_n, v_e = self.wind_var_ne
+        return math.sqrt(max(v_n, 0.0)), math.sqrt(max(v_e, 0.0))
 
     @property
     def wind_ne_mps(self) -> np.ndarray:
@@ -197,9 +203,7 @@ class WindEstimator:
 
     def _estimate(self) -> WindEstimate:
         x, p = self._x, self._p
-        v_n, v_e = p[0], p[4]  # variances; a negative one gives a sigma of 0
-        sqrt = math.sqrt
-        return WindEstimate((x[0], x[1]), x[2], (sqrt(0.0 if v_n < 0.0 else v_n), sqrt(0.0 if v_e < 0.0 else v_e)))
+        return WindEstimate((x[0], x[1]), x[2], (p[0], p[4]))
 
     # ------------------------------------------------------------------ public
     def update(self, dt_s: float, vel_ned_mps: Sequence[float] | np.ndarray, airspeed_meas_mps: float,
