@@ -19,7 +19,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -29,9 +29,8 @@ from harness.runlog import RunResult
 from harness.scenario import Scenario
 
 
-@dataclass(frozen=True)
-class Observation:
-    """What guidance receives at one call.
+class Observation(NamedTuple):
+    """What guidance receives at one call (an immutable record).
 
     Attributes
     ----------
@@ -89,11 +88,13 @@ class Knowledge:
         vn, ve, vd = nav.vel_ned
         w_n, w_e = west.wind_ne
         w_n, w_e, w_d = w_n + e_n, w_e + e_e, 0.0 + e_d
-        self.airspeed_scale = float(west.airspeed_scale)
-        scale = self.airspeed_scale if self.airspeed_scale > 0.0 else 1.0
+        scale = self.airspeed_scale = west.airspeed_scale
+        if not scale > 0.0:
+            scale = 1.0
         yaw = wrap_pi(sample.yaw_rad)
         # a dictionary display into the fast constructor (dataclasses.replace, or keyword
-        # arguments, cost more than the rest of this method)
+        # arguments, cost more than the rest of this method), unchecked: the tests check
+        # that it names every field
         est = AircraftState.from_dict({
             "t_s": state.t_s, "north_m": north, "east_m": east, "alt_m": -down,
             "airspeed_mps": sample.airspeed_mps / scale, "groundspeed_mps": math.hypot(vn, ve),
@@ -103,7 +104,7 @@ class Knowledge:
             "r_rps": state.r_rps, "pitch_rad": sample.pitch_rad, "yaw_rad": yaw, "alpha_rad": math.nan,
             "beta_rad": math.nan, "throttle": state.throttle, "wind_n_mps": w_n, "wind_e_mps": w_e,
             "wind_d_mps": 0.0, "climb_rate_mps": -vd, "lateral_accel_mps2": state.lateral_accel_mps2,
-        })
+        }, checked=False)
         return Observation(est, np.array((w_n, w_e, w_d)))
 
 
