@@ -1011,7 +1011,7 @@ def resolve_scenario_path(text: str) -> Path:
     return Path(text)  # load_scenario reports "no such scenario file" naming it
 
 
-#: Largest scenario file read, bytes.
+#: Largest scenario or campaign file read, bytes.
 MAX_FILE_BYTES: int = 1 << 20
 #: Deepest nesting of mappings/lists in a scenario document.
 MAX_DEPTH: int = 32
@@ -1021,7 +1021,7 @@ MAX_DEPTH: int = 32
 MAX_NODES: int = 100_000
 
 
-def check_document_size(doc: Any, source: str) -> None:
+def check_document_size(doc: Any, source: str, what: str = "scenario") -> None:
     """Raise :class:`ScenarioError` when ``doc`` nests deeper than :data:`MAX_DEPTH` or
     holds more than :data:`MAX_NODES` values (YAML aliases expanded); the error names the
     field where the limit was hit. The walk stops at the limit, so its cost is bounded."""
@@ -1032,7 +1032,7 @@ def check_document_size(doc: Any, source: str) -> None:
         count += 1
         if count > MAX_NODES:
             raise ScenarioError(source, ".".join(path), f"the document holds more than {MAX_NODES} values "
-                                "(YAML aliases expanded); a scenario is far smaller")
+                                f"(YAML aliases expanded); a {what} is far smaller")
         if isinstance(node, (dict, list, tuple, set)):
             if len(path) >= MAX_DEPTH:
                 raise ScenarioError(source, ".".join(path), f"nested deeper than {MAX_DEPTH} levels")
@@ -1041,25 +1041,25 @@ def check_document_size(doc: Any, source: str) -> None:
                 stack.append((v, path + (str(k),)))
 
 
-def read_scenario_doc(path: str | Path) -> dict[str, Any]:
-    """The raw mapping of a scenario file, read as ``harness run`` reads it (safe YAML loader
-    only), a relative ``aircraft`` folder anchored at the file's folder; not yet validated.
+def read_yaml_file(path: str | Path, what: str = "scenario") -> tuple[Any, str]:
+    """The parsed document of a scenario or campaign file (``what`` names the kind in
+    messages) and its text, read as ``harness run`` reads a scenario: safe YAML loader only.
 
     Anything wrong with the file raises :class:`ScenarioError`: missing, larger than
     :data:`MAX_FILE_BYTES`, not UTF-8 text, not YAML (tags other than the standard ones
     included), nested too deeply or expanding to too many values
-    (:func:`check_document_size`), or not a mapping."""
+    (:func:`check_document_size`)."""
     path = Path(path)
     source = str(path)
     if not path.is_file():
-        raise ScenarioError(source, "", "no such scenario file")
+        raise ScenarioError(source, "", f"no such {what} file")
     try:
         with path.open("rb") as fb:
             raw = fb.read(MAX_FILE_BYTES + 1)
     except OSError as e:
         raise ScenarioError(source, "", f"cannot read the file: {e.strerror or e}") from None
     if len(raw) > MAX_FILE_BYTES:
-        raise ScenarioError(source, "", f"larger than {MAX_FILE_BYTES} bytes; not a scenario file")
+        raise ScenarioError(source, "", f"larger than {MAX_FILE_BYTES} bytes; not a {what} file")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as e:
@@ -1070,11 +1070,21 @@ def read_scenario_doc(path: str | Path) -> dict[str, Any]:
         raise ScenarioError(source, "", f"not valid YAML: {e}") from None
     except RecursionError:
         raise ScenarioError(source, "", f"nested deeper than {MAX_DEPTH} levels") from None
-    check_document_size(doc, source)
+    check_document_size(doc, source, what)
+    return doc, text
+
+
+def read_scenario_doc(path: str | Path) -> dict[str, Any]:
+    """The raw mapping of a scenario file, read as ``harness run`` reads it
+    (:func:`read_yaml_file`), a relative ``aircraft`` folder anchored at the file's folder;
+    not yet validated. Anything wrong with the file, or a document that is not a mapping,
+    raises :class:`ScenarioError`."""
+    path = Path(path)
+    doc, _ = read_yaml_file(path)
     if doc is None:
         doc = {}
     if not isinstance(doc, dict):
-        raise ScenarioError(source, "", "a scenario must be a YAML mapping")
+        raise ScenarioError(str(path), "", "a scenario must be a YAML mapping")
     anchor_aircraft_path(doc, path.resolve().parent)
     return doc
 

@@ -236,3 +236,21 @@ def _check_polar(c, key: str, vector) -> None:
         n, e = vector(r)
         assert math.isclose(n, m * math.cos(math.radians(d)), abs_tol=1e-9)
         assert math.isclose(e, m * math.sin(math.radians(d)), abs_tol=1e-9)
+
+
+@pytest.mark.parametrize("raw, message", [
+    (b"name: t\ndescription: caf\xe9\nscenarios: [examples/line_calm]\ncontrollers: [l1]\n", "not UTF-8 text"),
+    (b"name: t\nscenarios: [examples/line_calm]\ncontrollers: [l1]\ndescription: '" + b"x" * (1 << 20) + b"'\n",
+     "larger than 1048576 bytes; not a campaign file"),
+])
+def test_campaign_file_is_read_like_a_scenario_file(tmp_path: Path, capsys: pytest.CaptureFixture, raw: bytes,
+                                                   message: str) -> None:
+    """Not UTF-8 or oversized: exit 2 naming the file (not a traceback), nothing written."""
+    camp = tmp_path / "camp.yaml"
+    camp.write_bytes(raw)
+    out = tmp_path / "out"
+    rc = main(["sweep", str(camp), "--out", str(out), "--jobs", "1", "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    assert f"{camp}: {message}" in err
+    assert not out.exists()

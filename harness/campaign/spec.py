@@ -47,6 +47,7 @@ from harness.scenario import (
     ScenarioError,
     apply_overrides,
     read_scenario_doc,
+    read_yaml_file,
     resolve_scenario_path,
     validate_scenario,
     validation_problem,
@@ -307,17 +308,6 @@ def _blame(scn_field: str, keys: Sequence[tuple[str, str]]) -> str | None:
     return None
 
 
-def _read_yaml(path: Path, what: str) -> tuple[Any, str]:
-    source = str(path)
-    if not path.is_file():
-        raise ScenarioError(source, "", f"no such {what} file")
-    text = path.read_text()
-    try:
-        return yaml.safe_load(text), text
-    except yaml.YAMLError as e:
-        raise ScenarioError(source, "", f"not valid YAML: {e}") from None
-
-
 # --------------------------------------------------------------------------- loading
 def load_campaign(path: str | Path) -> Campaign:
     """Read a campaign file, expand it into runs and validate every one of them.
@@ -330,7 +320,7 @@ def load_campaign(path: str | Path) -> Campaign:
     """
     path = Path(path)
     source = str(path)
-    doc, text = _read_yaml(path, "campaign")
+    doc, text = read_yaml_file(path, "campaign")
     if not isinstance(doc, dict):
         raise ScenarioError(source, "", "a campaign must be a YAML mapping")
     try:
