@@ -923,7 +923,7 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     if not DOTTED_KEY.fullmatch(key):
         raise ScenarioError("--set", key, "not a dotted key path")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else None
+        value = parse_yaml(raw) if raw.strip() else None
     except yaml.YAMLError as e:
         raise ScenarioError("--set", key, f"value is not valid YAML: {e}") from None
     return key.split("."), value
@@ -1041,9 +1041,42 @@ def check_document_size(doc: Any, source: str, what: str = "scenario") -> None:
                 stack.append((v, path + (str(k),)))
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """The safe loader, refusing a mapping that repeats a key.
+
+    YAML requires the keys of a mapping to be unique; PyYAML's loaders keep the last value
+    silently, so a second ``wind:`` block would replace the first without a word. Keys
+    brought in by a merge (``<<: *anchor``) may still be overridden, as YAML defines."""
+
+    def construct_mapping(self, node: yaml.Node, deep: bool = False) -> dict[Any, Any]:
+        if isinstance(node, yaml.MappingNode):
+            seen: set[Any] = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    duplicate = key in seen
+                except TypeError:  # an unhashable key: the base loader reports it
+                    continue
+                if duplicate:
+                    raise yaml.constructor.ConstructorError(
+                        "while constructing a mapping", node.start_mark,
+                        f"found duplicate key {key!r}", key_node.start_mark)
+                seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def parse_yaml(text: str) -> Any:
+    """``text`` parsed as YAML with the safe loader, a repeated mapping key refused
+    (:class:`_UniqueKeyLoader`); raises ``yaml.YAMLError``."""
+    return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+
+
 def read_yaml_file(path: str | Path, what: str = "scenario") -> tuple[Any, str]:
     """The parsed document of a scenario or campaign file (``what`` names the kind in
-    messages) and its text, read as ``harness run`` reads a scenario: safe YAML loader only.
+    messages) and its text, read as ``harness run`` reads a scenario: safe YAML loader only,
+    keys unique (:func:`parse_yaml`).
 
     Anything wrong with the file raises :class:`ScenarioError`: missing, larger than
     :data:`MAX_FILE_BYTES`, not UTF-8 text, not YAML (tags other than the standard ones
@@ -1065,7 +1098,7 @@ def read_yaml_file(path: str | Path, what: str = "scenario") -> tuple[Any, str]:
     except UnicodeDecodeError as e:
         raise ScenarioError(source, "", f"not UTF-8 text (byte {e.start}: {raw[e.start:e.start + 1]!r})") from None
     try:
-        doc = yaml.safe_load(text)
+        doc = parse_yaml(text)
     except yaml.YAMLError as e:
         raise ScenarioError(source, "", f"not valid YAML: {e}") from None
     except RecursionError:

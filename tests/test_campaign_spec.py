@@ -242,10 +242,12 @@ def _check_polar(c, key: str, vector) -> None:
     (b"name: t\ndescription: caf\xe9\nscenarios: [examples/line_calm]\ncontrollers: [l1]\n", "not UTF-8 text"),
     (b"name: t\nscenarios: [examples/line_calm]\ncontrollers: [l1]\ndescription: '" + b"x" * (1 << 20) + b"'\n",
      "larger than 1048576 bytes; not a campaign file"),
+    (b"name: t\nscenarios: [examples/line_calm]\ncontrollers: [l1]\ncontrollers: [npfg]\n", "not valid YAML"),
 ])
 def test_campaign_file_is_read_like_a_scenario_file(tmp_path: Path, capsys: pytest.CaptureFixture, raw: bytes,
                                                    message: str) -> None:
-    """Not UTF-8 or oversized: exit 2 naming the file (not a traceback), nothing written."""
+    """Not UTF-8, oversized or a key given twice: exit 2 naming the file (not a traceback, not the
+    last value silently), nothing written."""
     camp = tmp_path / "camp.yaml"
     camp.write_bytes(raw)
     out = tmp_path / "out"

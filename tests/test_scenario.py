@@ -126,3 +126,28 @@ def test_scenario_yaml_is_the_text_of_the_pure_python_dumper(tmp_path, name):
     scn = load_scenario(Path(__file__).parents[1] / "scenarios" / f"{name}.yaml")
     dump_scenario(scn, tmp_path / "scenario.yaml")
     assert (tmp_path / "scenario.yaml").read_text() == yaml.safe_dump(scn.resolved_dict(), sort_keys=False)
+
+
+@pytest.mark.parametrize("text, key", [
+    ("name: t\nduration_s: 10\nmission: {type: circle, radius_m: 60}\nname: u\n", "name"),
+    ("name: t\nduration_s: 10\nmission: {type: circle, radius_m: 60}\n"
+     "wind:\n  steady: {speed_mps: 3, from_deg: 10}\n  steady: {speed_mps: 9, from_deg: 10}\n", "steady"),
+    ("name: t\nduration_s: 10\nmission: {type: circle, radius_m: 60, radius_m: 90}\n", "radius_m"),
+])
+def test_a_repeated_key_is_refused_not_silently_replaced(tmp_path, text, key):
+    path = tmp_path / "dup.yaml"
+    path.write_text(text)
+    with pytest.raises(ScenarioError, match=f"found duplicate key '{key}'") as e:
+        load_scenario(path)
+    assert str(e.value).startswith(f"{path}: not valid YAML")
+
+
+def test_a_merge_key_may_still_be_overridden_and_set_values_are_checked(tmp_path):
+    path = tmp_path / "merge.yaml"
+    path.write_text("name: t\nduration_s: 10\nmission: {type: circle, radius_m: 60}\n"
+                    "wind:\n  steady: &w {speed_mps: 3, from_deg: 10}\n"
+                    "  schedule: [{at_s: 5, steady: {<<: *w, speed_mps: 6}}]\n")
+    scn = load_scenario(path)
+    assert (scn.wind.schedule[0].steady.speed_mps, scn.wind.schedule[0].steady.from_deg) == (6.0, 10.0)
+    with pytest.raises(ScenarioError, match="found duplicate key 'speed_mps'"):
+        load_scenario(path, ["wind.steady={speed_mps: 3, speed_mps: 4}"])
