@@ -13,8 +13,9 @@ from __future__ import annotations
 import functools
 import math
 import re
+import types
 from pathlib import Path
-from typing import Annotated, Any, Literal, Optional, Union
+from typing import Annotated, Any, Literal, Optional, Union, get_args, get_origin
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator, model_validator
@@ -45,9 +46,60 @@ class ScenarioError(ValueError):
         super().__init__(f"{where}: {message}")
 
 
+def _member_types(tp: Any) -> set[Any]:
+    """The types a field annotation admits: ``Annotated`` unwrapped, unions split, a
+    ``Literal`` as the types of its values."""
+    origin, args = get_origin(tp), get_args(tp)
+    if origin is Annotated:
+        return _member_types(args[0])
+    if origin in (Union, types.UnionType):
+        return set().union(*(_member_types(a) for a in args))
+    if origin is Literal:
+        return {type(a) for a in args}
+    return {tp}
+
+
+def _misplaced_bool(tp: Any, value: Any) -> bool:
+    """Whether ``value`` is, or a list ``value`` holds, a boolean where the annotation ``tp``
+    wants a number and no boolean."""
+    if isinstance(value, bool):
+        kinds = _member_types(tp)
+        return bool(kinds & {float, int}) and not kinds & {bool, Any}
+    if isinstance(value, (list, tuple)):
+        for member in _member_types(tp):
+            origin, args = get_origin(member), get_args(member)
+            if origin is tuple and args and args[-1] is not Ellipsis:
+                if any(_misplaced_bool(a, v) for a, v in zip(args, value)):
+                    return True
+            elif origin in (list, tuple) and args and any(_misplaced_bool(args[0], v) for v in value):
+                return True
+    return False
+
+
+class _BoolForNumber(ValueError):
+    """A boolean given for the key ``key`` of a model whose field wants a number."""
+
+    def __init__(self, key: str, value: Any) -> None:
+        self.key, self.value = key, value
+        super().__init__("expected a number, not a boolean (YAML reads true/false, yes/no, on/off as booleans)")
+
+
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=False, use_attribute_docstrings=True,
                               allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_bool_for_numbers(cls, data: Any) -> Any:
+        """Refuse a YAML boolean (``true``, ``yes``, ``on``, ...) for a number: pydantic would
+        take it as 1 or 0 (``bank_deg: yes`` flying 1 deg)."""
+        if isinstance(data, dict):
+            fields = cls.model_fields
+            for key, value in data.items():
+                if isinstance(value, (bool, list, tuple)) and key in fields \
+                        and _misplaced_bool(fields[key].annotation, value):
+                    raise _BoolForNumber(key, value)
+        return data
 
 
 #: Largest horizontal coordinate, m from home: the local flat-earth frame of the plant
@@ -972,12 +1024,15 @@ def validation_problem(error: ValidationError) -> tuple[str, str]:
 
     Unknown keys read ``unknown key``, missing ones ``required key is missing``; a refused
     value is shown (cut short) unless it is a mapping; a validator's own field path
-    (:class:`_FieldError`) takes the place of pydantic's.
+    (:class:`_FieldError`, :class:`_BoolForNumber`) takes the place of pydantic's.
     """
     err = error.errors()[0]
     ctx_err = (err.get("ctx") or {}).get("error")
     if isinstance(ctx_err, _FieldError):
         return ctx_err.field, str(ctx_err)
+    if isinstance(ctx_err, _BoolForNumber):
+        where = _loc_to_path(tuple(err["loc"]))
+        return f"{where}.{ctx_err.key}" if where else ctx_err.key, f"{ctx_err} (got {_short_repr(ctx_err.value)})"
     msg = err["msg"]
     if err["type"] == "extra_forbidden":
         msg = "unknown key"

@@ -30,7 +30,8 @@ models in harness/scenario.py; do not edit by hand (a test fails when this file 
 
 A scenario is one YAML file (read with a safe loader) naming a mission, a wind field, the
 aircraft's initial state and setpoints, and the guidance law with its settings. Unknown
-keys are rejected. A bad file exits with status 2 and one message naming the file, the
+and repeated keys are rejected, and so is a boolean (YAML's `true`/`false`, `yes`/`no`,
+`on`/`off`) where a number is expected. A bad file exits with status 2 and one message naming the file, the
 field path (`wind.steady.east_mps`) and what is wrong; nothing is written. Every key has a
 default except the ones marked **required**. `harness run FILE --set a.b=v` overrides any
 key with a YAML-typed value (`--set guidance.nmpc.horizon=80`). The run directory's

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from pathlib import Path
 
@@ -151,3 +152,26 @@ def test_a_merge_key_may_still_be_overridden_and_set_values_are_checked(tmp_path
     assert (scn.wind.schedule[0].steady.speed_mps, scn.wind.schedule[0].steady.from_deg) == (6.0, 10.0)
     with pytest.raises(ScenarioError, match="found duplicate key 'speed_mps'"):
         load_scenario(path, ["wind.steady={speed_mps: 3, speed_mps: 4}"])
+
+
+@pytest.mark.parametrize("overrides, field", [
+    (["duration_s=true"], "duration_s"),
+    (["seed=yes"], "seed"),
+    (["initial.bank_deg=yes"], "initial.bank_deg"),
+    (["guidance.latency_ms=on"], "guidance.latency_ms"),
+    (["guidance.nmpc.horizon=true"], "guidance.nmpc.horizon"),
+    (["mission.center_m=[true, 0]"], "mission.center_m"),
+    (["mission={type: dubins, waypoints: [[0, 0, 0], [100, 0, no]]}"], "mission.waypoints"),
+    (["wind.gusts=[{start_s: 1, duration_s: on}]"], "wind.gusts.0.duration_s"),
+])
+def test_a_yaml_boolean_is_not_taken_for_a_number(overrides, field):
+    """``bank_deg: yes`` was flown as 1 deg (pydantic reads True as 1)."""
+    with pytest.raises(ScenarioError, match="expected a number, not a boolean") as e:
+        validate_scenario(apply_overrides(copy.deepcopy(BASE), overrides), "f")
+    assert e.value.field == field
+
+
+def test_booleans_still_set_boolean_keys():
+    overrides = ["guidance.nmpc.codegen=no", "guidance.npfg.period_lb=off", "mission.direction=ccw"]
+    scn = validate_scenario(apply_overrides(copy.deepcopy(BASE), overrides))
+    assert scn.guidance.nmpc.codegen is False and scn.guidance.npfg.period_lb is False
