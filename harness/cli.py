@@ -176,6 +176,8 @@ def _cmd_compare(args) -> int:
         raise BadInput("--controllers is empty")
     for c in controllers:
         _check_controller(c)
+        if controllers.count(c) > 1:  # its second run would find the first one's directory
+            raise BadInput(f"--controllers lists {c!r} twice")
     scn = _load(args)
     return run_comparison(scn, controllers, args.out, force=args.force, rrd=not args.no_rrd,
                           spawn=args.spawn, connect_url=args.connect,

@@ -122,3 +122,13 @@ def test_malformed_connect_url_is_bad_input(tmp_path, capsys):
     rc = main(["run", str(scn), "--controller", "l1", "--out", str(tmp_path / "o"), "--connect", "http://nope"])
     assert rc == 2 and "--connect" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_compare_with_a_controller_listed_twice_is_bad_input_and_nothing_is_written(tmp_path, capsys):
+    """It flew and wrote DIR/l1/, then refused the second l1 as an existing directory."""
+    scn = _write(tmp_path, BASE)
+    out = tmp_path / "cmp"
+    rc = main(["compare", str(scn), "--controllers", "l1,npfg,l1", "--out", str(out), "--no-rrd", "--no-progress"])
+    assert rc == 2
+    assert "--controllers lists 'l1' twice" in capsys.readouterr().err
+    assert not out.exists()
