@@ -1005,8 +1005,8 @@ def _loc_to_path(loc: tuple[Any, ...]) -> str:
         elif (p in ("line", "circle", "box", "dubins", "segments", "arc") and parts
               and parts[-1] in ("mission",) + tuple(str(i) for i in range(1000))):
             continue  # discriminator tag inserted by pydantic
-        elif isinstance(p, str) and p.startswith(("function-", "tagged-union")):
-            continue
+        elif isinstance(p, str) and not DOTTED_KEY.fullmatch(p):
+            continue  # a tag pydantic inserts (``function-after``, ``constrained-float``, ``literal['measured']``)
         else:
             parts.append(str(p))
     return ".".join(parts)
@@ -1040,9 +1040,16 @@ def validation_problem(error: ValidationError) -> tuple[str, str]:
         msg = "required key is missing"
     elif msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
+    field = _loc_to_path(tuple(err["loc"]))
+    # a union (``latency_ms``: a number or "measured") reports one error per alternative
+    alternatives = [o["msg"] for o in error.errors()[1:]
+                    if o["loc"][:-1] == err["loc"][:-1] and o["loc"] != err["loc"]
+                    and _loc_to_path(tuple(o["loc"])) == field]
+    if alternatives:
+        msg = ", or ".join([msg, *alternatives])
     shown = err["type"] not in ("missing", "extra_forbidden") and not isinstance(err.get("input"), dict)
     extra = f" (got {_short_repr(err['input'])})" if shown else ""
-    return _loc_to_path(tuple(err["loc"])), msg + extra
+    return field, msg + extra
 
 
 def validate_scenario(doc: Any, source: str = "<scenario>") -> Scenario:

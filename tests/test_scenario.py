@@ -175,3 +175,12 @@ def test_booleans_still_set_boolean_keys():
     overrides = ["guidance.nmpc.codegen=no", "guidance.npfg.period_lb=off", "mission.direction=ccw"]
     scn = validate_scenario(apply_overrides(copy.deepcopy(BASE), overrides))
     assert scn.guidance.nmpc.codegen is False and scn.guidance.npfg.period_lb is False
+
+
+@pytest.mark.parametrize("value", ["soon", -3, 5000])
+def test_a_union_key_is_named_plainly_with_every_alternative(value):
+    """It read ``guidance.latency_ms.constrained-float: Input should be a valid number``."""
+    with pytest.raises(ScenarioError) as e:
+        validate_scenario({**BASE, "guidance": {"latency_ms": value}}, "f")
+    assert e.value.field == "guidance.latency_ms"
+    assert "or Input should be 'measured'" in e.value.message
