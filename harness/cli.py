@@ -42,9 +42,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="harness",
         description="JSBSim Techpod path-following harness: fly scenario files with the lateral NMPC "
-                    "of Stastny et al. 2017 or L1 guidance, write run directories (CSV, metrics, PNG, "
+                    "of Stastny et al. 2017 or PX4's L1 and NPFG guidance, write run directories (CSV, metrics, PNG, "
                     "rerun), compare controllers, identify the closed-loop roll model, reproduce the paper.",
-        epilog="Exit status: 0 ok, 1 run failed (partial outputs written), 2 bad input.")
+        epilog="Exit status: 0 ok, 1 run failed (partial outputs written), 2 bad input, 130/143 stopped "
+               "by SIGINT/SIGTERM (what was flown so far is written).")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
@@ -68,9 +69,12 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Fly 2-1-1 bank-reference manoeuvres through the autopilot in JSBSim, fit "
                                    "ARX models of several orders, validate by simulation on held-out "
                                    "manoeuvres, convert the 2nd-order model to b0/(s^2 + a1 s + a0).")
-    p.add_argument("--aircraft", default="techpod")
-    p.add_argument("--airspeed-mps", type=float, default=14.0)
-    p.add_argument("--out", type=Path, metavar="DIR", help="output directory (default runs/sysid-<UTC timestamp>/)")
+    p.add_argument("--aircraft", default="techpod",
+                   help="a shipped aircraft or the path of an aircraft folder (default techpod)")
+    p.add_argument("--airspeed-mps", type=float, default=14.0,
+                   help="airspeed the manoeuvres are flown at, m/s (default 14)")
+    p.add_argument("--out", type=Path, metavar="DIR",
+                   help="output directory (default runs/sysid-<aircraft>-<UTC timestamp>/)")
     p.add_argument("--write", action="store_true", help="install the model as aircraft/<aircraft>/roll_model.yaml")
     p.add_argument("--force", action="store_true", help="write into an existing non-empty output directory")
 
@@ -78,14 +82,16 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Reproduce the claims of Stastny et al. 2017: the strong-wind loiter "
                                    "simulation study (the NMPC's own model as plant, N = 40/80, with and "
                                    "without the plan-change penalty), calm-air loiter/box/Dubins missions "
-                                   "on the JSBSim Techpod with NMPC and L1, the strong-wind loiter on "
-                                   "JSBSim, and the closed-loop roll identification. Writes REPORT.md "
+                                   "on the JSBSim Techpod with the NMPC, L1 and NPFG (tuned and PX4 gains), "
+                                   "the strong-wind loiter on JSBSim, and the closed-loop roll "
+                                   "identification. Writes REPORT.md "
                                    "(verdict table, one section per claim with its rule, evidence and "
                                    "figure), report.json, figures/, a run directory per case under "
                                    "cases/ and sysid/. About 30 s on 2 cores; --quick leaves out the weight "
                                    "sensitivity runs.",
                        epilog="Exit status: 0 every run completed (whatever the verdicts), 1 some run "
-                              "failed (the report marks its claims 'not evaluated'), 2 bad input.")
+                              "failed (the report marks its claims 'not evaluated'), 2 bad input, 130/143 "
+                              "stopped by SIGINT/SIGTERM (the cases flown so far are reported).")
     p.add_argument("--out", type=Path, metavar="DIR", help="output directory (default runs/reproduce-<UTC timestamp>/)")
     p.add_argument("--quick", action="store_true",
                    help="only the paper's weights (no harness-default simulation set, no flight-weight runs)")

@@ -132,3 +132,17 @@ def test_compare_with_a_controller_listed_twice_is_bad_input_and_nothing_is_writ
     assert rc == 2
     assert "--controllers lists 'l1' twice" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_help_names_every_guidance_law_and_exit_status():
+    """The help texts named L1 only (and NMPC + L1 for the reproduction, which flies NPFG too),
+    left out exit 130/143 and showed a sysid default directory the command does not use."""
+    from harness.cli import build_parser
+
+    parser = build_parser()
+    top = " ".join(parser.format_help().split())
+    assert "L1 and NPFG" in top and "130/143" in top
+    sub = next(a for a in parser._actions if a.dest == "command").choices
+    reproduce = " ".join(sub["reproduce"].format_help().split())
+    assert "L1 and NPFG" in reproduce and "130/143" in reproduce
+    assert "runs/sysid-<aircraft>-<UTC timestamp>/" in " ".join(sub["sysid"].format_help().split())
