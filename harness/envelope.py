@@ -23,9 +23,7 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 
-import yaml
-
-from harness.resources import aircraft_dir
+from harness.resources import AircraftFileError, aircraft_dir, read_aircraft_yaml
 
 #: Lowest initial altitude and altitude setpoint, m above home.
 MIN_ALT_M: float = 10.0
@@ -55,14 +53,20 @@ class Envelope:
 @lru_cache(maxsize=16)
 def load_envelope(aircraft: str) -> Envelope:
     """The aircraft folder's ``envelope.yaml`` (a shipped name or a folder path, see
-    :func:`harness.resources.aircraft_dir`); an unbounded :class:`Envelope` when absent."""
+    :func:`harness.resources.aircraft_dir`); an unbounded :class:`Envelope` when absent.
+    A file that is not YAML, or lacks a positive ``stall_airspeed_mps`` or
+    ``max_airspeed_mps``, raises :class:`harness.resources.AircraftFileError`."""
     path = aircraft_dir(aircraft) / ENVELOPE_FILE
     if not path.is_file():
         return Envelope()
-    with path.open() as f:
-        doc = yaml.safe_load(f) or {}
-    return Envelope(stall_airspeed_mps=float(doc["stall_airspeed_mps"]),
-                    max_airspeed_mps=float(doc["max_airspeed_mps"]))
+    doc = read_aircraft_yaml(path)
+    limits = []
+    for key in ("stall_airspeed_mps", "max_airspeed_mps"):
+        value = doc.get(key)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+            raise AircraftFileError(f"{path}: {key}: expected a positive airspeed in m/s (got {value!r})")
+        limits.append(float(value))
+    return Envelope(stall_airspeed_mps=limits[0], max_airspeed_mps=limits[1])
 
 
 def altitude_problem(alt_m: float) -> str | None:

@@ -33,10 +33,9 @@ import functools
 from pathlib import Path
 from typing import Any
 
-import yaml
 from pydantic import BaseModel, ValidationError
 
-from harness.resources import aircraft_dir
+from harness.resources import AircraftFileError, aircraft_dir, read_aircraft_yaml
 
 #: Controllers whose gains ``harness tune`` searches, and the keys it tunes.
 TUNABLE: dict[str, tuple[str, ...]] = {"l1": ("period_s", "damping"), "npfg": ("period_s", "damping")}
@@ -137,15 +136,9 @@ def _gains_doc(path: Path) -> dict[str, Any]:
 @functools.lru_cache(maxsize=32)
 def _read_gains_file(path: str, mtime_ns: int, size: int) -> dict[str, Any]:  # noqa: ARG001 - cache key
     try:
-        with open(path) as f:
-            doc = yaml.safe_load(f)
-    except yaml.YAMLError as e:
-        raise GainsFileError(f"{path}: not valid YAML: {e}") from None
-    if doc is None:
-        return {}
-    if not isinstance(doc, dict):
-        raise GainsFileError(f"{path}: expected a mapping of controller -> {{period_s, damping}}")
-    return doc
+        return read_aircraft_yaml(Path(path))
+    except AircraftFileError as e:
+        raise GainsFileError(str(e)) from None
 
 
 def resolve_gains(guidance: Any, aircraft: str) -> dict[str, str]:

@@ -10,14 +10,16 @@ directory.
 
 from __future__ import annotations
 
+from harness.resources import AircraftFileError
 from harness.scenario import Scenario, ScenarioError
 from harness.wind import WindField
 
 
 def check_trim(scn: Scenario, source: str) -> None:
-    """Raise :class:`ScenarioError` (field ``initial``) when the JSBSim plant cannot be
-    initialised and trimmed at the scenario's initial state. The kinematic plant has no
-    trim and always passes.
+    """Raise :class:`ScenarioError` (field ``aircraft``) when the aircraft folder's JSBSim
+    model or autopilot gains cannot be loaded, (field ``initial``) when the JSBSim plant
+    cannot be initialised and trimmed at the scenario's initial state. The kinematic plant
+    has no trim and always passes.
 
     Parameters
     ----------
@@ -26,12 +28,16 @@ def check_trim(scn: Scenario, source: str) -> None:
     """
     if scn.plant != "jsbsim":
         return
-    from harness.plant.jsbsim_plant import PlantError
+    from controllers.autopilot import load_gains
+    from harness.plant.jsbsim_plant import ModelLoadError, PlantError
     from harness.runner import trimmed_jsbsim_plant
 
     ic = scn.initial
     try:
+        load_gains(scn.aircraft)  # the aircraft folder's autopilot gains, then its JSBSim model
         trimmed_jsbsim_plant(scn, WindField(scn.wind))
+    except (ModelLoadError, AircraftFileError) as e:
+        raise ScenarioError(source, "aircraft", str(e)) from None
     except PlantError as e:
         raise ScenarioError(source, "initial", f"the {scn.aircraft} cannot be trimmed in this state "
                             f"(airspeed {ic.airspeed_mps:g} m/s, altitude {ic.alt_m:g} m, bank "

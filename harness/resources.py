@@ -19,6 +19,8 @@ import re
 from importlib import resources
 from pathlib import Path
 
+import yaml
+
 #: A shipped aircraft is named by its folder; anything else is read as a path.
 AIRCRAFT_NAME_RE = re.compile(r"^[A-Za-z0-9_-]+$")
 
@@ -97,6 +99,34 @@ def aircraft_problem(aircraft: str, needs_jsbsim: bool) -> str | None:
             if not need.is_file():
                 return f"aircraft folder {folder} has no {need.name}"
     return None
+
+
+class AircraftFileError(ValueError):
+    """A file of an aircraft folder (``envelope.yaml``, ``roll_model.yaml``,
+    ``autopilot.yaml``, the JSBSim model) that cannot be used; the message names the file
+    and what is wrong."""
+
+
+def read_aircraft_yaml(path: Path) -> dict:
+    """The mapping of a YAML file of an aircraft folder (safe loader; an empty file is ``{}``).
+
+    Raises
+    ------
+    AircraftFileError
+        the file cannot be read, is not YAML or not a mapping
+    """
+    try:
+        with open(path, encoding="utf-8") as f:
+            doc = yaml.safe_load(f)
+    except (OSError, UnicodeDecodeError) as e:
+        raise AircraftFileError(f"{path}: cannot be read: {e}") from None
+    except yaml.YAMLError as e:
+        raise AircraftFileError(f"{path}: not valid YAML: {e}") from None
+    if doc is None:
+        return {}
+    if not isinstance(doc, dict):
+        raise AircraftFileError(f"{path}: expected a mapping of keys to values")
+    return doc
 
 
 def anchor_aircraft_path(doc: dict, base_dir: Path) -> dict:

@@ -26,11 +26,13 @@ from harness.envelope import MAX_DURATION_S, altitude_problem, load_envelope
 from harness.frames import min_turn_radius_m, wind_from_speed_dir
 from harness.guidance_gains import TUNABLE, GainsFileError, resolve_gains
 from harness.resources import (
+    AircraftFileError,
     aircraft_dir,
     aircraft_problem,
     anchor_aircraft_path,
     is_aircraft_name,
     named_file,
+    read_aircraft_yaml,
     shipped_scenarios,
 )
 
@@ -855,6 +857,11 @@ class Scenario(_Model):
         problem = aircraft_problem(self.aircraft, needs_jsbsim=self.plant == "jsbsim")
         if problem:
             raise _FieldError("aircraft", problem)
+        try:  # the folder's envelope and roll model: every run reads them
+            load_envelope(self.aircraft)
+            self.resolved_roll_model()
+        except AircraftFileError as e:
+            raise _FieldError("aircraft", str(e)) from None
         try:
             self.guidance._gain_sources = resolve_gains(self.guidance, self.aircraft)
         except GainsFileError as e:
@@ -946,7 +953,8 @@ def load_aircraft_roll_model(aircraft: str) -> RollModel:
     """Read ``<aircraft folder>/roll_model.yaml`` (keys ``b0, a1, a0`` at top level).
 
     The file (the identification report travels with it) is parsed once per version on disk:
-    every run and every resolved scenario asks for it."""
+    every run and every resolved scenario asks for it. A file that is not YAML or lacks a
+    positive ``b0``, ``a1`` or ``a0`` raises :class:`harness.resources.AircraftFileError`."""
     path = aircraft_dir(aircraft) / "roll_model.yaml"
     if not path.is_file():
         return RollModel()
@@ -956,9 +964,13 @@ def load_aircraft_roll_model(aircraft: str) -> RollModel:
 
 @functools.lru_cache(maxsize=32)
 def _roll_model_file(path: str, mtime_ns: int, size: int) -> RollModel:  # noqa: ARG001 - cache key
-    with open(path) as f:
-        doc = yaml.safe_load(f) or {}
-    return RollModel(b0=doc["b0"], a1=doc["a1"], a0=doc["a0"])
+    doc = read_aircraft_yaml(Path(path))
+    try:
+        return RollModel.model_validate({k: doc.get(k) for k in ("b0", "a1", "a0")})
+    except ValidationError as e:
+        err = e.errors()[0]
+        raise AircraftFileError(f"{path}: {_loc_to_path(tuple(err['loc']))}: {err['msg']} "
+                                f"(got {_short_repr(err['input'])})") from None
 
 
 # --------------------------------------------------------------------------- loading

@@ -84,6 +84,28 @@ def test_an_aircraft_folder_without_a_jsbsim_model_is_bad_input(tmp_path, capsys
     assert not out.exists()
 
 
+@pytest.mark.parametrize("name, text, said", [
+    ("autopilot.yaml", "roll: [1, 2\n", "not valid YAML"),
+    ("autopilot.yaml", "roll: 3\n", "trim_airspeed_mps: Field required"),
+    ("my_plane.xml", "<fdm_config\n", "JSBSim failed to load"),
+    ("envelope.yaml", "stall_airspeed_mps: 9.3\nmax_airspeed_mps: fast\n", "max_airspeed_mps"),
+    ("roll_model.yaml", "b0: -1\na1: 6\na0: 13\n", "b0"),
+    ("roll_model.yaml", "a1: 6\na0: 13\n", "b0"),
+])
+def test_a_broken_file_in_an_aircraft_folder_is_bad_input(tmp_path, capsys, name, text, said):
+    """Each was a traceback with exit 1 (the autopilot and roll-model ones after creating the run
+    directory)."""
+    plane = _own_aircraft(tmp_path)
+    (plane / name).write_text(text)
+    scn_file = tmp_path / "own.yaml"
+    scn_file.write_text(SCENARIO.format(aircraft="./my_plane"))
+    out = tmp_path / "run"
+    assert main(["run", str(scn_file), "--out", str(out), "--no-rrd", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert f"{scn_file}: aircraft: " in err and str(plane / name) in err and said in err
+    assert not out.exists()
+
+
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
     """A wheel built from a copy of the source tree (the checkout stays untouched), the way

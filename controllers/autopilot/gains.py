@@ -8,10 +8,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from harness.resources import aircraft_dir
+from harness.resources import AircraftFileError, aircraft_dir, read_aircraft_yaml
 
 
 class _Gains(BaseModel):
@@ -84,9 +83,13 @@ def load_gains(aircraft: str = "techpod", path: Path | None = None) -> Autopilot
     """Read and validate ``<aircraft folder>/autopilot.yaml`` (or ``path``).
 
     ``aircraft`` is a shipped aircraft name or a path to an aircraft folder
-    (:func:`harness.resources.aircraft_dir`).
+    (:func:`harness.resources.aircraft_dir`). A file that is not YAML or not valid gains
+    raises :class:`harness.resources.AircraftFileError` naming the file and the key.
     """
     path = Path(path) if path is not None else aircraft_dir(aircraft) / "autopilot.yaml"
-    with path.open() as f:
-        doc = yaml.safe_load(f)
-    return AutopilotGains.model_validate(doc)
+    try:
+        return AutopilotGains.model_validate(read_aircraft_yaml(path))
+    except ValidationError as e:
+        err = e.errors()[0]
+        where = ".".join(str(p) for p in err["loc"])
+        raise AircraftFileError(f"{path}: {where}: {err['msg']}") from None

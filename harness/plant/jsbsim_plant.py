@@ -57,6 +57,10 @@ class PlantError(RuntimeError):
     """The JSBSim model could not be loaded, initialised or trimmed."""
 
 
+class ModelLoadError(PlantError):
+    """The aircraft folder's JSBSim model could not be loaded (missing or malformed files)."""
+
+
 class InnerMeasurements(NamedTuple):
     """What the autopilot reads every plant step (SI, body rates in rad/s)."""
 
@@ -121,15 +125,19 @@ class JSBSimPlant:
         root, aircraft = folder.parent, folder.name
         xml = folder / f"{aircraft}.xml"
         if not xml.is_file():
-            raise PlantError(f"no JSBSim model at {xml}")
+            raise ModelLoadError(f"no JSBSim model at {xml}")
         _quiet_jsbsim()
         self.fdm = jsbsim.FGFDMExec(str(root.parent), None)
         self.fdm.set_debug_level(0)
         self.fdm.set_aircraft_path(str(root))
         self.fdm.set_engine_path(str(folder / "Engines"))
         self.fdm.set_systems_path(str(folder / "Systems"))
-        if not self.fdm.load_model(aircraft):
-            raise PlantError(f"JSBSim failed to load {xml} (engine files in {folder / 'Engines'})")
+        try:
+            loaded = self.fdm.load_model(aircraft)
+        except jsbsim.BaseError as e:  # a malformed file raises rather than returning False
+            raise ModelLoadError(f"JSBSim failed to load {xml}: {e}".rstrip()) from None
+        if not loaded:
+            raise ModelLoadError(f"JSBSim failed to load {xml} (engine files in {folder / 'Engines'})")
         self.aircraft = aircraft
         self.dt_s = float(dt_s)
         self.fdm.set_dt(self.dt_s)
