@@ -15,6 +15,27 @@ from harness.scenario import Scenario, ScenarioError
 from harness.wind import WindField
 
 
+def load_jsbsim_aircraft(aircraft: str):
+    """A fresh, untrimmed JSBSim plant of ``aircraft``, its autopilot gains read and checked
+    too: what every JSBSim flight of the aircraft loads first (:func:`check_trim` loads the
+    same through the run's trimmed plant).
+
+    Raises
+    ------
+    harness.plant.jsbsim_plant.ModelLoadError
+        JSBSim cannot load the aircraft's model
+    harness.resources.AircraftFileError
+        the folder's ``autopilot.yaml`` is not valid gains
+    """
+    from controllers.autopilot import load_gains
+    from harness.plant.jsbsim_plant import JSBSimPlant
+    from harness.runner import PLANT_DT_S
+
+    plant = JSBSimPlant(aircraft, PLANT_DT_S)
+    load_gains(aircraft)
+    return plant
+
+
 def check_trim(scn: Scenario, source: str) -> None:
     """Raise :class:`ScenarioError` (field ``aircraft``) when the aircraft folder's JSBSim
     model or autopilot gains cannot be loaded, (field ``initial``) when the JSBSim plant

@@ -146,3 +146,13 @@ def test_help_names_every_guidance_law_and_exit_status():
     reproduce = " ".join(sub["reproduce"].format_help().split())
     assert "L1 and NPFG" in reproduce and "130/143" in reproduce
     assert "runs/sysid-<aircraft>-<UTC timestamp>/" in " ".join(sub["sysid"].format_help().split())
+
+
+@pytest.mark.parametrize("airspeed, said", [("50", "50 m/s is above the aircraft's maximum"),
+                                            ("-3", "expected a positive"), ("nan", "expected a positive")])
+def test_sysid_at_an_airspeed_the_aircraft_cannot_fly_is_bad_input(tmp_path, capsys, airspeed, said):
+    """It created the output directory, then failed the trim with a traceback (exit 1)."""
+    out = tmp_path / "sysid"
+    assert main(["sysid", "--airspeed-mps", airspeed, "--out", str(out)]) == 2
+    assert f"--airspeed-mps {float(airspeed):g}: {said}" in capsys.readouterr().err
+    assert not out.exists()

@@ -106,6 +106,16 @@ def test_a_broken_file_in_an_aircraft_folder_is_bad_input(tmp_path, capsys, name
     assert not out.exists()
 
 
+@pytest.mark.parametrize("name, text", [("autopilot.yaml", "roll: [1, 2\n"), ("my_plane.xml", "<fdm_config\n")])
+def test_sysid_of_an_aircraft_folder_with_a_broken_file_is_bad_input(tmp_path, capsys, name, text):
+    plane = _own_aircraft(tmp_path)
+    (plane / name).write_text(text)
+    out = tmp_path / "sysid"
+    assert main(["sysid", "--aircraft", str(plane), "--out", str(out)]) == 2
+    assert str(plane / name) in capsys.readouterr().err
+    assert not out.exists()
+
+
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
     """A wheel built from a copy of the source tree (the checkout stays untouched), the way

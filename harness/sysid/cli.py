@@ -3,14 +3,18 @@
 from __future__ import annotations
 
 import logging
+import math
 import shutil
 from pathlib import Path
 
 import numpy as np
 
+from harness.envelope import load_envelope
 from harness.errors import BadInput
 from harness.inner_loop import fly_bank_schedule
-from harness.resources import aircraft_dir, aircraft_problem
+from harness.plant.jsbsim_plant import PlantError
+from harness.preflight import load_jsbsim_aircraft
+from harness.resources import AircraftFileError, aircraft_dir, aircraft_problem
 from harness.sysid.experiment import SysidResult, SysidSettings, identify
 from harness.sysid.report import write_report
 
@@ -52,6 +56,15 @@ def run_sysid(aircraft: str = "techpod", airspeed_mps: float = 14.0, out: Path |
     problem = aircraft_problem(aircraft, needs_jsbsim=True)
     if problem:
         raise BadInput(f"--aircraft {aircraft!r}: {problem}")
+    try:  # before anything is created: a folder JSBSim or the autopilot cannot load, an airspeed it cannot fly
+        load_jsbsim_aircraft(aircraft)
+        envelope = load_envelope(aircraft)
+    except (PlantError, AircraftFileError) as e:
+        raise BadInput(f"--aircraft {aircraft!r}: {e}") from None
+    problem = (envelope.airspeed_problem(airspeed_mps) if math.isfinite(airspeed_mps) and airspeed_mps > 0
+               else "expected a positive airspeed")
+    if problem:
+        raise BadInput(f"--airspeed-mps {airspeed_mps:g}: {problem}")
     out_dir = prepare_out_dir(out or Path("runs") / f"sysid-{aircraft_dir(aircraft).name}-{utc_stamp()}", force=force,
                               artifacts=("roll_model.yaml", "sysid.md", "sysid.png", "sysid.rrd"))
     result = identify_jsbsim(aircraft, airspeed_mps)
