@@ -86,9 +86,8 @@ class _BoolForNumber(ValueError):
         super().__init__("expected a number, not a boolean (YAML reads true/false, yes/no, on/off as booleans)")
 
 
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=False, use_attribute_docstrings=True,
-                              allow_inf_nan=False)
+class NoBoolForNumbers(BaseModel):
+    """Base of the models of scenario and campaign files: a boolean is no number."""
 
     @model_validator(mode="before")
     @classmethod
@@ -102,6 +101,11 @@ class _Model(BaseModel):
                         and _misplaced_bool(fields[key].annotation, value):
                     raise _BoolForNumber(key, value)
         return data
+
+
+class _Model(NoBoolForNumbers):
+    model_config = ConfigDict(extra="forbid", validate_assignment=False, use_attribute_docstrings=True,
+                              allow_inf_nan=False)
 
 
 #: Largest horizontal coordinate, m from home: the local flat-earth frame of the plant

@@ -154,6 +154,12 @@ BAD = [
     # toward_deg missing
     (_grid_plus("mission.center_m: {polar: {magnitude: [1], toward: [0]}}"), "grid.mission.center_m.polar.toward_deg"),
     (CAMPAIGN_24.replace("[{speed_mps: 0, from_deg: 0},", "[{speed_mps: 4, from_deg: 90},"), "scenarios.0"),
+    # a YAML boolean is no number (``seeds: [true, 2]`` flew seed 1)
+    (CAMPAIGN_24.replace("seeds: [1, 2]", "seeds: [true, 2]"), "seeds"),
+    (CAMPAIGN_24 + "random: {n: on, keys: {initial.heading_deg: {uniform: [0, 1]}}}\n", "random.n"),
+    (_grid_plus("mission.center_m: {polar: {magnitude: [1, yes], toward_deg: [0]}}"),
+     "grid.mission.center_m.polar.magnitude"),
+    (_grid_plus("initial.bank_deg: [yes, no]"), "grid.initial.bank_deg"),
 ]
 
 

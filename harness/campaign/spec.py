@@ -37,12 +37,13 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import ConfigDict, Field, ValidationError
 
 from harness.campaign import CAMPAIGN_ROOT
 from harness.resources import named_file
 from harness.scenario import (
     DOTTED_KEY,
+    NoBoolForNumbers,
     Scenario,
     ScenarioError,
     apply_overrides,
@@ -61,7 +62,7 @@ RESERVED_KEYS: dict[str, str] = {"seed": "seeds", "guidance.controller": "contro
 POLAR_DECIMALS: int = 12
 
 
-class _Model(BaseModel):
+class _Model(NoBoolForNumbers):
     model_config = ConfigDict(extra="forbid")
 
 
