@@ -133,7 +133,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _load(args, controller: str | None = None):
+def _load(args, controller: str | None = None, trim: bool = True):
     from harness.recording import check_connect_url
     from harness.scenario import load_scenario
 
@@ -152,9 +152,10 @@ def _load(args, controller: str | None = None):
         overrides.append(f"seed={args.seed}")
     path = resolve_scenario_path(args.scenario)
     scn = load_scenario(path, overrides)
-    from harness.preflight import check_trim
+    if trim:
+        from harness.preflight import check_trim
 
-    check_trim(scn, str(path))  # a state JSBSim cannot trim is bad input, found before anything exists
+        check_trim(scn, str(path))  # a state JSBSim cannot trim is bad input, found before anything exists
     return scn
 
 
@@ -184,6 +185,7 @@ def _cmd_compare(args) -> int:
         _check_controller(c)
         if controllers.count(c) > 1:  # its second run would find the first one's directory
             raise BadInput(f"--controllers lists {c!r} twice")
+        _load(args, c, trim=False)  # what `harness run --controller c` refuses (e.g. nmpc without a mission)
     scn = _load(args)
     return run_comparison(scn, controllers, args.out, force=args.force, rrd=not args.no_rrd,
                           spawn=args.spawn, connect_url=args.connect,

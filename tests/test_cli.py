@@ -156,3 +156,13 @@ def test_sysid_at_an_airspeed_the_aircraft_cannot_fly_is_bad_input(tmp_path, cap
     assert main(["sysid", "--airspeed-mps", airspeed, "--out", str(out)]) == 2
     assert f"--airspeed-mps {float(airspeed):g}: {said}" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_compare_refuses_a_controller_the_scenario_cannot_fly_before_anything_is_written(tmp_path, capsys):
+    """It flew the NMPC without a mission (40 fallbacks, exit 1); `run --controller nmpc` exits 2."""
+    scn = _write(tmp_path, "name: t\nduration_s: 5\nguidance: {controller: scripted}\n")
+    out = tmp_path / "cmp"
+    rc = main(["compare", str(scn), "--controllers", "scripted,nmpc", "--out", str(out), "--no-rrd", "--no-progress"])
+    assert rc == 2
+    assert f"{scn}: mission: a mission is required" in capsys.readouterr().err
+    assert not out.exists()
