@@ -26,7 +26,10 @@ and ``bare JSBSim run()`` (``FGFDMExec.run`` alone, commands held: the physics).
 
 Targets (whole closed loop with logging): NMPC >= 150x real time and at most 2x an L1 run,
 L1 >= 500x; under the default (estimated) knowledge L1 >= 200x, and the sensors and
-estimators cost at most 10 % over the same loop given the truth.
+estimators cost at most 10 % over the same loop given the truth. That cost is the median
+of the paired ratios (repeat i under estimated knowledge over repeat i given the truth,
+flown back to back) with a bootstrap 95 % interval: this VM's speed drifts by tens of
+percent between minutes, which a ratio of two separate medians does not cancel.
 """
 
 from __future__ import annotations
@@ -38,6 +41,8 @@ import statistics
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 from harness.cli import resolve_scenario_path
 from harness.outputs import write_run_dir
@@ -128,8 +133,24 @@ def summarize(scn, controller: str, overrides: list[str], times: list[tuple[floa
         "loop_rrd_rtf_worst": duration / max(loop_s),
         "whole_rtf_median": duration / statistics.median(whole_s), "whole_rtf_worst": duration / max(whole_s),
         "rest_median_s": statistics.median(rest_s), "loop_rrd_median_s": statistics.median(loop_s),
-        "loop_rrd_min_s": min(loop_s),
+        "loop_rrd_min_s": min(loop_s), "loop_rrd_s": loop_s,
     }
+
+
+def estimator_cost(est: dict, truth: dict) -> dict:
+    """Extra loop + rrd time of a set-up under estimated knowledge over the same set-up given
+    the truth, in percent. Repeat i of both ran back to back (round-robin), so their ratio is
+    a paired sample that a slow spell of this VM hits on both sides; the median of those
+    ratios with its bootstrap 95 % interval is the figure to quote, beside the ratio of the
+    medians and of the fastest runs."""
+    from harness.campaign.stats import bootstrap_median_ci
+
+    ratios = np.array([a / b for a, b in zip(est["loop_rrd_s"], truth["loop_rrd_s"])])
+    lo, hi = bootstrap_median_ci(ratios)
+    return {"pairs": int(ratios.size), "paired_median_pct": 100.0 * (float(np.median(ratios)) - 1.0),
+            "ci95_pct": (100.0 * (lo - 1.0), 100.0 * (hi - 1.0)),
+            "of_medians_pct": 100.0 * (est["loop_rrd_median_s"] / truth["loop_rrd_median_s"] - 1.0),
+            "of_fastest_pct": 100.0 * (est["loop_rrd_min_s"] / truth["loop_rrd_min_s"] - 1.0)}
 
 
 def main() -> None:
@@ -145,7 +166,9 @@ def main() -> None:
     for r in rows.values():
         r["wall_ratio_to_l1"] = r["loop_rrd_median_s"] / base
     if args.json:
-        print(json.dumps({"scenario": str(path), "targets_x": TARGETS_X, "results": rows}, indent=2))
+        costs = {ctrl: estimator_cost(rows[ctrl], rows[f"{ctrl} truth"]) for ctrl in ("l1", "nmpc N=40")}
+        print(json.dumps({"scenario": str(path), "targets_x": TARGETS_X, "results": rows,
+                          "estimator_cost": costs}, indent=2))
         return
     head = (f"{'set-up':<22} {'loop+rrd RTF med':>16} {'worst':>6} {'whole run RTF med':>17} {'worst':>6} "
             f"{'rest s':>6} {'loop / L1':>9} {'target':>7}")
@@ -159,10 +182,11 @@ def main() -> None:
               f"{r['whole_rtf_median']:>16.0f}x {r['whole_rtf_worst']:>5.0f}x {r['rest_median_s']:>6.2f} "
               f"{r['wall_ratio_to_l1']:>9.2f} >={target:>4.0f}x")
     for ctrl in ("l1", "nmpc N=40"):
-        est, truth = rows[ctrl]["loop_rrd_median_s"], rows[f"{ctrl} truth"]["loop_rrd_median_s"]
-        best = rows[ctrl]["loop_rrd_min_s"] / rows[f"{ctrl} truth"]["loop_rrd_min_s"] - 1.0
-        print(f"sensors + estimators, {ctrl}: {100.0 * (est - truth) / truth:+.1f} % of the loop's time "
-              f"given the truth (medians; fastest runs: {100.0 * best:+.1f} %; target: at most +10 %)")
+        c = estimator_cost(rows[ctrl], rows[f"{ctrl} truth"])
+        print(f"sensors + estimators, {ctrl}: {c['paired_median_pct']:+.1f} % of the loop's time given the truth "
+              f"(median of the {c['pairs']} paired rounds, 95 % CI {c['ci95_pct'][0]:+.1f} to "
+              f"{c['ci95_pct'][1]:+.1f} %; ratio of medians {c['of_medians_pct']:+.1f} %, of the fastest runs "
+              f"{c['of_fastest_pct']:+.1f} %; target: at most +10 %)")
 
 
 if __name__ == "__main__":
