@@ -1210,7 +1210,24 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
             apply_overrides(doc, overrides)
         except ScenarioError as e:
             raise ScenarioError(source, e.field, f"--set: {e.message}") from None
-    return validate_scenario(doc, source)
+    try:
+        return validate_scenario(doc, source)
+    except ScenarioError as e:
+        given = _override_of(e.field, overrides or [])
+        if given is None:
+            raise
+        raise ScenarioError(source, e.field, f"{e.message} (from --set {given})") from None
+
+
+def _override_of(field: str, overrides: list[str]) -> str | None:
+    """The last ``--set KEY=VALUE`` whose key is ``field`` or a section holding it (the
+    override that put the bad value there), or None when the value came from the file."""
+    found = None
+    for text in overrides:
+        key = text.split("=", 1)[0].strip()
+        if field == key or field.startswith(key + "."):
+            found = text
+    return found
 
 
 #: libyaml's emitter when PyYAML was built with it (the same text as ``yaml.SafeDumper``, ~6x faster).

@@ -184,3 +184,24 @@ def test_a_union_key_is_named_plainly_with_every_alternative(value):
         validate_scenario({**BASE, "guidance": {"latency_ms": value}}, "f")
     assert e.value.field == "guidance.latency_ms"
     assert "or Input should be 'measured'" in e.value.message
+
+
+def test_an_error_in_a_set_value_says_it_came_from_set(tmp_path):
+    """A bad value given by ``--set`` is reported as the override's, a bad value of the file
+    as the file's (both still naming the file and the field)."""
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(BASE))
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(path, ["seed=4", "guidance.latency_ms=-5"])
+    assert e.value.field == "guidance.latency_ms"
+    assert str(e.value).startswith(f"{path}: guidance.latency_ms: ")
+    assert str(e.value).endswith("(got -5) (from --set guidance.latency_ms=-5)")
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(path, ["wind={steady: {speed_mps: -1, from_deg: 0}}"])
+    assert e.value.field.startswith("wind.steady.speed_mps")
+    assert str(e.value).endswith("(from --set wind={steady: {speed_mps: -1, from_deg: 0}})")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({**BASE, "seed": -1}))
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(bad, ["guidance.latency_ms=25"])
+    assert e.value.field == "seed" and "--set" not in str(e.value)
