@@ -153,8 +153,9 @@ def _load(args, controller: str | None = None, trim: bool = True):
     path = resolve_scenario_path(args.scenario)
     scn = load_scenario(path, overrides)
     if trim:
-        from harness.preflight import check_trim
+        from harness.preflight import check_mission_start, check_trim
 
+        check_mission_start(scn, str(path))  # a mission over before it starts is bad input
         check_trim(scn, str(path))  # a state JSBSim cannot trim is bad input, found before anything exists
     return scn
 

@@ -1,11 +1,12 @@
 """Checks a validated scenario must pass before anything is created for it.
 
 The scenario model already rejects what can be decided from the numbers alone
-(harness/envelope.py). What remains needs the plant: JSBSim's trimmer decides whether
-the initial state can be flown at all. :func:`check_trim` runs that trim on a
-throw-away plant built as the run builds it (:func:`harness.runner.trimmed_jsbsim_plant`,
-about 25 ms), so a command can refuse the scenario (exit 2) before it creates a run
-directory.
+(harness/envelope.py). What remains needs the plant or the mission path: JSBSim's trimmer
+decides whether the initial state can be flown at all. :func:`check_trim` runs that trim
+on a throw-away plant built as the run builds it (:func:`harness.runner.trimmed_jsbsim_plant`,
+about 25 ms), and :func:`check_mission_start` asks the run's mission tracker whether the
+mission is already over where the aircraft starts, so a command can refuse the scenario
+(exit 2) before it creates a run directory.
 """
 
 from __future__ import annotations
@@ -63,3 +64,30 @@ def check_trim(scn: Scenario, source: str) -> None:
         raise ScenarioError(source, "initial", f"the {scn.aircraft} cannot be trimmed in this state "
                             f"(airspeed {ic.airspeed_mps:g} m/s, altitude {ic.alt_m:g} m, bank "
                             f"{ic.bank_deg:g} deg): {e}") from None
+
+
+def check_mission_start(scn: Scenario, source: str) -> None:
+    """Raise :class:`ScenarioError` (field ``initial``) when the mission is finished at the
+    initial position: a non-looped mission whose last segment the aircraft already starts
+    past (e.g. beyond a line's end), which the run would end at t = 0 with nothing flown.
+    The check is the run's own: the mission tracker fed the initial position.
+
+    Parameters
+    ----------
+    scn : validated scenario
+    source : the scenario file, for the message
+    """
+    if scn.mission is None:
+        return
+    import numpy as np
+
+    from harness.mission.builder import path_for_scenario
+    from harness.mission.tracker import MissionTracker
+
+    ic = scn.initial
+    tracker = MissionTracker(path_for_scenario(scn))
+    tracker.update(np.array([ic.north_m, ic.east_m]))
+    if tracker.finished:
+        raise ScenarioError(source, "initial", f"the aircraft starts at north {ic.north_m:g} m, east "
+                            f"{ic.east_m:g} m, past the end of the {scn.mission.type} mission: the run "
+                            f"would end at once with nothing flown")

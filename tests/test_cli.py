@@ -36,6 +36,8 @@ mission: {type: circle, radius_m: 60}
     ("name: t\nduration_s: 5\nmission: {type: line, start_m: [0, 0], end_m: [0, 0]}\n", "mission"),
     ("name: t\nduration_s: 5\nmission: {type: dubins, waypoints: [[0, 0, 0], [0, 0, 90]]}\n", "mission"),
     ("name: t\nduration_s: 5\nmission: {type: box, size_m: [300, 200], turn_radius_m: 10}\n", "mission.turn_radius_m"),
+    ("name: t\nduration_s: 5\ninitial: {north_m: 300}\nmission: {type: line, start_m: [0, 0], end_m: [200, 0]}\n",
+     "initial"),
 ])
 def test_bad_scenario_exits_2_naming_file_and_field(tmp_path, capsys, text, field):
     scn = _write(tmp_path, text)
