@@ -1038,7 +1038,8 @@ def validation_problem(error: ValidationError) -> tuple[str, str]:
     """The dotted field path and the message of the first error pydantic reports, as a bad
     input message shows them (``mission.radius_m``, ``Input should be greater than 0 (got -1)``).
 
-    Unknown keys read ``unknown key``, missing ones ``required key is missing``; a refused
+    Unknown keys read ``unknown key``, missing ones ``required key is missing``, a value
+    where a section belongs ``expected a mapping of keys``; a refused
     value is shown (cut short) unless it is a mapping; a validator's own field path
     (:class:`_FieldError`, :class:`_BoolForNumber`) takes the place of pydantic's.
     """
@@ -1054,6 +1055,8 @@ def validation_problem(error: ValidationError) -> tuple[str, str]:
         msg = "unknown key"
     elif err["type"] == "missing":
         msg = "required key is missing"
+    elif err["type"] in ("model_type", "model_attributes_type", "dict_type"):
+        msg = "expected a mapping of keys"  # pydantic's wording names its model classes
     elif msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
     field = _loc_to_path(tuple(err["loc"]))

@@ -57,15 +57,19 @@ def test_duration_option_overflow_is_bad_input(tmp_path, capsys):
     assert rc == 2 and "duration_s" in capsys.readouterr().err and not (tmp_path / "o").exists()
 
 
-def test_untrimmable_state_is_found_before_the_run_directory(tmp_path, capsys):
+def test_untrimmable_state_is_found_before_the_run_directory(tmp_path, capsys, caplog):
     """Inside the airspeed envelope but too high for the air to carry it: JSBSim's trim
-    fails, and the CLI reports that before creating the run directory."""
+    fails, and the CLI reports that before creating the run directory, in one message that
+    carries JSBSim's own reason (not also as a separate JSBSim log line)."""
     (tmp_path / "env.yaml").write_text(BASE + "initial: {alt_m: 15000}\nsetpoints: {alt_m: 15000}\n")
     scn_path = tmp_path / "env.yaml"
     for cmd in (["run", str(scn_path)], ["compare", str(scn_path), "--controllers", "l1"]):
+        caplog.clear()
         rc = main([*cmd, "--out", str(tmp_path / "o")])
         err = capsys.readouterr().err
         assert rc == 2 and f"{scn_path}: initial: the techpod cannot be trimmed" in err, err
+        assert "trim failed at 14.0 m/s: Trim Failed (" in err and "trimmable" in err, err
+        assert not [r for r in caplog.records if r.name == "harness.plant.jsbsim_plant"]
         assert not (tmp_path / "o").exists()
 
 

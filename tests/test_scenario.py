@@ -205,3 +205,17 @@ def test_an_error_in_a_set_value_says_it_came_from_set(tmp_path):
     with pytest.raises(ScenarioError) as e:
         load_scenario(bad, ["guidance.latency_ms=25"])
     assert e.value.field == "seed" and "--set" not in str(e.value)
+
+
+@pytest.mark.parametrize("doc, field", [
+    ({**BASE, "wind": {"steady": 3}}, "wind.steady"),
+    ({**BASE, "wind": [1]}, "wind"),
+    ({**BASE, "mission": 5}, "mission"),
+])
+def test_a_value_where_a_section_belongs_is_named_in_the_files_terms(doc, field):
+    """Not pydantic's 'instance of SteadyWind': the file's words, the field and the value."""
+    with pytest.raises(ScenarioError) as e:
+        validate_scenario(doc, "f.yaml")
+    assert e.value.field == field
+    assert e.value.message.startswith("expected a mapping of keys (got ")
+    assert "instance of" not in str(e.value)

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import NamedTuple
 
@@ -76,12 +78,15 @@ class InnerMeasurements(NamedTuple):
 
 
 class _JSBSimLog(jsbsim.FGLogger):
-    """Collect JSBSim's console records; warnings and errors go to Python logging."""
+    """Collect JSBSim's console records; warnings and errors go to Python logging, or, while
+    :attr:`held` is a list (:func:`_held_jsbsim_errors`), errors are appended to it instead
+    (for a caller that reports them in its own message)."""
 
     def __init__(self) -> None:
         super().__init__()
         self._level = None
         self._parts: list[str] = []
+        self.held: list[str] | None = None
 
     def set_level(self, level) -> None:
         self._level = level
@@ -102,7 +107,10 @@ class _JSBSimLog(jsbsim.FGLogger):
         if not text:
             return
         if self._level in (jsbsim.LogLevel.ERROR, jsbsim.LogLevel.FATAL):
-            log.error("JSBSim: %s", text)
+            if self.held is not None:
+                self.held.append(text)
+            else:
+                log.error("JSBSim: %s", text)
         elif self._level == jsbsim.LogLevel.WARN:
             log.debug("JSBSim warning: %s", text)
 
@@ -220,10 +228,12 @@ class JSBSimPlant:
         fdm.set_sim_time(0.0)
         if not fdm.run_ic():
             raise PlantError("JSBSim run_ic failed after spin-up")
-        try:
-            fdm["simulation/do_simple_trim"] = 1
-        except jsbsim.TrimFailureError as e:  # type: ignore[attr-defined]
-            raise PlantError(f"trim failed at {airspeed_mps} m/s: {e}") from e
+        with _held_jsbsim_errors() as said:  # JSBSim's reason goes into the PlantError, not a log line
+            try:
+                fdm["simulation/do_simple_trim"] = 1
+            except jsbsim.TrimFailureError as e:  # type: ignore[attr-defined]
+                why = f" ({'; '.join(said)})" if said else ""
+                raise PlantError(f"trim failed at {airspeed_mps} m/s: {e}{why}") from e
         self.trim = {
             "throttle": fdm["fcs/throttle-cmd-norm"],
             "elevator": fdm["fcs/pitch-trim-cmd-norm"],
@@ -340,12 +350,29 @@ class JSBSimPlant:
 
 
 _QUIET_DONE = False
+_LOGGER: _JSBSimLog | None = None
 
 
 def _quiet_jsbsim() -> None:
     """Route JSBSim's own logging away from stdout once per process."""
-    global _QUIET_DONE
+    global _QUIET_DONE, _LOGGER
     if _QUIET_DONE:
         return
     _QUIET_DONE = True
-    jsbsim.set_logger(_JSBSimLog())
+    _LOGGER = _JSBSimLog()
+    jsbsim.set_logger(_LOGGER)
+
+
+@contextmanager
+def _held_jsbsim_errors() -> Iterator[list[str]]:
+    """JSBSim's error records inside the block, as a list, instead of log lines."""
+    held: list[str] = []
+    logger = _LOGGER
+    if logger is None:
+        yield held
+        return
+    previous, logger.held = logger.held, held
+    try:
+        yield held
+    finally:
+        logger.held = previous
