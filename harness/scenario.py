@@ -533,6 +533,10 @@ class WindEstimatorSettings(_Model):
     """Airspeed measurement noise the filter assumes, m/s."""
     sideslip_noise_rad: PosFloat = 0.15
     """Sideslip pseudo-measurement noise the filter assumes, rad."""
+    rate_hz: Optional[PosFloat] = None
+    """How often the filter runs, Hz: unset, at every guidance call (the harness default, the
+    noises above are tuned for it); `10` is PX4's airspeed selector schedule (every 100 ms),
+    the estimate held in between."""
 
 
 class EstimationSettings(_Model):

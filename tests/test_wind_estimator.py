@@ -184,3 +184,18 @@ def test_short_run_pinned():
     np.testing.assert_allclose(r[-1, [1, 2, 5, 6, 7]],
                                [3.512150761882034, -3.5191328704497935, 1.0096180848932907,
                                 0.5154703928410811, 0.49772357441576826], rtol=1e-9, atol=1e-9)
+
+
+def test_px4_schedule_runs_the_filter_every_100_ms_and_holds_the_estimate_between():
+    """``rate_hz: 10`` (PX4's airspeed selector): at 20 Hz calls the estimate changes every
+    second call only, is held unchanged in between, and still converges on the circle."""
+    tuning = TUNING.model_copy(update={"rate_hz": 10.0})
+    r, west = _run(90.0, lambda t: 0.25, lambda t: (5.0, -4.0, 0.0), tuning=tuning)
+    changed = np.any(np.diff(r[:, 1:3], axis=0) != 0.0, axis=1)
+    # the filter started at call 0 and ran at calls 2, 4, ...: row k -> k + 1 changes for odd k only
+    assert changed[1::2].all() and not changed[0::2].any()
+    assert _rms(_err(r)[r[:, 0] > 20.0]) < 0.35
+    assert abs(r[-1, 5] - 1.0) < 0.01
+    # every call without the schedule: the estimate moves at every call
+    r_all, _ = _run(10.0, lambda t: 0.25, lambda t: (5.0, -4.0, 0.0))
+    assert np.all(np.any(np.diff(r_all[:, 1:3], axis=0) != 0.0, axis=1))

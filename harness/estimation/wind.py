@@ -23,8 +23,9 @@ larger than the filter believes possible) re-initialises the wind from the wind 
 keeping the scale estimate. The filter starts from the wind triangle of its first call:
 ``w = v_g - (V_meas / k) * (horizontal body-x direction)``, ``k = 1``.
 
-Where this differs from PX4: both measurements are fused at every call (the guidance
-rate) instead of at most 10 Hz, with the noises tuned for that; the sideslip gate is
+Where this differs from PX4: by default the filter runs at every call (the guidance
+rate), with the noises tuned for that, where PX4's airspeed selector runs every 100 ms
+(``estimation.wind.rate_hz: 10`` gives that schedule, the estimate held in between); the sideslip gate is
 3 standard deviations (PX4: 1, with a larger sideslip noise); and the scale is corrected
 only while banked (:data:`SCALE_LEARN_MIN_BANK_RAD`), since on a straight line
 turbulence would otherwise walk it along the scale/along-track-wind ambiguity. A real
@@ -42,6 +43,9 @@ import numpy as np
 
 from harness.scenario import WindEstimatorSettings
 
+#: Tolerance (s) of the schedule of :attr:`WindEstimatorSettings.rate_hz`, so that call
+#: intervals that add up to the period (in floating point, a hair short) still reach it.
+SCHEDULE_EPS_S: float = 1e-6
 #: Gate of the airspeed innovation (standard deviations of its predicted spread).
 AIRSPEED_GATE_SD: float = 3.0
 #: Gate of the sideslip innovation (standard deviations).
@@ -120,6 +124,14 @@ class WindEstimator:
         self._p: list[float] = [0.0] * 9
         self._tas_rejected_s = 0.0
         self._beta_rejected_s = 0.0
+        #: The filter's period (s; 0: every call), the time since it last ran and its last
+        #: estimate, returned unchanged until a period has passed.
+        self._period_s = 1.0 / settings.rate_hz if settings.rate_hz else 0.0
+        self._since_s = 0.0
+        self._held: WindEstimate | None = None
+        if self._period_s:  # on a schedule: every call goes through it (the default path stays one call)
+            self._run = self.update
+            self.update = self._update_on_schedule  # type: ignore[method-assign]
         #: Number of re-initialisations after persistent rejection (diagnostics).
         self.resets: int = 0
         #: Last innovations (airspeed m/s, sideslip rad) and whether they were fused.
@@ -272,3 +284,15 @@ class WindEstimator:
             self.resets += 1
         self._sanity()
         return self._estimate()
+
+    def _update_on_schedule(self, dt_s: float, vel_ned_mps: Sequence[float] | np.ndarray,
+                            airspeed_meas_mps: float, roll_rad: float, pitch_rad: float,
+                            yaw_rad: float) -> WindEstimate:
+        """:meth:`update` at most every ``1 / rate_hz`` s: the filter runs over the time since it
+        last ran once that reaches the period; in between the last estimate is returned."""
+        self._since_s += dt_s
+        if self._held is not None and self._since_s < self._period_s - SCHEDULE_EPS_S:
+            return self._held
+        dt_s, self._since_s = self._since_s, 0.0
+        self._held = self._run(dt_s, vel_ned_mps, airspeed_meas_mps, roll_rad, pitch_rad, yaw_rad)
+        return self._held
