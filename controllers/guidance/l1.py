@@ -122,8 +122,11 @@ class L1Guidance(Guidance):
         ap = np.subtract(p_ne, center_ne)
         dist = float(np.hypot(ap[0], ap[1]))
         ap_unit = ap / dist if dist > 1e-9 else ap
+        # the scalar arithmetic on plain floats (the same operations without numpy's cost per
+        # scalar); np.hypot and np.dot stay, as their results may differ in the last bit
+        u_n, u_e = ap_unit.tolist()
         # capture: steer the velocity at the centre
-        xtrack_vel_center = cross2(ap_unit[0], ap_unit[1], v_ne[0], v_ne[1])
+        xtrack_vel_center = cross2(u_n, u_e, float(v_ne[0]), float(v_ne[1]))
         ltrack_vel_center = -float(np.dot(v_ne, ap_unit))
         eta = math.atan2(xtrack_vel_center, ltrack_vel_center)
         eta = min(0.5 * math.pi, max(-0.5 * math.pi, eta))
@@ -153,7 +156,7 @@ class L1Guidance(Guidance):
             self._circle_mode = False  # as PX4's navigate_waypoints
             accel, mode = self.line_accel(np.asarray(seg.start_ne), np.asarray(seg.end_ne), p_ne, v_ne), "line"
         elif isinstance(seg, Arc):
-            accel = self.loiter_accel(np.asarray(seg.center_ne), seg.radius_m, seg.direction, p_ne, v_ne)
+            accel = self.loiter_accel(seg.center_ne, seg.radius_m, seg.direction, p_ne, v_ne)
             mode = "circle" if self._circle_mode else "capture"
         else:
             accel, mode = 0.0, "level"

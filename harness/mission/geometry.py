@@ -219,16 +219,20 @@ class Arc:
 
         At the centre itself the closest point is undefined; the start bearing is used.
         """
-        c = np.asarray(self.center_ne, dtype=float)
-        r_vec = np.asarray(p_ne, dtype=float) - c
-        dist = float(np.hypot(r_vec[0], r_vec[1]))
-        b = math.atan2(r_vec[1], r_vec[0]) if dist > 1e-9 else self.start_rad
+        # the scalar arithmetic on plain floats: the same operations without numpy's cost
+        # per scalar (np.hypot stays: math.hypot may differ from it in the last bit)
+        c_n, c_e = self.center_ne
+        p_n, p_e = float(p_ne[0]), float(p_ne[1])
+        r_n, r_e = p_n - float(c_n), p_e - float(c_e)
+        dist = float(np.hypot(r_n, r_e))
+        b = math.atan2(r_e, r_n) if dist > 1e-9 else self.start_rad
         d = self._point(b)
         t = self._tangent(b)
-        e_t = cross2(d[0] - p_ne[0], d[1] - p_ne[1], t[0], t[1])
-        chi_d = math.atan2(t[1], t[0])
+        (d_n, d_e), (t_n, t_e) = d.tolist(), t.tolist()
+        e_t = cross2(d_n - p_n, d_e - p_e, t_n, t_e)
+        chi_d = math.atan2(t_e, t_n)
         along = self.radius_m * ((self.direction * (b - self.start_rad)) % (2.0 * math.pi))
-        return PathErrors(d, t, float(e_t), wrap_pi(chi_d - course_rad), along)
+        return PathErrors(d, t, e_t, wrap_pi(chi_d - course_rad), along)
 
 
 Segment = Union[Line, Arc]
