@@ -482,17 +482,19 @@ class NpfgGuidance(Guidance):
             if float(np.dot(t, a_to_p)) < -EPSILON and dist_a > self.switch_distance_m():
                 return -a_to_p / dist_a, a, 0.0, "point"
             return t, a + float(np.dot(a_to_p, t)) * t, 0.0, "line"
-        c = np.asarray(seg.center_ne, dtype=float)
+        # the scalar arithmetic on plain floats: the same operations without numpy's cost per
+        # scalar (np.hypot stays: math.hypot may differ from it in the last bit)
+        c_n, c_e = float(seg.center_ne[0]), float(seg.center_ne[1])
         radius = max(seg.radius_m, MIN_RADIUS_M)
-        c_to_p = p_ne - c
-        dist = float(np.hypot(c_to_p[0], c_to_p[1]))
+        cp_n, cp_e = float(p_ne[0]) - c_n, float(p_ne[1]) - c_e
+        dist = float(np.hypot(cp_n, cp_e))
         if dist < 0.1:  # PX4: the closest point is undefined at the centre
             speed = float(np.hypot(v_ne[0], v_ne[1]))
-            u = v_ne / speed if speed >= 0.1 else np.array([1.0, 0.0])
+            u_n, u_e = (float(v_ne[0]) / speed, float(v_ne[1]) / speed) if speed >= 0.1 else (1.0, 0.0)
         else:
-            u = c_to_p / dist
-        tangent = seg.direction * np.array([-u[1], u[0]])
-        return tangent, c + radius * u, seg.direction / radius, "loiter"
+            u_n, u_e = cp_n / dist, cp_e / dist
+        tangent = np.array([seg.direction * -u_e, seg.direction * u_n])
+        return tangent, np.array([c_n + radius * u_n, c_e + radius * u_e]), seg.direction / radius, "loiter"
 
     def step(self, inp: GuidanceInput) -> GuidanceOutput:
         """Bank and airspeed references for the active segment; wings level at the nominal
@@ -508,7 +510,8 @@ class NpfgGuidance(Guidance):
         r = guide_to_path(self.params, p_ne, v_ne, inp.wind_ned_mps[:2], tangent, closest, curvature)
         self._bound_m = r.track_error_bound_m
         bank = self.clamp_bank(math.atan(r.lateral_accel_mps2 / G_MPS2))
-        lookahead = p_ne + r.track_error_bound_m * np.asarray(r.bearing_ne)
+        (b_n, b_e), bound = r.bearing_ne, r.track_error_bound_m
+        lookahead = np.array([p_ne[0] + bound * b_n, p_ne[1] + bound * b_e])
         extras = {"mode": mode, "lateral_accel_mps2": r.lateral_accel_mps2, "feas": r.feas,
                   "feas_on_track": r.feas_on_track, "track_error_bound_m": r.track_error_bound_m,
                   "adapted_period_s": r.adapted_period_s, "min_groundspeed_ref_mps": r.min_groundspeed_ref_mps}
