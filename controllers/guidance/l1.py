@@ -98,12 +98,16 @@ class L1Guidance(Guidance):
         ap = np.subtract(p_ne, a_ne)
         dist_a = float(np.hypot(ap[0], ap[1]))
         along = float(np.dot(ap, ab))
+        # the scalar arithmetic on plain floats (as in loiter_accel)
+        (ab_n, ab_e), v_n, v_e = ab.tolist(), float(v_ne[0]), float(v_ne[1])
         if dist_a > l1 and along / max(dist_a, 1.0) < -0.7071:
             to_a = -ap / dist_a
-            eta = math.atan2(cross2(v_ne[0], v_ne[1], to_a[0], to_a[1]), float(np.dot(v_ne, to_a)))
+            to_a_n, to_a_e = to_a.tolist()
+            eta = math.atan2(cross2(v_n, v_e, to_a_n, to_a_e), float(np.dot(v_ne, to_a)))
         else:
-            eta2 = math.atan2(cross2(v_ne[0], v_ne[1], ab[0], ab[1]), float(np.dot(v_ne, ab)))
-            sin_eta1 = cross2(ap[0], ap[1], ab[0], ab[1]) / max(l1, 0.1)  # + when left of the line
+            eta2 = math.atan2(cross2(v_n, v_e, ab_n, ab_e), float(np.dot(v_ne, ab)))
+            ap_n, ap_e = ap.tolist()
+            sin_eta1 = cross2(ap_n, ap_e, ab_n, ab_e) / max(l1, 0.1)  # + when left of the line
             eta = math.asin(min(1.0, max(-1.0, sin_eta1))) + eta2
         eta = min(0.5 * math.pi, max(-0.5 * math.pi, eta))
         return self.k_l1 * speed * speed / l1 * math.sin(eta)
@@ -154,7 +158,7 @@ class L1Guidance(Guidance):
         seg = inp.active
         if isinstance(seg, Line):
             self._circle_mode = False  # as PX4's navigate_waypoints
-            accel, mode = self.line_accel(np.asarray(seg.start_ne), np.asarray(seg.end_ne), p_ne, v_ne), "line"
+            accel, mode = self.line_accel(seg.start_ne, seg.end_ne, p_ne, v_ne), "line"
         elif isinstance(seg, Arc):
             accel = self.loiter_accel(seg.center_ne, seg.radius_m, seg.direction, p_ne, v_ne)
             mode = "circle" if self._circle_mode else "capture"
