@@ -173,8 +173,10 @@ class Arc:
                          c[1] + self.radius_m * math.sin(bearing_rad)])
 
     def _tangent(self, bearing_rad: float) -> np.ndarray:
-        # r = (cos b, sin b); T = dir * (-r_e, r_n)
-        return self.direction * np.array([-math.sin(bearing_rad), math.cos(bearing_rad)])
+        # r = (cos b, sin b); T = dir * (-r_e, r_n), multiplied out on plain floats (an array
+        # times a scalar costs more than building the array)
+        d = self.direction
+        return np.array([d * -math.sin(bearing_rad), d * math.cos(bearing_rad)])
 
     def _pose(self, bearing_rad: float) -> tuple[float, float, float]:
         p, t = self._point(bearing_rad), self._tangent(bearing_rad)

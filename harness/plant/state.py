@@ -120,7 +120,11 @@ class AircraftState:
             for f in _CHECKED_FIELDS:
                 if not math.isfinite(d[f]):
                     return False
-        return not any(math.isinf(d[f]) for f in NOT_MODELLED)
+        # a loop, not all() of a generator: this runs every guidance step
+        for f in NOT_MODELLED:  # noqa: SIM110
+            if math.isinf(d[f]):
+                return False
+        return True
 
 
 _FIELD_SET: frozenset[str] = frozenset(AircraftState.__dataclass_fields__)
