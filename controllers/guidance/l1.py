@@ -123,12 +123,12 @@ class L1Guidance(Guidance):
         k_x, k_v = omega * omega, 2.0 * self.damping * omega
         speed = max(float(np.hypot(v_ne[0], v_ne[1])), MIN_GROUNDSPEED_MPS)
         l1 = self.l1_distance_m(speed)
-        ap = np.subtract(p_ne, center_ne)
-        dist = float(np.hypot(ap[0], ap[1]))
-        ap_unit = ap / dist if dist > 1e-9 else ap
         # the scalar arithmetic on plain floats (the same operations without numpy's cost per
         # scalar); np.hypot and np.dot stay, as their results may differ in the last bit
-        u_n, u_e = ap_unit.tolist()
+        ap_n, ap_e = float(p_ne[0]) - float(center_ne[0]), float(p_ne[1]) - float(center_ne[1])
+        dist = float(np.hypot(ap_n, ap_e))
+        u_n, u_e = (ap_n / dist, ap_e / dist) if dist > 1e-9 else (ap_n, ap_e)
+        ap_unit = np.array([u_n, u_e])
         # capture: steer the velocity at the centre
         xtrack_vel_center = cross2(u_n, u_e, float(v_ne[0]), float(v_ne[1]))
         ltrack_vel_center = -float(np.dot(v_ne, ap_unit))
@@ -166,6 +166,6 @@ class L1Guidance(Guidance):
             accel, mode = 0.0, "level"
         bank = self.clamp_bank(math.atan(accel / G_MPS2))
         solve_ms = (time.perf_counter() - t0) * 1e3
-        extras = {"lateral_accel_mps2": accel, "l1_distance_m": self.l1_distance_m(float(np.hypot(*v_ne))),
+        extras = {"lateral_accel_mps2": accel, "l1_distance_m": self.l1_distance_m(float(np.hypot(v_ne[0], v_ne[1]))),
                   "mode": mode}
         return GuidanceOutput(bank_ref_rad=bank, solve_ms=solve_ms, status="ok", extras=extras)
