@@ -256,12 +256,14 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                 if tracker is not None:
                     # the aircraft's navigator switches segments on what it knows; the
                     # errors logged and scored are the truth against that segment
-                    tracker.update(est.position_ne, est.ground_velocity_ne)
+                    est_p_ne = est.position_ne
+                    tracker.update(est_p_ne, est.ground_velocity_ne)
                     active, upcoming = tracker.active, tracker.upcoming(UPCOMING_SEGMENTS)
                     nxt = upcoming[0] if upcoming else None
-                    err = tracker.errors(state.position_ne, state.course_rad)
+                    # given the truth, guidance's state is the plant's own: its position as well
+                    err = tracker.errors(est_p_ne if est is state else state.position_ne, state.course_rad)
                     seg_idx, e_t, e_chi = tracker.index, err.xtrack_m, err.course_err_rad
-                    est_e_t = tracker.active.xtrack_m(est.north_m, est.east_m)
+                    est_e_t = active.xtrack_m(est.north_m, est.east_m)
                 inp = GuidanceInput(t_s, est, seen.wind_ned_mps, active, nxt, upcoming)
                 if first:
                     guid.reset(inp)
