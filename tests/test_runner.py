@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from harness.cli import main, resolve_scenario_path
 from harness.outputs import read_timeseries_csv
+from harness.plant.state import AircraftState
 from harness.runner import PLANT_DT_S, RunOptions, simulate, trimmed_jsbsim_plant
 from harness.scenario import load_scenario
 from harness.wind import WindField
@@ -43,6 +46,8 @@ def test_the_run_starts_from_the_plant_the_preflight_trims():
     assert {"north_m", "airspeed_mps", "bank_rad", "throttle", "wind_n_mps", "wind_d_mps"} <= set(shared)
     for k in shared:
         assert first[k][0] == getattr(state, k), k
+    # the plant builds its states without the key check: they must name every field
+    assert state.__dict__.keys() == {f.name for f in dataclasses.fields(AircraftState)}
 
 
 def test_real_run_directory_passes_the_contract_checker(tmp_path):

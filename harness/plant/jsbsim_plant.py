@@ -332,6 +332,7 @@ class JSBSimPlant:
         wn = wind_north() * M_PER_FT
         we = wind_east() * M_PER_FT
         wd = wind_down() * M_PER_FT
+        # unchecked: the display names every field (tests/test_runner.py checks the keys)
         return AircraftState.from_dict({
             "t_s": self.fdm.get_sim_time(),
             "north_m": (lat() - self._lat0) * self._r_north, "east_m": (lon() - self._lon0) * self._r_east,
@@ -342,7 +343,7 @@ class JSBSimPlant:
             "pitch_rad": theta(), "yaw_rad": wrap_pi(psi()), "alpha_rad": alpha(), "beta_rad": beta(),
             "throttle": throttle(), "wind_n_mps": wn, "wind_e_mps": we, "wind_d_mps": wd,
             "climb_rate_mps": -vd, "lateral_accel_mps2": ny() * G_MPS2,
-        })
+        }, checked=False)
 
     def get(self, prop: str) -> float:
         """Read any JSBSim property (for tests and diagnostics)."""
