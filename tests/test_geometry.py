@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -189,3 +190,13 @@ def test_xtrack_alone_equals_the_full_path_errors(n: float, e: float, direction:
             else Arc((30.0, -40.0), 70.0, direction, start_rad=0.3, sweep_rad=2.0))
     full = path.errors(np.array([n, e]), 0.0).xtrack_m
     assert path.xtrack_m(n, e) == pytest.approx(full, rel=1e-12, abs=1e-9)
+
+
+def test_line_tangent_is_kept_read_only_and_a_replaced_line_gets_its_own():
+    line = Line((0.0, 0.0), (3.0, 4.0))
+    t = line.tangent_ne
+    assert line.tangent_ne is t and line.errors(np.array([1.0, 1.0]), 0.0).tangent_ne is t
+    np.testing.assert_array_equal(t, [0.6, 0.8])
+    with pytest.raises(ValueError, match="read-only"):
+        t[0] = 1.0
+    np.testing.assert_array_equal(dataclasses.replace(line, end_ne=(0.0, 5.0)).tangent_ne, [0.0, 1.0])

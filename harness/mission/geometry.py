@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Union
 
 import numpy as np
@@ -77,11 +78,17 @@ class Line:
         """Segment length, m."""
         return math.hypot(self.end_ne[0] - self.start_ne[0], self.end_ne[1] - self.start_ne[1])
 
-    @property
+    @cached_property
     def tangent_ne(self) -> np.ndarray:
-        """Unit direction start -> end."""
+        """Unit direction start -> end, read-only.
+
+        Computed on first use and kept: the segment is frozen, and the tracker, the path
+        errors and the guidance laws ask for it at every guidance step.
+        """
         d = np.subtract(self.end_ne, self.start_ne)
-        return d / np.linalg.norm(d)
+        t = d / np.linalg.norm(d)
+        t.flags.writeable = False
+        return t
 
     @property
     def course_rad(self) -> float:
@@ -113,10 +120,12 @@ class Line:
         """Path errors of position ``p_ne`` flying ground course ``course_rad``."""
         t = self.tangent_ne
         s = self.along_m(p_ne)
-        d = np.asarray(self.start_ne, dtype=float) + s * t
-        e_t = cross2(d[0] - p_ne[0], d[1] - p_ne[1], t[0], t[1])
-        chi_d = math.atan2(t[1], t[0])
-        return PathErrors(d, t, float(e_t), wrap_pi(chi_d - course_rad), s)
+        # the scalar arithmetic on plain floats: the same operations without numpy's cost per scalar
+        (t_n, t_e), p_n, p_e = t.tolist(), float(p_ne[0]), float(p_ne[1])
+        d_n, d_e = float(self.start_ne[0]) + s * t_n, float(self.start_ne[1]) + s * t_e
+        e_t = cross2(d_n - p_n, d_e - p_e, t_n, t_e)
+        chi_d = math.atan2(t_e, t_n)
+        return PathErrors(np.array([d_n, d_e]), t, e_t, wrap_pi(chi_d - course_rad), s)
 
     def xtrack_m(self, north_m: float, east_m: float) -> float:
         """Cross-track error ``e_t`` of a position alone, m (the ``errors(...).xtrack_m`` of it,
