@@ -976,9 +976,8 @@ def _roll_model_file(path: str, mtime_ns: int, size: int) -> RollModel:  # noqa:
     try:
         return RollModel.model_validate({k: doc.get(k) for k in ("b0", "a1", "a0")})
     except ValidationError as e:
-        err = e.errors()[0]
-        raise AircraftFileError(f"{path}: {_loc_to_path(tuple(err['loc']))}: {err['msg']} "
-                                f"(got {_short_repr(err['input'])})") from None
+        field, message = validation_problem(e)
+        raise AircraftFileError(f"{path}: {field}: {message}") from None
 
 
 # --------------------------------------------------------------------------- loading
