@@ -350,16 +350,15 @@ class JSBSimPlant:
         return self.fdm[prop]
 
 
-_QUIET_DONE = False
+#: The process's JSBSim logger, once :func:`_quiet_jsbsim` has installed it.
 _LOGGER: _JSBSimLog | None = None
 
 
 def _quiet_jsbsim() -> None:
     """Route JSBSim's own logging away from stdout once per process."""
-    global _QUIET_DONE, _LOGGER
-    if _QUIET_DONE:
+    global _LOGGER
+    if _LOGGER is not None:
         return
-    _QUIET_DONE = True
     _LOGGER = _JSBSimLog()
     jsbsim.set_logger(_LOGGER)
 
