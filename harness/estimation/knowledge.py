@@ -55,9 +55,18 @@ class Knowledge:
     Parameters
     ----------
     scn : validated scenario; uses ``knowledge``, ``sensors``, ``estimation`` and ``seed``
+    native : run the sensors and estimators as compiled C
+        (:class:`~harness.estimation.native.NativePipeline`, the same numbers bit for bit)
+        when a C compiler is available; False: the Python classes
+
+    Attributes
+    ----------
+    native : the compiled pipeline runs the estimation (``estimated`` only)
     """
 
-    def __init__(self, scn: Scenario) -> None:
+    _native = None
+
+    def __init__(self, scn: Scenario, *, native: bool = True) -> None:
         self.mode: str = scn.knowledge or "truth"
         e_n, e_e = scn.estimation.wind_error_ne_mps
         self._wind_error: tuple[float, float, float] = (float(e_n), float(e_e), 0.0)
@@ -70,6 +79,12 @@ class Knowledge:
             self._sensors = SensorSuite(scn.sensors, scn.seed)
             self._nav = NavigationFilter(scn.estimation.navigation, scn.sensors.gnss)
             self._wind = WindEstimator(scn.estimation.wind)
+            if native:
+                from harness.estimation.native import NativePipeline
+
+                # continues the objects just built; they are not used (nor updated) after this
+                self._native = NativePipeline.build(self._sensors, self._nav, self._wind)
+        self.native: bool = self._native is not None
 
     def observe(self, state: AircraftState) -> Observation:
         """The state and wind guidance is given for the true ``state`` (call once per guidance step)."""
@@ -79,29 +94,40 @@ class Knowledge:
             if e_n or e_e:
                 state = dataclasses.replace(state, wind_n_mps=float(wind[0]), wind_e_mps=float(wind[1]))
             return Observation(state, wind)
-        sample = self._sensors.sample(state)
-        nav = self._nav.update(sample)
-        west = self._wind.update(sample.dt_s, nav.vel_ned, sample.airspeed_mps,
-                                 sample.roll_rad, sample.pitch_rad, sample.yaw_rad)
-        # plain floats from here on (numpy costs about a microsecond per small-array operation)
-        north, east, down = nav.pos_ned
-        vn, ve, vd = nav.vel_ned
-        w_n, w_e = west.wind_ne
+        pipeline = self._native
+        if pipeline is not None:
+            pipeline.inputs[:] = (state.t_s, state.north_m, state.east_m, state.alt_m, state.vn_mps,
+                                  state.ve_mps, state.vd_mps, state.airspeed_mps, state.bank_rad,
+                                  state.bank_rate_rps, state.pitch_rad, state.yaw_rad)
+            (north, east, down, vn, ve, vd, w_n, w_e, scale, airspeed, roll, pitch, yaw,
+             roll_rate) = pipeline.step()
+        else:
+            sample = self._sensors.sample(state)
+            nav = self._nav.update(sample)
+            west = self._wind.update(sample.dt_s, nav.vel_ned, sample.airspeed_mps,
+                                     sample.roll_rad, sample.pitch_rad, sample.yaw_rad)
+            # plain floats from here on (numpy costs about a microsecond per small-array operation)
+            north, east, down = nav.pos_ned
+            vn, ve, vd = nav.vel_ned
+            w_n, w_e = west.wind_ne
+            scale = west.airspeed_scale
+            airspeed, roll, pitch, yaw = sample.airspeed_mps, sample.roll_rad, sample.pitch_rad, sample.yaw_rad
+            roll_rate = sample.roll_rate_rps
         w_n, w_e, w_d = w_n + e_n, w_e + e_e, 0.0 + e_d
-        scale = self.airspeed_scale = west.airspeed_scale
+        self.airspeed_scale = scale
         if not scale > 0.0:
             scale = 1.0
-        yaw = wrap_pi(sample.yaw_rad)
+        yaw = wrap_pi(yaw)
         # a dictionary display into the fast constructor (dataclasses.replace, or keyword
         # arguments, cost more than the rest of this method), unchecked: the tests check
         # that it names every field
         est = AircraftState.from_dict({
             "t_s": state.t_s, "north_m": north, "east_m": east, "alt_m": -down,
-            "airspeed_mps": sample.airspeed_mps / scale, "groundspeed_mps": math.hypot(vn, ve),
+            "airspeed_mps": airspeed / scale, "groundspeed_mps": math.hypot(vn, ve),
             "vn_mps": vn, "ve_mps": ve, "vd_mps": vd, "heading_air_rad": yaw,
-            "course_rad": wrap_pi(math.atan2(ve, vn)), "bank_rad": sample.roll_rad,
-            "bank_rate_rps": sample.roll_rate_rps, "p_rps": state.p_rps, "q_rps": state.q_rps,
-            "r_rps": state.r_rps, "pitch_rad": sample.pitch_rad, "yaw_rad": yaw, "alpha_rad": math.nan,
+            "course_rad": wrap_pi(math.atan2(ve, vn)), "bank_rad": roll,
+            "bank_rate_rps": roll_rate, "p_rps": state.p_rps, "q_rps": state.q_rps,
+            "r_rps": state.r_rps, "pitch_rad": pitch, "yaw_rad": yaw, "alpha_rad": math.nan,
             "beta_rad": math.nan, "throttle": state.throttle, "wind_n_mps": w_n, "wind_e_mps": w_e,
             "wind_d_mps": 0.0, "climb_rate_mps": -vd, "lateral_accel_mps2": state.lateral_accel_mps2,
         }, checked=False)

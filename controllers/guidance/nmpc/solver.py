@@ -29,7 +29,7 @@ horizon, so generated C does not grow with N. Two paths run these steps:
   bound to preallocated NumPy arrays.
 
 Compiled libraries are built once with ``gcc -O3`` into a cache directory keyed by a hash
-of the source (``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harness``); without a working
+of the source (:mod:`harness.native_build`: ``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harness``); without a working
 compiler a warning is logged and the interpreted conic path is used. Both paths solve the
 same QP: the steps agree to HPIPM's tolerance (``tests/test_nmpc_native.py``).
 :attr:`RtiSolver.last_parts_ms` gives the wall time of each part of the last call,
@@ -45,12 +45,9 @@ warm-started primal and dual) as a reference.
 
 from __future__ import annotations
 
-import hashlib
 import logging
 import math
 import os
-import shutil
-import subprocess
 import tempfile
 import time
 from dataclasses import dataclass
@@ -63,16 +60,12 @@ from controllers.guidance.nmpc import native
 from controllers.guidance.nmpc.model import IX_SW, IX_XI, NX
 from controllers.guidance.nmpc.native import NativeRti
 from controllers.guidance.nmpc.ocp import LateralOcp
+from harness import native_build
 
 log = logging.getLogger(__name__)
 
-CACHE_ENV: str = "FW_NMPC_CACHE_DIR"
-DEFAULT_CACHE_DIR: Path = Path.home() / ".cache" / "fw-nmpc-harness"
-_CFLAGS: tuple[str, ...] = ("-O3", "-fPIC", "-shared")
 _HPIPM_OK, _HPIPM_MAX_ITER = 0, 1
 _HPIPM_STATUS = native.HPIPM_STATUS
-_WARNED_NO_COMPILER: set[str] = set()
-"""Compiler names already reported missing (the warning is logged once per process)."""
 
 
 @dataclass
@@ -245,21 +238,16 @@ def _post_function(ocp: LateralOcp) -> ca.Function:
 
 
 # --------------------------------------------------------------------------- code generation
-def cache_dir() -> Path:
-    """Directory of compiled solvers: ``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harness``."""
-    env = os.environ.get(CACHE_ENV)
-    return Path(env).expanduser() if env else DEFAULT_CACHE_DIR
-
-
 def build_library(functions: list[ca.Function], name: str, directory: Path | None = None,
                   extra_source: str = "", link_flags: tuple[str, ...] = ()) -> Path | None:
-    """Generate C for ``functions`` (plus ``extra_source``), compile it once, cached by hash.
+    """Generate C for ``functions`` (plus ``extra_source``), compile it once, cached by hash
+    (:func:`harness.native_build.compile_library`).
 
     Parameters
     ----------
     functions : CasADi functions to put into one shared library
     name : base name of the library
-    directory : cache directory (default :func:`cache_dir`)
+    directory : cache directory (default :func:`harness.native_build.cache_dir`)
     extra_source : C code appended to the generated code (may call the generated functions)
     link_flags : further compiler/linker flags (include paths, libraries)
 
@@ -268,44 +256,16 @@ def build_library(functions: list[ca.Function], name: str, directory: Path | Non
     Path of the shared library, or None (with a logged warning) when no compiler is
     available or compilation fails.
     """
-    cc_name = os.environ.get("CC", "gcc")
-    cc = shutil.which(cc_name)
-    if cc is None:
-        if cc_name not in _WARNED_NO_COMPILER:  # once per process (a campaign builds many solvers)
-            _WARNED_NO_COMPILER.add(cc_name)
-            log.warning("NMPC codegen: no C compiler found (CC=%s); using interpreted CasADi functions",
-                        cc_name)
-        return None
-    directory = Path(directory) if directory is not None else cache_dir()
+    fallback = "using interpreted CasADi functions"
+    if native_build.compiler() is None:  # the warning, before generating code for nothing
+        return native_build.compile_library(b"", name, what="NMPC codegen", fallback=fallback)
     with tempfile.TemporaryDirectory(prefix="fw_nmpc_gen_") as tmp:
-        src_name = f"{name}.c"
-        cg = ca.CodeGenerator(src_name, {"with_header": False})
+        cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         for f in functions:
             cg.add(f)
-        src_path = Path(cg.generate(str(Path(tmp)) + os.sep))
-        if extra_source:
-            with src_path.open("a") as fh:
-                fh.write(extra_source)
-        source = src_path.read_bytes()
-        flags = (*_CFLAGS, *link_flags)
-        salt = (" ".join(flags) + ca.__version__).encode()
-        key = hashlib.sha256(source + salt).hexdigest()[:16]
-        lib = directory / f"{name}_{key}.so"
-        if not lib.is_file():
-            directory.mkdir(parents=True, exist_ok=True)
-            tmp_lib = Path(tmp) / f"{name}.so"
-            t0 = time.perf_counter()
-            proc = subprocess.run([cc, *_CFLAGS, str(src_path), "-o", str(tmp_lib),
-                                   *link_flags, "-lm"], capture_output=True, text=True)
-            if proc.returncode != 0:
-                log.warning("NMPC codegen: compilation failed, using interpreted functions:\n%s",
-                            proc.stderr[-2000:])
-                return None
-            part = lib.with_suffix(f".so.{os.getpid()}.tmp")
-            shutil.copyfile(tmp_lib, part)
-            os.replace(part, lib)  # atomic for concurrent builders
-            log.info("NMPC codegen: compiled %s in %.1f s", lib, time.perf_counter() - t0)
-    return lib
+        source = Path(cg.generate(str(Path(tmp)) + os.sep)).read_bytes() + extra_source.encode()
+    return native_build.compile_library(source, name, what="NMPC codegen", fallback=fallback,
+                                        flags=link_flags, salt=ca.__version__, directory=directory)
 
 
 def compile_functions(functions: list[ca.Function], name: str,
@@ -356,7 +316,7 @@ class RtiSolver:
     codegen : compile the step to C (cached; falls back to interpreted functions when impossible)
     hessian_reg : diagonal term added to the state block of the Gauss-Newton Hessian
     qp_iter_max : HPIPM iteration limit (a limited but finite QP result is accepted)
-    cache : directory of compiled solvers (default :func:`cache_dir`)
+    cache : directory of compiled solvers (default :func:`harness.native_build.cache_dir`)
     qp : ``"native"`` (with ``codegen``: the whole step in one C call, HPIPM's own API,
         :mod:`~controllers.guidance.nmpc.native`) or ``"conic"`` (the reference path:
         HPIPM through CasADi's ``conic`` on the sparse QP); without a compiled library the

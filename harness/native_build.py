@@ -1,0 +1,100 @@
+"""Compile C source into a shared library once, cached on disk by a hash of source and flags.
+
+The harness compiles two kinds of C at run time, both optional (each falls back to a
+Python or interpreted path, with one warning per process, when no compiler works):
+
+- the NMPC's generated RTI step (:mod:`controllers.guidance.nmpc.solver`, ``guidance.nmpc.codegen``);
+- the sensors and estimators (:mod:`harness.estimation.native`), a transcription of the Python
+  classes that gives the same numbers bit for bit.
+
+Libraries go to ``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harness``, named
+``<name>_<hash>.so``; a library is written under a temporary name and renamed into place, so
+concurrent builders (campaign workers) never load a half-written file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+log = logging.getLogger(__name__)
+
+CACHE_ENV: str = "FW_NMPC_CACHE_DIR"
+"""Environment variable naming the cache directory of compiled libraries."""
+DEFAULT_CACHE_DIR: Path = Path.home() / ".cache" / "fw-nmpc-harness"
+"""Cache directory when :data:`CACHE_ENV` is unset."""
+CFLAGS: tuple[str, ...] = ("-O3", "-fPIC", "-shared")
+"""Compiler flags of every library (before the caller's own)."""
+
+_WARNED_NO_COMPILER: set[tuple[str, str]] = set()
+"""(what, compiler) pairs already reported missing: the warning is logged once per process."""
+
+
+def cache_dir() -> Path:
+    """Directory of compiled libraries: ``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harness``."""
+    env = os.environ.get(CACHE_ENV)
+    return Path(env).expanduser() if env else DEFAULT_CACHE_DIR
+
+
+def compiler() -> str | None:
+    """Path of the C compiler (``$CC``, default ``gcc``), or None when it is not on the PATH."""
+    return shutil.which(os.environ.get("CC", "gcc"))
+
+
+def compile_library(source: bytes, name: str, *, what: str, fallback: str,
+                    flags: Sequence[str] = (), salt: str = "",
+                    directory: Path | None = None) -> Path | None:
+    """The shared library built from ``source``, compiled now unless already cached.
+
+    Parameters
+    ----------
+    source : the whole C translation unit
+    name : base name of the library file
+    what : who asks, for the log (``"NMPC codegen"``, ``"estimation"``)
+    fallback : what the caller does without the library, for the warning
+    flags : further compiler and linker flags (after :data:`CFLAGS`)
+    salt : extra text hashed with the source (e.g. the version of a library the code targets)
+    directory : cache directory (default :func:`cache_dir`)
+
+    Returns
+    -------
+    Path of the shared library, or None (with a logged warning: once per process when no
+    compiler is found) when there is no compiler or the compilation fails.
+    """
+    cc_name = os.environ.get("CC", "gcc")
+    cc = shutil.which(cc_name)
+    if cc is None:
+        if (what, cc_name) not in _WARNED_NO_COMPILER:  # a campaign builds many solvers
+            _WARNED_NO_COMPILER.add((what, cc_name))
+            log.warning("%s: no C compiler found (CC=%s); %s", what, cc_name, fallback)
+        return None
+    all_flags = (*CFLAGS, *flags)
+    key = hashlib.sha256(source + (" ".join(all_flags) + salt).encode()).hexdigest()[:16]
+    directory = Path(directory) if directory is not None else cache_dir()
+    lib = directory / f"{name}_{key}.so"
+    if lib.is_file():
+        return lib
+    with tempfile.TemporaryDirectory(prefix="fw_build_") as tmp:
+        src_path = Path(tmp) / f"{name}.c"
+        src_path.write_bytes(source)
+        tmp_lib = Path(tmp) / f"{name}.so"
+        t0 = time.perf_counter()
+        # the flags come after the source so that libraries named there resolve its symbols
+        proc = subprocess.run([cc, *CFLAGS, str(src_path), "-o", str(tmp_lib), *flags, "-lm"],
+                              capture_output=True, text=True)
+        if proc.returncode != 0:
+            log.warning("%s: compilation failed; %s:\n%s", what, fallback, proc.stderr[-2000:])
+            return None
+        directory.mkdir(parents=True, exist_ok=True)
+        part = lib.with_suffix(f".so.{os.getpid()}.tmp")
+        shutil.copyfile(tmp_lib, part)
+        os.replace(part, lib)  # atomic for concurrent builders
+        log.info("%s: compiled %s in %.1f s", what, lib, time.perf_counter() - t0)
+    return lib
