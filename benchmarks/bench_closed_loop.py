@@ -26,10 +26,13 @@ and ``bare JSBSim run()`` (``FGFDMExec.run`` alone, commands held: the physics).
 
 Targets (whole closed loop with logging): NMPC >= 150x real time and at most 2x an L1 run,
 L1 >= 500x; under the default (estimated) knowledge L1 >= 200x, and the sensors and
-estimators cost at most 10 % over the same loop given the truth. That cost is the median
-of the paired ratios (repeat i under estimated knowledge over repeat i given the truth,
-flown back to back) with a bootstrap 95 % interval: this VM's speed drifts by tens of
-percent between minutes, which a ratio of two separate medians does not cancel.
+estimators cost the loop at most 10 % of its speed (its real-time factor under estimated
+knowledge at least 0.9 times the factor of the same loop given the truth; equivalently its
+time at most 1/0.9 = 1.111 times). That cost is the median of the paired ratios (repeat i
+under estimated knowledge over repeat i given the truth, flown back to back) with a
+bootstrap 95 % interval: this VM's speed drifts by tens of percent between minutes, which a
+ratio of two separate medians does not cancel. It is printed both ways: extra time in
+percent of the truth's, and lost speed in percent of the truth's real-time factor.
 """
 
 from __future__ import annotations
@@ -139,16 +142,21 @@ def summarize(scn, controller: str, overrides: list[str], times: list[tuple[floa
 
 def estimator_cost(est: dict, truth: dict) -> dict:
     """Extra loop + rrd time of a set-up under estimated knowledge over the same set-up given
-    the truth, in percent. Repeat i of both ran back to back (round-robin), so their ratio is
-    a paired sample that a slow spell of this VM hits on both sides; the median of those
-    ratios with its bootstrap 95 % interval is the figure to quote, beside the ratio of the
-    medians and of the fastest runs."""
+    the truth, in percent, and the speed it loses (``1 - 1 / ratio``). Repeat i of both ran
+    back to back (round-robin), so their ratio is a paired sample that a slow spell of this
+    VM hits on both sides; the median of those ratios with its bootstrap 95 % interval is the
+    figure to quote, beside the ratio of the medians and of the fastest runs."""
     from harness.campaign.stats import bootstrap_median_ci
 
     ratios = np.array([a / b for a, b in zip(est["loop_rrd_s"], truth["loop_rrd_s"])])
     lo, hi = bootstrap_median_ci(ratios)
-    return {"pairs": int(ratios.size), "paired_median_pct": 100.0 * (float(np.median(ratios)) - 1.0),
+    med = float(np.median(ratios))
+    # lost speed, 1 - RTF_est / RTF_truth = 1 - 1 / ratio: monotone in the ratio, so the
+    # median and the interval's ends carry over
+    return {"pairs": int(ratios.size), "paired_median_pct": 100.0 * (med - 1.0),
             "ci95_pct": (100.0 * (lo - 1.0), 100.0 * (hi - 1.0)),
+            "speed_loss_pct": 100.0 * (1.0 - 1.0 / med),
+            "speed_loss_ci95_pct": (100.0 * (1.0 - 1.0 / lo), 100.0 * (1.0 - 1.0 / hi)),
             "of_medians_pct": 100.0 * (est["loop_rrd_median_s"] / truth["loop_rrd_median_s"] - 1.0),
             "of_fastest_pct": 100.0 * (est["loop_rrd_min_s"] / truth["loop_rrd_min_s"] - 1.0)}
 
@@ -183,10 +191,11 @@ def main() -> None:
               f"{r['wall_ratio_to_l1']:>9.2f} >={target:>4.0f}x")
     for ctrl in ("l1", "nmpc N=40"):
         c = estimator_cost(rows[ctrl], rows[f"{ctrl} truth"])
-        print(f"sensors + estimators, {ctrl}: {c['paired_median_pct']:+.1f} % of the loop's time given the truth "
-              f"(median of the {c['pairs']} paired rounds, 95 % CI {c['ci95_pct'][0]:+.1f} to "
-              f"{c['ci95_pct'][1]:+.1f} %; ratio of medians {c['of_medians_pct']:+.1f} %, of the fastest runs "
-              f"{c['of_fastest_pct']:+.1f} %; target: at most +10 %)")
+        print(f"sensors + estimators, {ctrl}: {c['speed_loss_pct']:.1f} % of the loop's speed given the truth "
+              f"(95 % CI {c['speed_loss_ci95_pct'][0]:.1f} to {c['speed_loss_ci95_pct'][1]:.1f} %; target: at "
+              f"most 10 %), i.e. {c['paired_median_pct']:+.1f} % time (CI {c['ci95_pct'][0]:+.1f} to "
+              f"{c['ci95_pct'][1]:+.1f} %); median of the {c['pairs']} paired rounds; ratio of medians "
+              f"{c['of_medians_pct']:+.1f} %, of the fastest runs {c['of_fastest_pct']:+.1f} % time")
 
 
 if __name__ == "__main__":

@@ -4,9 +4,12 @@ Flies the JSBSim Techpod with the autopilot for 60 s (bank steps, 6/3 m/s wind),
 each guidance step of plant + autopilot (6 plant steps at 120 Hz and one full state
 read), and records the true states. Then, on those states with the ``typical`` sensors,
 times each call of ``SensorSuite.sample``, ``NavigationFilter.update`` and
-``WindEstimator.update`` and of the three together. Reports median and max per step in
-microseconds over ``--repeats`` passes, and the estimators' share of the closed loop
-(plant + autopilot alone, guidance excluded).
+``WindEstimator.update`` and of the three together (the Python classes), of the compiled
+pipeline that replaces them in a run (``NativePipeline.step``, its inputs filled from the
+state; the same numbers bit for bit), and of the whole ``Knowledge.observe`` (estimate plus
+the state guidance is given) on either path. Reports median and max per step in
+microseconds over ``--repeats`` passes, and each one's share of the closed loop (plant +
+autopilot alone, guidance excluded).
 
     python benchmarks/bench_estimation.py [--repeats 5] [--json]
 """
@@ -20,11 +23,14 @@ import statistics
 import time
 
 from controllers.autopilot import Autopilot, load_gains
+from harness.cli import resolve_scenario_path
+from harness.estimation.knowledge import Knowledge
+from harness.estimation.native import NativePipeline
 from harness.estimation.navigation import NavigationFilter
 from harness.estimation.wind import WindEstimator
 from harness.plant.jsbsim_plant import JSBSimPlant
 from harness.plant.state import AircraftState
-from harness.scenario import EstimationSettings, SensorSettings
+from harness.scenario import EstimationSettings, SensorSettings, load_scenario
 from harness.sensors.suite import SensorSuite
 
 DT_S = 1.0 / 120.0
@@ -74,6 +80,37 @@ def time_estimation(states: list[AircraftState], seed: int) -> dict[str, list[fl
     return out
 
 
+def time_native(states: list[AircraftState], seed: int) -> list[float] | None:
+    """Wall time (s) of each call of the compiled pipeline (inputs filled from the state, the
+    outputs read back), or None without a compiled library."""
+    sens = SensorSettings(preset="typical")
+    est = EstimationSettings()
+    pipe = NativePipeline.build(SensorSuite(sens, seed), NavigationFilter(est.navigation, sens.gnss),
+                                WindEstimator(est.wind))
+    if pipe is None:
+        return None
+    out, clock, inputs = [], time.perf_counter, pipe.inputs
+    for s in states:
+        t0 = clock()
+        inputs[:] = (s.t_s, s.north_m, s.east_m, s.alt_m, s.vn_mps, s.ve_mps, s.vd_mps, s.airspeed_mps,
+                     s.bank_rad, s.bank_rate_rps, s.pitch_rad, s.yaw_rad)
+        pipe.step()
+        out.append(clock() - t0)
+    return out
+
+
+def time_observe(states: list[AircraftState], seed: int, native: bool) -> list[float]:
+    """Wall time (s) of each ``Knowledge.observe`` under the default (estimated, typical) knowledge."""
+    knowledge = Knowledge(load_scenario(resolve_scenario_path("loiter_strong_wind"), [f"seed={seed}"]),
+                          native=native)
+    out, clock = [], time.perf_counter
+    for s in states:
+        t0 = clock()
+        knowledge.observe(s)
+        out.append(clock() - t0)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
@@ -86,15 +123,26 @@ def main() -> None:
     for name in ("sensors", "navigation", "wind", "total"):
         per_step = [t for r in runs for t in r[name][1:]]  # the first call initialises
         res[name] = {"median_us": 1e6 * statistics.median(per_step), "max_us": 1e6 * max(per_step)}
-    res["total"]["share_of_plant_autopilot"] = res["total"]["median_us"] / res["plant_autopilot"]["median_us"]
+    extra = {"compiled pipeline": [time_native(states, seed) for seed in range(args.repeats)],
+             "observe, compiled": [time_observe(states, seed, True) for seed in range(args.repeats)],
+             "observe, Python": [time_observe(states, seed, False) for seed in range(args.repeats)]}
+    for name, per_run in extra.items():
+        if any(r is None for r in per_run):
+            continue  # no compiler: the Python rows only
+        per_step = [t for r in per_run for t in r[1:]]
+        res[name] = {"median_us": 1e6 * statistics.median(per_step), "max_us": 1e6 * max(per_step)}
+    for name, r in res.items():
+        if name != "plant_autopilot":
+            r["share_of_plant_autopilot"] = r["median_us"] / res["plant_autopilot"]["median_us"]
     if args.json:
         print(json.dumps(res, indent=2))
         return
-    print(f"{'per guidance step':22s} {'median us':>10s} {'max us':>10s}")
+    print(f"{'per guidance step':22s} {'median us':>10s} {'max us':>10s} {'of plant+autopilot':>19s}")
     for name, r in res.items():
-        print(f"{name:22s} {r['median_us']:10.1f} {r['max_us']:10.1f}")
-    print(f"sensors + estimators = {100 * res['total']['share_of_plant_autopilot']:.1f} % of plant + autopilot "
-          f"({STEPS_PER_GUIDANCE} plant steps per guidance step, guidance itself excluded)")
+        share = f"{100 * r['share_of_plant_autopilot']:18.1f}%" if "share_of_plant_autopilot" in r else ""
+        print(f"{name:22s} {r['median_us']:10.1f} {r['max_us']:10.1f} {share}")
+    print(f"(total: the three Python classes in turn; {STEPS_PER_GUIDANCE} plant steps per guidance step, "
+          "guidance itself excluded)")
 
 
 if __name__ == "__main__":

@@ -14,6 +14,7 @@ concurrent builders (campaign workers) never load a half-written file.
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import logging
 import os
@@ -21,7 +22,7 @@ import shutil
 import subprocess
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 log = logging.getLogger(__name__)
@@ -98,3 +99,64 @@ def compile_library(source: bytes, name: str, *, what: str, fallback: str,
         os.replace(part, lib)  # atomic for concurrent builders
         log.info("%s: compiled %s in %.1f s", what, lib, time.perf_counter() - t0)
     return lib
+
+
+IEEE_FLAGS: tuple[str, ...] = ("-ffp-contract=off", "-fno-fast-math")
+"""Flags of C that must give the numbers of the Python code it transcribes: no fused
+multiply-adds (gcc contracts by default where the target has them, e.g. ARM), IEEE
+semantics."""
+
+_loaded: dict[tuple[str, str], ctypes.CDLL | None] = {}
+"""Libraries loaded in this process by (name, cache directory); None: unavailable."""
+
+
+def load_library(source: str, name: str, *, what: str, fallback: str,
+                 declare: Callable[[ctypes.CDLL], None], flags: Sequence[str] = IEEE_FLAGS) -> ctypes.CDLL | None:
+    """The library of ``source`` loaded with ``ctypes`` (compiled once per cache, loaded once
+    per process), or None with a logged warning (see :func:`compile_library`).
+
+    Parameters
+    ----------
+    source : the whole C translation unit
+    name, what, fallback, flags : as for :func:`compile_library`
+    declare : sets ``restype``/``argtypes`` of the functions the caller uses
+    """
+    key = (name, str(cache_dir()))
+    if key not in _loaded:
+        lib = None
+        path = compile_library(source.encode(), name, what=what, fallback=fallback, flags=flags)
+        if path is not None:
+            try:
+                lib = ctypes.CDLL(str(path))
+                declare(lib)
+            except (OSError, AttributeError) as exc:
+                log.warning("%s: cannot load %s (%s); %s", what, path, exc, fallback)
+                lib = None
+        _loaded[key] = lib
+    return _loaded[key]
+
+
+class NativeHandle:
+    """A C object of a loaded library: ``<prefix>_create(const double *cfg)`` makes it,
+    ``<prefix>_free`` frees it when this handle goes.
+
+    Parameters
+    ----------
+    lib : the library (``<prefix>_create`` and ``<prefix>_free`` declared)
+    prefix : the functions' common prefix
+    cfg : the doubles ``<prefix>_create`` reads
+    """
+
+    def __init__(self, lib: ctypes.CDLL, prefix: str, cfg: Sequence[float]) -> None:
+        arr = (ctypes.c_double * len(cfg))(*cfg)
+        self._lib = lib
+        self._free = getattr(lib, f"{prefix}_free")
+        self._ctx = ctypes.c_void_p(getattr(lib, f"{prefix}_create")(ctypes.addressof(arr)))
+        if not self._ctx.value:
+            raise MemoryError(f"{prefix}_create failed")
+
+    def __del__(self) -> None:
+        ctx = getattr(self, "_ctx", None)
+        if ctx is not None and ctx.value:
+            self._free(ctx)
+            self._ctx = None

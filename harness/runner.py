@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from controllers.autopilot import Autopilot, load_gains
+from controllers.autopilot.native import NativeAutopilot
 from controllers.guidance.base import Guidance, GuidanceInput
 from controllers.registry import make_guidance
 from harness.envelope import Envelope, load_envelope
@@ -230,6 +231,10 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     dt_s, wind_at, command_at = PLANT_DT_S, wind.__call__, delay.at
     if ap is not None:
         set_wind, measure, ap_step, apply = plant.set_wind, plant.measurements, ap.step, plant.apply
+        # the autopilot's step compiled (the same numbers bit for bit), None without a compiler
+        fast_ap = NativeAutopilot.build(ap)
+        if fast_ap is not None:
+            ap_in, ap_out, ap_run = fast_ap.inputs, fast_ap.outputs, fast_ap.step
     wall0 = time.perf_counter()
     k = 0
     # Objects alive before the loop (scenario, JSBSim wrapper, earlier runs' plots in a
@@ -310,8 +315,13 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
             applied = command_at(k)
             if ap is not None:
                 set_wind(w)
-                aileron, elevator, rudder, throttle, _, _ = ap_step(applied, v_cmd, h_sp, *measure())
-                apply(aileron, elevator, rudder, throttle)
+                if fast_ap is not None:  # the arguments of Autopilot.step, in its order
+                    ap_in[:] = (applied, v_cmd, h_sp, *measure())
+                    ap_run()
+                    apply(ap_out[0], ap_out[1], ap_out[2], ap_out[3])
+                else:
+                    aileron, elevator, rudder, throttle, _, _ = ap_step(applied, v_cmd, h_sp, *measure())
+                    apply(aileron, elevator, rudder, throttle)
             else:
                 plant.step(applied, w)
             k += 1

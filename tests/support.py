@@ -12,6 +12,7 @@ import os
 import re
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from harness.runlog import COLUMNS
@@ -149,3 +150,27 @@ def local_dask_cluster(n_workers: int = 2):
             yield cluster.scheduler_address
     finally:
         os.environ["PYTHONPATH"] = env_path
+
+
+def assert_same_run_without_library(monkeypatch, module, scn, controller: str, duration_s: float) -> None:
+    """Fly ``scn`` with ``module``'s compiled library, then with its ``_library`` unavailable
+    (the Python path), and require every column but the wall-clock ``solve_ms`` equal bit
+    for bit."""
+    from harness.runner import RunOptions, simulate
+
+    fast = simulate(scn, controller, options=RunOptions(progress=False, duration_s=duration_s))
+    monkeypatch.setattr(module, "_library", lambda: None)
+    slow = simulate(scn, controller, options=RunOptions(progress=False, duration_s=duration_s))
+    assert fast.completed and slow.completed
+    for name, col in fast.columns.items():
+        if name != "solve_ms":
+            assert np.array_equal(col, slow.columns[name], equal_nan=True), name
+
+
+def without_compiler(monkeypatch, tmp_path: Path) -> None:
+    """No C compiler on the PATH, an empty library cache, nothing loaded in this process."""
+    from harness import native_build
+
+    monkeypatch.setenv("CC", "no-such-compiler-fw-harness")
+    monkeypatch.setenv(native_build.CACHE_ENV, str(tmp_path))
+    monkeypatch.setattr(native_build, "_loaded", {})

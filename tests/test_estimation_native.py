@@ -12,8 +12,9 @@ from synthetic_flight import fly, gauss_markov_wind
 from harness import native_build
 from harness.estimation import native
 from harness.estimation.knowledge import Knowledge
-from harness.runner import RunOptions, simulate
 from harness.scenario import load_scenario, resolve_scenario_path
+
+from support import assert_same_run_without_library, without_compiler
 
 pytestmark = pytest.mark.skipif(native_build.compiler() is None, reason="no C compiler")
 
@@ -113,19 +114,11 @@ def test_closed_loop_csv_is_the_same(monkeypatch):
     """A JSBSim run in turbulence: every column equal with either path."""
     scn = load_scenario(resolve_scenario_path("gusty_turbulent_line"), ["seed=4"])
     assert scn.knowledge == "estimated"
-    fast = simulate(scn, "l1", options=RunOptions(progress=False, duration_s=20.0))
-    monkeypatch.setattr(native, "_library", lambda: None)
-    slow = simulate(scn, "l1", options=RunOptions(progress=False, duration_s=20.0))
-    assert fast.completed and slow.completed
-    for name, col in fast.columns.items():
-        if name != "solve_ms":
-            assert np.array_equal(col, slow.columns[name], equal_nan=True), name
+    assert_same_run_without_library(monkeypatch, native, scn, "l1", 20.0)
 
 
 def test_without_a_compiler_the_python_classes_run(monkeypatch, tmp_path, caplog):
-    monkeypatch.setenv("CC", "no-such-compiler-fw-est")
-    monkeypatch.setenv(native_build.CACHE_ENV, str(tmp_path))
-    monkeypatch.setattr(native, "_lib_cache", {})
+    without_compiler(monkeypatch, tmp_path)
     with caplog.at_level(logging.WARNING):
         a, b = Knowledge(_scn()), Knowledge(_scn())
     assert not a.native and not b.native
@@ -137,11 +130,11 @@ def test_without_a_compiler_the_python_classes_run(monkeypatch, tmp_path, caplog
 
 def test_the_library_is_cached(monkeypatch, tmp_path):
     monkeypatch.setenv(native_build.CACHE_ENV, str(tmp_path))
-    monkeypatch.setattr(native, "_lib_cache", {})
+    monkeypatch.setattr(native_build, "_loaded", {})
     assert Knowledge(_scn()).native
     libs = list(tmp_path.glob("fw_estimation_*.so"))
     assert len(libs) == 1
-    monkeypatch.setattr(native, "_lib_cache", {})
+    monkeypatch.setattr(native_build, "_loaded", {})
     mtime = libs[0].stat().st_mtime_ns
     assert Knowledge(_scn()).native  # loaded again, not rebuilt
     assert list(tmp_path.glob("fw_estimation_*.so")) == libs and libs[0].stat().st_mtime_ns == mtime

@@ -36,8 +36,6 @@ from __future__ import annotations
 
 import ctypes
 import itertools
-import logging
-from pathlib import Path
 
 import numpy as np
 
@@ -47,8 +45,6 @@ from harness.estimation.navigation import NavigationFilter
 from harness.estimation.wind import WindEstimator
 from harness.sensors import suite
 from harness.sensors.suite import SensorSuite
-
-log = logging.getLogger(__name__)
 
 N_IN = 12
 """Inputs per call: ``t, north, east, alt, vn, ve, vd, airspeed, bank, bank_rate, pitch, yaw``
@@ -427,41 +423,25 @@ def _config(sensors: SensorSuite, nav: NavigationFilter, west: WindEstimator) ->
 N_CFG = 44
 """Length of :func:`_config` (the C enum's ``N_CFG``)."""
 
-_FLAGS: tuple[str, ...] = ("-ffp-contract=off", "-fno-fast-math")
-"""No fused multiply-adds, IEEE semantics: the numbers of the Python classes."""
-
-_lib_cache: dict[str, ctypes.CDLL | None] = {}
+def _declare(lib: ctypes.CDLL) -> None:
+    vp = ctypes.c_void_p
+    lib.fw_est_create.restype, lib.fw_est_create.argtypes = vp, [vp]
+    lib.fw_est_free.restype, lib.fw_est_free.argtypes = None, [vp]
+    lib.fw_est_set_stream.restype = None
+    lib.fw_est_set_stream.argtypes = [vp, ctypes.c_int, vp, ctypes.c_long]
+    lib.fw_est_stream_pos.restype, lib.fw_est_stream_pos.argtypes = ctypes.c_long, [vp, ctypes.c_int]
+    lib.fw_est_resets.restype, lib.fw_est_resets.argtypes = ctypes.c_long, [vp]
+    lib.fw_est_step.restype, lib.fw_est_step.argtypes = ctypes.c_int, [vp, vp, vp]
 
 
 def _library() -> ctypes.CDLL | None:
     """The compiled pipeline (built once per cache, loaded once per process), or None."""
-    key = str(native_build.cache_dir())
-    if key not in _lib_cache:
-        path = native_build.compile_library(
-            SOURCE.encode(), "fw_estimation", what="estimation", flags=_FLAGS,
-            fallback="running the Python sensors and estimators (the same numbers, slower)")
-        _lib_cache[key] = _load(path) if path is not None else None
-    return _lib_cache[key]
+    return native_build.load_library(
+        SOURCE, "fw_estimation", what="estimation", declare=_declare,
+        fallback="running the Python sensors and estimators (the same numbers, slower)")
 
 
-def _load(path: Path) -> ctypes.CDLL | None:
-    try:
-        lib = ctypes.CDLL(str(path))
-    except OSError as exc:
-        log.warning("estimation: cannot load %s (%s); running the Python sensors and estimators", path, exc)
-        return None
-    vp, dp = ctypes.c_void_p, ctypes.c_void_p
-    lib.fw_est_create.restype, lib.fw_est_create.argtypes = vp, [dp]
-    lib.fw_est_free.restype, lib.fw_est_free.argtypes = None, [vp]
-    lib.fw_est_set_stream.restype = None
-    lib.fw_est_set_stream.argtypes = [vp, ctypes.c_int, dp, ctypes.c_long]
-    lib.fw_est_stream_pos.restype, lib.fw_est_stream_pos.argtypes = ctypes.c_long, [vp, ctypes.c_int]
-    lib.fw_est_resets.restype, lib.fw_est_resets.argtypes = ctypes.c_long, [vp]
-    lib.fw_est_step.restype, lib.fw_est_step.argtypes = ctypes.c_int, [vp, dp, dp]
-    return lib
-
-
-class NativePipeline:
+class NativePipeline(native_build.NativeHandle):
     """Sensors, navigation filter and wind EKF of one run in one C call (module docstring).
 
     Build with :meth:`build`; call :meth:`step` once per guidance step.
@@ -477,11 +457,7 @@ class NativePipeline:
         cfg = _config(sensors, nav, west)
         if len(cfg) != N_CFG:
             raise RuntimeError(f"estimation: {len(cfg)} constants for {N_CFG} slots")
-        cfg_arr = (ctypes.c_double * N_CFG)(*cfg)
-        self._lib = lib
-        self._ctx = ctypes.c_void_p(lib.fw_est_create(ctypes.addressof(cfg_arr)))
-        if not self._ctx.value:
-            raise MemoryError("fw_est_create failed")
+        super().__init__(lib, "fw_est", cfg)
         #: the suite's normal streams (iterators of tuples), continued exactly where it left them
         self._streams = [sensors._z_gnss, sensors._z_air, sensors._z_att, sensors._z_imu]
         self._buffers: list[np.ndarray] = [np.zeros(0)] * len(STREAMS)
@@ -533,10 +509,3 @@ class NativePipeline:
     def resets(self) -> int:
         """Re-initialisations of the wind estimate so far (:attr:`WindEstimator.resets`)."""
         return int(self._lib.fw_est_resets(self._ctx))
-
-    def __del__(self) -> None:
-        lib, ctx = getattr(self, "_lib", None), getattr(self, "_ctx", None)
-        if lib is not None and ctx is not None and ctx.value:
-            lib.fw_est_free(ctx)
-            self._ctx = None
-
