@@ -12,6 +12,7 @@ import yaml
 from harness.campaign import CAMPAIGN_ROOT
 from harness.campaign.spec import flatten_value, load_campaign, override_text, run_id_of
 from harness.cli import main
+from harness.preflight import check_mission_start
 from harness.scenario import ScenarioError, load_scenario, resolve_scenario_path, validate_scenario
 
 from support import CAMPAIGN_24
@@ -160,6 +161,9 @@ BAD = [
     (_grid_plus("mission.center_m: {polar: {magnitude: [1, yes], toward_deg: [0]}}"),
      "grid.mission.center_m.polar.magnitude"),
     (_grid_plus("initial.bank_deg: [yes, no]"), "grid.initial.bank_deg"),
+    # a start past the end of the line (what `harness run` refuses): the key varying initial, else mission
+    (_grid_plus("initial.north_m: [0, 1400]"), "grid.initial.north_m"),
+    (_grid_plus("mission: [{type: line, start_m: [-300, 0], end_m: [-100, 0]}]"), "grid.mission"),
 ]
 
 
@@ -196,6 +200,21 @@ def test_campaign_fields_are_reported_in_the_scenario_fields_words(tmp_path: Pat
         assert in_campaign[0] == campaign_field and in_scenario[0] == scenario_field
         assert in_campaign[1] == in_scenario[1]
     assert in_campaign[1] == "required key is missing"
+
+
+def test_a_start_past_the_end_names_the_base_scenario_its_field_and_the_combination(tmp_path: Path) -> None:
+    """The combination ``harness run`` would refuse (harness/preflight.py) is refused up front
+    in the campaign's words: the message is the preflight's own, then where it came from."""
+    with pytest.raises(ScenarioError) as e:
+        load_campaign(_write(tmp_path, _grid_plus("initial.north_m: [0, 1400]")))
+    base = resolve_scenario_path("examples/line_crosswind")
+    alone = load_scenario(base, ["initial.north_m=1400"])
+    with pytest.raises(ScenarioError) as direct:
+        check_mission_start(alone, str(base))
+    assert e.value.field == "grid.initial.north_m"
+    # the first offending combination in plan order: calm wind, north 1400
+    assert e.value.message == (f"{direct.value.message} ({base}: initial (with wind.steady.speed_mps=0, "
+                               "wind.steady.from_deg=0, initial.north_m=1400))")
 
 
 def test_unknown_grid_key_fails_before_any_run(tmp_path: Path) -> None:

@@ -19,8 +19,10 @@ values, then the random values, then ``seed`` and ``guidance.controller``) appli
 raw YAML and validated by :func:`harness.scenario.validate_scenario`, exactly as
 ``harness run BASE --set ... --seed N --controller C`` would. :func:`load_campaign` builds
 and validates *every* run before anything is flown, so a key that the scenario schema does
-not know, or a value it refuses, fails as a :class:`~harness.scenario.ScenarioError` naming
-the campaign file and the campaign field (``grid.wind.steady.speed_mps``).
+not know, a value it refuses, or a start past the end of a non-looped mission
+(:func:`harness.preflight.check_mission_start`, as ``harness run`` checks it; no JSBSim
+trim) fails as a :class:`~harness.scenario.ScenarioError` naming the campaign file and the
+campaign field (``grid.wind.steady.speed_mps``).
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ import yaml
 from pydantic import ConfigDict, Field, ValidationError
 
 from harness.campaign import CAMPAIGN_ROOT
+from harness.preflight import check_mission_start
 from harness.resources import named_file
 from harness.scenario import (
     DOTTED_KEY,
@@ -419,8 +422,12 @@ def _validated(base_doc: dict[str, Any], base_path: Path, overrides: list[str], 
     where = f" (with {condition_label(dict(cols))})" if cols else ""
     try:
         apply_overrides(doc, overrides)
-        return validate_scenario(doc, str(base_path))
+        scn = validate_scenario(doc, str(base_path))
+        check_mission_start(scn, str(base_path))  # what `harness run` refuses before flying
+        return scn
     except ScenarioError as e:
         origin = _blame(e.field, blame_keys) or scn_field
+        if e.field == "initial" and origin == scn_field:  # a start past the end: the varied mission's fault
+            origin = _blame("mission", blame_keys) or scn_field
         what = "unknown scenario key" if e.message == "unknown key" else e.message
         raise ScenarioError(source, origin, f"{what} ({base_path}: {e.field}{where})") from None
