@@ -16,22 +16,38 @@ from harness.campaign.backends import BackendError, DaskBackend, LocalBackend
 from harness.campaign.execute import RunOutcome, failed_outcome, interrupted_outcome
 from harness.cli import main
 
-from support import CAMPAIGN_24
+from support import CAMPAIGN_24, local_dask_cluster
 
 
 @dataclass(frozen=True)
 class _Task:
     run_id: str
+    folder: str = ""  # ``slow`` tasks: where they mark that they started and wait for release
 
 
 def _work(task: _Task) -> RunOutcome:
-    """Worker function: ``die`` ends its process, ``raise`` raises, others succeed."""
+    """Worker function: ``die`` ends its process, ``raise`` raises, ``slow`` writes
+    ``<folder>/<run_id>.started`` and waits (at most 60 s) for ``<folder>/release``, others
+    succeed."""
     if task.run_id.startswith("die"):
         os._exit(7)
     if task.run_id.startswith("raise"):
         raise RuntimeError("boom")
+    if task.run_id.startswith("slow"):
+        folder = Path(task.folder)
+        (folder / f"{task.run_id}.started").touch()
+        t0 = time.monotonic()
+        while not (folder / "release").exists() and time.monotonic() - t0 < 60:
+            time.sleep(0.02)
     time.sleep(0.05)
     return RunOutcome(task.run_id, "completed", {"pid": os.getpid()}, None)
+
+
+def _wait_started(folder: Path, run_id: str, backend, timeout_s: float = 60.0) -> None:
+    t0 = time.monotonic()
+    while not (folder / f"{run_id}.started").exists():
+        assert time.monotonic() - t0 < timeout_s, f"{run_id} did not start within {timeout_s} s"
+        assert backend.poll(0.05) == []
 
 
 def _drain(backend: LocalBackend, tasks: list[_Task], timeout_s: float = 60.0) -> dict[str, RunOutcome]:
@@ -70,14 +86,37 @@ def test_workers_run_in_parallel_processes() -> None:
     assert os.getpid() not in {o.metrics["pid"] for o in done.values()}
 
 
-def test_stop_returns_unfinished_runs_and_ends_workers() -> None:
-    b = LocalBackend(2, _work, failed_outcome)
-    for i in range(4):
-        b.submit(_Task(f"ok{i}"))
-    pending = b.stop()
-    assert {t.run_id for t in pending} <= {f"ok{i}" for i in range(4)} and pending
+def test_stop_tells_the_runs_in_flight_from_the_queued_ones(tmp_path: Path) -> None:
+    """One worker, two runs handed over (capacity 2): the one it flies is in flight, the one
+    queued behind it had not started; the worker is ended."""
+    b = LocalBackend(1, _work, failed_outcome)
+    assert b.capacity == 2
+    tasks = [_Task("slow0", str(tmp_path)), _Task("slow1", str(tmp_path))]
+    for t in tasks:
+        b.submit(t)
+    _wait_started(tmp_path, "slow0", b)
+    started, queued = b.stop()
+    assert started == tasks[:1] and queued == tasks[1:]
+    assert not (tmp_path / "slow1.started").exists()
     assert b.in_flight() == []
     b.close()
+
+
+def test_dask_stop_tells_the_runs_in_flight_from_the_queued_ones(tmp_path: Path,
+                                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    """A real one-worker, one-thread Dask cluster holding three runs: the one its thread
+    executes is in flight, the two queued (on the scheduler or the worker) had not started."""
+    monkeypatch.setenv("PYTHONPATH", str(Path(__file__).resolve().parent))  # the workers import this module
+    tasks = [_Task(f"slow{i}", str(tmp_path)) for i in range(3)]
+    with local_dask_cluster(n_workers=1) as address:
+        b = DaskBackend(address, _work, failed_outcome, interrupted_outcome)
+        for t in tasks:
+            b.submit(t)
+        _wait_started(tmp_path, "slow0", b)
+        started, queued = b.stop()
+        (tmp_path / "release").touch()  # the worker thread cannot be killed: let it end
+        b.close()
+    assert started == tasks[:1] and queued == tasks[1:]
 
 
 def test_jobs_must_be_positive(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:

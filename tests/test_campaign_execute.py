@@ -247,8 +247,15 @@ def test_signal_writes_tables_then_resume_finishes(slow_campaign: Path, tmp_path
     done = [r for r in rows if r["status"] == "completed"]
     assert 3 <= len(done) < 24
     assert {r["status"] for r in rows} == {"completed", "interrupted"}
+    # the 2 workers were flying a run each; the runs queued behind them (the backend holds
+    # 2 per worker) and those never handed over had not started
+    reasons = [r["failure"] for r in rows if r["status"] == "interrupted"]
+    in_flight = reasons.count(f"interrupted (signal {sig.value})")
+    assert 1 <= in_flight <= 2, reasons
+    assert reasons.count(f"not started (stopped by signal {sig.value})") == len(reasons) - in_flight
     summary = json.loads((out / "summary.json").read_text())
     assert summary["completed"] == len(done) and summary["interrupted"] == 24 - len(done)
+    assert sorted(r["failure"] for r in summary["not_completed"]) == sorted(reasons)
     assert pd.read_parquet(out / "runs.parquet").shape[0] == 24
     if not resume:
         return

@@ -11,6 +11,12 @@ never a lost campaign:
   pool, so only the run that kills its worker again is recorded as failed.
 - Dask: the scheduler retries a task whose worker died on other workers and gives up
   with ``KilledWorker`` (``distributed.scheduler.allowed-failures``, default 3).
+
+Both hand the scheduler or the pool more runs than run at once (so no worker waits).
+When the campaign stops, :meth:`Backend.stop` therefore tells the runs a worker had
+started (in flight) from the runs still queued (not started): a local worker announces
+each run it starts on a pipe to the campaign process; Dask asks every worker which of its
+tasks are executing.
 """
 
 from __future__ import annotations
@@ -52,22 +58,26 @@ class Backend(Protocol):
 
     def in_flight(self) -> list[Any]: ...
 
-    def stop(self) -> list[Any]: ...
+    def stop(self) -> tuple[list[Any], list[Any]]: ...
 
     def close(self) -> None: ...
 
 
 _WORKER_CONTEXT = contextlib.ExitStack()
+#: In a local worker: the pipe on which it announces each run it starts.
+_STARTED_FD: int | None = None
 
 
-def _worker_init() -> None:
-    """Local worker set-up: signals left to the campaign; each distinct run-loop warning
-    logged once per worker (a campaign flies one scenario in many variants); die with the
-    campaign process (Linux ``PR_SET_PDEATHSIG``) so a killed campaign leaves no stray
-    workers."""
+def _worker_init(started_fd: int) -> None:
+    """Local worker set-up: the pipe that announces started runs; signals left to the
+    campaign; each distinct run-loop warning logged once per worker (a campaign flies one
+    scenario in many variants); die with the campaign process (Linux ``PR_SET_PDEATHSIG``)
+    so a killed campaign leaves no stray workers."""
     from harness.campaign.signals import ignore_in_worker
     from harness.runner import warnings_once
 
+    global _STARTED_FD
+    _STARTED_FD = started_fd
     ignore_in_worker()
     _WORKER_CONTEXT.enter_context(warnings_once())  # for the worker's lifetime
     try:
@@ -75,6 +85,20 @@ def _worker_init() -> None:
         libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
     except (OSError, AttributeError):  # not Linux: workers end when their pipe closes
         pass
+
+
+def _announced(fn: Callable[[Any], Any], seq: int, task: Any) -> Any:
+    """In a local worker: tell the campaign process that submission ``seq`` started, then
+    run it. The line is a few bytes, below ``PIPE_BUF``: one atomic write, no lock (a
+    worker killed at any instant leaves the pipe usable)."""
+    if _STARTED_FD is not None:
+        os.write(_STARTED_FD, b"%d\n" % seq)
+    return fn(task)
+
+
+def _running_keys(dask_worker: Any) -> list[str]:
+    """On a Dask worker (``Client.run``): the keys of the tasks occupying its threads."""
+    return [str(ts.key) for ts in dask_worker.state.all_running_tasks]
 
 
 class LocalBackend:
@@ -96,10 +120,15 @@ class LocalBackend:
         self._fn, self._died = fn, died
         self._ctx = multiprocessing.get_context("fork")
         self._pool: ProcessPoolExecutor | None = None
-        self._futures: dict[Future, Any] = {}
-        self._suspects: deque[Any] = deque()
-        self._iso: tuple[ProcessPoolExecutor, Future, Any] | None = None
+        # every submission has a sequence number (seq); a worker announces the seq it starts
+        self._seq = 0
+        self._futures: dict[Future, tuple[int, Any]] = {}
+        self._suspects: deque[tuple[int, Any]] = deque()
+        self._iso: tuple[ProcessPoolExecutor, Future, int, Any] | None = None
         self._iso_procs: list[Any] = []
+        self._pipe: tuple[int, int] | None = None  # (read, write) ends of the started-runs pipe
+        self._pipe_rest = b""
+        self._started: set[int] = set()
 
     def _new_pool(self, workers: int) -> ProcessPoolExecutor:
         # loaded once here and inherited by every forked worker (JSBSim, CasADi, the controllers)
@@ -108,23 +137,46 @@ class LocalBackend:
         import harness.plant.jsbsim_plant
         import harness.runner  # noqa: F401
 
-        return ProcessPoolExecutor(max_workers=workers, mp_context=self._ctx, initializer=_worker_init)
+        if self._pipe is None:
+            self._pipe = os.pipe()
+            os.set_blocking(self._pipe[0], False)
+        return ProcessPoolExecutor(max_workers=workers, mp_context=self._ctx, initializer=_worker_init,
+                                   initargs=(self._pipe[1],))
+
+    def _read_started(self) -> None:
+        """Collect the announcements of started runs waiting in the pipe (never blocks)."""
+        if self._pipe is None:
+            return
+        while True:
+            try:
+                chunk = os.read(self._pipe[0], 1 << 16)
+            except BlockingIOError:
+                break
+            if not chunk:
+                break
+            self._pipe_rest += chunk
+        *lines, self._pipe_rest = self._pipe_rest.split(b"\n")
+        self._started.update(int(line) for line in lines)
+
+    def _done(self, seq: int) -> None:
+        self._started.discard(seq)
 
     def submit(self, task: Any) -> None:
         if self._pool is None:
             self._pool = self._new_pool(self.jobs)
+        self._seq += 1
         try:
-            self._futures[self._pool.submit(self._fn, task)] = task
+            self._futures[self._pool.submit(_announced, self._fn, self._seq, task)] = (self._seq, task)
         except BrokenProcessPool:
             self._pool_broke()
-            self._suspects.append(task)
+            self._suspects.append((self._seq, task))
 
     def _pool_broke(self) -> None:
         """Every run the broken pool held becomes a suspect; the next submit starts a new pool."""
-        for fut, task in list(self._futures.items()):
+        for fut, entry in list(self._futures.items()):
             if fut.done() and fut.exception() is None:
                 continue  # finished before the break: poll collects it
-            self._suspects.append(task)
+            self._suspects.append(entry)
             del self._futures[fut]
         if self._pool is not None:
             _kill(self._pool)
@@ -132,16 +184,20 @@ class LocalBackend:
 
     def _start_isolated(self) -> None:
         if self._iso is None and self._suspects:
-            task = self._suspects.popleft()
+            seq, task = self._suspects.popleft()
             pool = self._new_pool(1)
-            fut = pool.submit(self._fn, task)
+            fut = pool.submit(_announced, self._fn, seq, task)
             self._iso_procs = list((getattr(pool, "_processes", None) or {}).values())
-            self._iso = (pool, fut, task)
+            self._iso = (pool, fut, seq, task)
+
+    def _pending(self) -> list[tuple[int, Any]]:
+        return list(self._futures.values()) + list(self._suspects) + ([self._iso[2:]] if self._iso else [])
 
     def in_flight(self) -> list[Any]:
-        return list(self._futures.values()) + list(self._suspects) + ([self._iso[2]] if self._iso else [])
+        return [task for _, task in self._pending()]
 
     def poll(self, timeout_s: float) -> list[Any]:
+        self._read_started()
         self._start_isolated()
         futs = list(self._futures) + ([self._iso[1]] if self._iso else [])
         if not futs:
@@ -151,8 +207,9 @@ class LocalBackend:
         broke = False
         for fut in done:
             if self._iso is not None and fut is self._iso[1]:
-                pool, _, task = self._iso
+                pool, _, seq, task = self._iso
                 self._iso = None
+                self._done(seq)
                 exc = fut.exception()
                 if isinstance(exc, BrokenProcessPool):
                     codes = [c for c in (_exit_code(p) for p in self._iso_procs) if c not in (None, 0)]
@@ -170,27 +227,38 @@ class LocalBackend:
             if isinstance(exc, BrokenProcessPool):
                 broke = True
                 continue
-            task = self._futures.pop(fut)
+            seq, task = self._futures.pop(fut)
+            self._done(seq)
             out.append(self._died(task, f"{type(exc).__name__}: {exc}") if exc is not None else fut.result())
         if broke:
             log.warning("a worker process died; flying the runs it may have held again, one at a time")
             self._pool_broke()
         return out
 
-    def stop(self) -> list[Any]:
-        """Kill the workers; return the tasks that had not finished."""
-        pending = self.in_flight()
+    def stop(self) -> tuple[list[Any], list[Any]]:
+        """Kill the workers; return the tasks that had not finished: those a worker had
+        started (in flight; a suspect counts if it started in the pool that broke) and
+        those still queued (not started)."""
+        pending = self._pending()
         self._futures.clear()
         self._suspects.clear()
         for pool in ([self._pool] if self._pool else []) + ([self._iso[0]] if self._iso else []):
             _kill(pool)
         self._pool, self._iso = None, None
-        return pending
+        self._read_started()  # after the kill: no run starts any more, every announcement is in
+        started = [task for seq, task in pending if seq in self._started]
+        queued = [task for seq, task in pending if seq not in self._started]
+        self._started.clear()
+        return started, queued
 
     def close(self) -> None:
         if self._pool is not None:
             self._pool.shutdown(wait=True)
             self._pool = None
+        if self._pipe is not None:
+            for fd in self._pipe:
+                os.close(fd)
+            self._pipe, self._pipe_rest = None, b""
 
 
 def _exit_code(proc: Any, timeout_s: float = 5.0) -> int | None:
@@ -271,12 +339,23 @@ class DaskBackend:
                 out.append(self._died(task, f"{type(exc).__name__}: {exc}"))
         return out
 
-    def stop(self) -> list[Any]:
-        pending = self.in_flight()
-        if self._futures:
-            self.client.cancel(list(self._futures))
+    def stop(self) -> tuple[list[Any], list[Any]]:
+        """Cancel every unfinished task; return those a worker was executing, or had
+        finished uncollected (in flight), and those still queued (not started)."""
+        futures = dict(self._futures)
         self._futures.clear()
-        return pending
+        if not futures:
+            return [], []
+        try:  # what is running now (a worker that does not answer: its runs count as started)
+            answers = self.client.run(_running_keys, on_error="return")
+        except (OSError, TimeoutError) as e:
+            log.warning("could not ask the Dask workers which runs they were flying: %s", e)
+            answers = {}
+        running = {k for keys in answers.values() if isinstance(keys, list) for k in keys}
+        unsure = not answers or any(not isinstance(keys, list) for keys in answers.values())
+        began = {f: unsure or f.key in running or f.status != "pending" for f in futures}  # before the cancel
+        self.client.cancel(list(futures))
+        return [t for f, t in futures.items() if began[f]], [t for f, t in futures.items() if not began[f]]
 
     def close(self) -> None:
         self.client.close()

@@ -112,6 +112,7 @@ def failed_outcome(task: RunTask, reason: str) -> RunOutcome:
 
 
 def interrupted_outcome(task: RunTask, reason: str) -> RunOutcome:
+    """The outcome of a run the campaign's stop ended (in flight) or never began (not started)."""
     return RunOutcome(task.run_id, "interrupted", None, reason)
 
 
@@ -207,7 +208,9 @@ def run_campaign(campaign: Campaign, out: Path, backend: Backend, *, progress: b
     """Fly every run of ``campaign`` not yet finished in ``out`` on ``backend``; stream rows.
 
     The caller has checked ``out`` (:func:`check_campaign_dir`). SIGINT/SIGTERM stop the
-    campaign: unfinished runs get ``interrupted`` rows and the workers are ended.
+    campaign: the workers are ended and every unfinished run gets an ``interrupted`` row,
+    its ``failure`` ``interrupted (signal N)`` when a worker had started it, ``not started
+    (stopped by signal N)`` when it was still queued; a resume flies both.
     """
     from harness.runner import progress_bar
 
@@ -261,9 +264,10 @@ def run_campaign(campaign: Campaign, out: Path, backend: Backend, *, progress: b
                     record(outcome)
             if stop.requested:
                 name = f"signal {stop.signum}"
-                for task in backend.stop():
+                started, queued = backend.stop()
+                for task in started:
                     record(interrupted_outcome(task, f"interrupted ({name})"))
-                for task in todo:
+                for task in [*queued, *todo]:  # handed to the backend but never begun, or never handed over
                     record(interrupted_outcome(task, f"not started (stopped by {name})"))
                 todo.clear()
     finally:
