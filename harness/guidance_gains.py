@@ -13,10 +13,16 @@ scenario does not set itself, from one of two sources chosen by
 
 A key the scenario gives explicitly always wins. The source of the values a run flew is
 one of ``tuned``, ``px4``, ``scenario`` (both keys given), ``scenario+tuned`` or
-``scenario+px4`` (one given, the other from the source); it is kept on the validated
-scenario (:meth:`harness.scenario.GuidanceSettings.gains_of`) and written to
-``metrics.json`` as ``guidance_gains``. The resolved ``scenario.yaml`` holds the numbers,
-so flying it again gives the same values (then reported as ``scenario``).
+``scenario+px4`` (one given, the other from the source); it is written to ``metrics.json``
+as ``guidance_gains`` (:meth:`harness.scenario.GuidanceSettings.gains_of`).
+
+What was filled in is recorded on the validated scenario, beside the numbers, as
+``guidance.<controller>.filled`` = ``{source, <key>: value, ...}`` (the filled keys only),
+so the resolved ``scenario.yaml`` says where its numbers came from. Validating such a file
+again fills nothing (both keys are set) and takes the record for every key whose value is
+still the recorded one: re-flying a run directory flies the same numbers, whatever the
+aircraft's ``guidance.yaml`` holds by then, and reports the same source; a key changed
+since (``--set``, an edit) counts as the scenario's.
 
 ``guidance.yaml`` layout::
 
@@ -46,6 +52,8 @@ TUNED, PX4 = "tuned", "px4"
 SCENARIO = "scenario"
 #: Section of a controller's entry in ``guidance.yaml`` holding the provenance (not read).
 PROVENANCE_KEY = "tuning"
+#: Key of a tunable controller's settings recording what was filled in (``{source, <key>: value}``).
+FILLED_KEY = "filled"
 
 
 class GainsFileError(ValueError):
@@ -141,8 +149,30 @@ def _read_gains_file(path: str, mtime_ns: int, size: int) -> dict[str, Any]:  # 
         raise GainsFileError(str(e)) from None
 
 
-def resolve_gains(guidance: Any, aircraft: str) -> dict[str, str]:
-    """Fill the tunable keys a scenario did not set, in place; return controller -> source.
+def gains_source(filled: dict[str, Any] | None, ctrl: str) -> str:
+    """The source of a controller's gains from the record of what was filled in
+    (``{source, <key>: value, ...}``, empty or None when nothing was): ``scenario``, the
+    record's source (every key filled) or ``scenario+<source>``."""
+    n = sum(1 for k in TUNABLE[ctrl] if (filled or {}).get(k) is not None)
+    if n == 0:
+        return SCENARIO
+    return str(filled["source"]) if n == len(TUNABLE[ctrl]) else f"{SCENARIO}+{filled['source']}"
+
+
+def _record(settings: BaseModel) -> dict[str, Any]:
+    """The ``filled`` record a settings model was given (empty without one, or for a model without the key)."""
+    rec = getattr(settings, FILLED_KEY, None)
+    if isinstance(rec, BaseModel):
+        rec = rec.model_dump(exclude_none=True)
+    return dict(rec or {})
+
+
+def resolve_gains(guidance: Any, aircraft: str) -> dict[str, dict[str, Any]]:
+    """Fill the tunable keys a scenario did not set, in place; return, per controller, the
+    record of what was filled in (:func:`gains_source` reads the source off it).
+
+    A settings model that sets every key and holds a ``filled`` record (a resolved
+    scenario read again) keeps the record for the keys whose values still equal it.
 
     Parameters
     ----------
@@ -153,7 +183,8 @@ def resolve_gains(guidance: Any, aircraft: str) -> dict[str, str]:
     Returns
     -------
     dict
-        controller -> ``tuned``, ``px4``, ``scenario``, ``scenario+tuned`` or ``scenario+px4``
+        controller -> ``{"source": "tuned" | "px4", <key>: value, ...}`` (the filled keys),
+        or ``{}`` when every key is the scenario's own
 
     Raises
     ------
@@ -165,19 +196,21 @@ def resolve_gains(guidance: Any, aircraft: str) -> dict[str, str]:
     if guidance.baseline_gains == TUNED and any(
             set(TUNABLE[c]) - s.model_fields_set for c, s in present.items()):
         tuned = tuned_gains(aircraft, {c: type(s) for c, s in present.items()})
-    sources: dict[str, str] = {}
+    records: dict[str, dict[str, Any]] = {}
     for ctrl, settings in present.items():
         keys = TUNABLE[ctrl]
         given = [k for k in keys if k in settings.model_fields_set]
         if len(given) == len(keys):
-            sources[ctrl] = SCENARIO
+            old = _record(settings)
+            kept = {k: old[k] for k in keys if k in old and old[k] == getattr(settings, k)}
+            records[ctrl] = {"source": old["source"], **kept} if kept else {}
             continue
         values = tuned.get(ctrl)
         base = TUNED if values is not None else PX4
         if values is None:
             values = px4_defaults(type(settings), ctrl)
-        for k in keys:
-            if k not in given:
-                setattr(settings, k, values[k])
-        sources[ctrl] = f"{SCENARIO}+{base}" if given else base
-    return sources
+        filled = {k: values[k] for k in keys if k not in given}
+        for k, v in filled.items():
+            setattr(settings, k, v)
+        records[ctrl] = {"source": base, **filled}
+    return records

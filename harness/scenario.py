@@ -18,13 +18,13 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, Optional, Union, get_args, get_origin
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from harness import SCENARIO_ROOT
 from harness.atomic import write_text_atomic
 from harness.envelope import MAX_DURATION_S, altitude_problem, load_envelope
 from harness.frames import min_turn_radius_m, wind_from_speed_dir
-from harness.guidance_gains import TUNABLE, GainsFileError, resolve_gains
+from harness.guidance_gains import FILLED_KEY, TUNABLE, GainsFileError, gains_source, resolve_gains, tunable_settings
 from harness.resources import (
     AircraftFileError,
     aircraft_dir,
@@ -556,7 +556,35 @@ class EstimationSettings(_Model):
 
 
 # --------------------------------------------------------------------------- guidance
-class L1Settings(_Model):
+class FilledGains(_Model):
+    """What `guidance.baseline_gains` filled in: the source and the value of each key it filled."""
+
+    source: Literal["tuned", "px4"]
+    """Where the values came from: `tuned` (the aircraft's `guidance.yaml`) or `px4` (PX4's defaults)."""
+    period_s: Optional[float] = None
+    """The `period_s` filled in, s (not set: the scenario gave it)."""
+    damping: Optional[float] = None
+    """The `damping` filled in (not set: the scenario gave it)."""
+
+    @model_validator(mode="after")
+    def _some_value(self) -> FilledGains:
+        if self.period_s is None and self.damping is None:
+            raise ValueError("records no value: give period_s and/or damping, or leave filled out")
+        return self
+
+
+class _TunableSettings(_Model):
+    """Settings of a baseline law whose period and damping `guidance.baseline_gains` fills in."""
+
+    filled: Optional[FilledGains] = None
+    """Written in a resolved `scenario.yaml` (a run directory's): which of `period_s`/`damping` were filled
+    in from `guidance.baseline_gains`, from where, and their values. Read again (both keys set beside it),
+    a key still equal to its recorded value keeps the recorded source, so a re-flight reports the run's
+    `guidance_gains.source`; a key changed since counts as the scenario's. Leave it out of your own files
+    (docs/tuning.md)."""
+
+
+class L1Settings(_TunableSettings):
     """PX4 L1 guidance parameters. A key not set here comes from `guidance.baseline_gains`: the
     aircraft's tuned `guidance.yaml` (default) or PX4's default shown (docs/tuning.md)."""
 
@@ -567,7 +595,7 @@ class L1Settings(_Model):
     """L1 damping ratio (PX4 `FW_L1_DAMPING`, default 0.75). Not set: from `guidance.baseline_gains`."""
 
 
-class NpfgSettings(_Model):
+class NpfgSettings(_TunableSettings):
     """PX4 NPFG guidance parameters (PX4's names and defaults; `docs/guidance.md`). The nominal
     airspeed is `setpoints.airspeed_mps`, the maximum the aircraft's `envelope.yaml`. `period_s` and
     `damping`, when not set here, come from `guidance.baseline_gains` (docs/tuning.md)."""
@@ -782,21 +810,20 @@ class GuidanceSettings(_Model):
     """Settings of the `npfg` controller."""
     scripted: ScriptedSettings = Field(default_factory=ScriptedSettings)
     """Settings of the `scripted` controller."""
-    _gain_sources: dict[str, str] = PrivateAttr(default_factory=dict)
-
     @property
     def bank_limit_rad(self) -> float:
         return math.radians(self.bank_limit_deg)
 
     def gains_of(self, controller: str) -> dict[str, float | str] | None:
         """``{period_s, damping, source}`` a tunable controller flies with (None for the others);
-        ``source`` as in :func:`harness.guidance_gains.resolve_gains` (``scenario`` when the
-        scenario was never resolved against an aircraft)."""
+        ``source`` read off the record of what was filled in (``filled``,
+        :func:`harness.guidance_gains.gains_source`)."""
         settings = getattr(self, controller, None) if controller in TUNABLE else None
         if settings is None:
             return None
         out: dict[str, float | str] = {k: float(getattr(settings, k)) for k in TUNABLE[controller]}
-        out["source"] = self._gain_sources.get(controller, "scenario")
+        filled = getattr(settings, FILLED_KEY)
+        out["source"] = gains_source(filled.model_dump(exclude_none=True) if filled else None, controller)
         return out
 
 
@@ -870,10 +897,17 @@ class Scenario(_Model):
             self.resolved_roll_model()
         except AircraftFileError as e:
             raise _FieldError("aircraft", str(e)) from None
+        for ctrl, settings in tunable_settings(self.guidance).items():
+            if getattr(settings, FILLED_KEY) is not None and set(TUNABLE[ctrl]) - settings.model_fields_set:
+                raise _FieldError(f"guidance.{ctrl}.{FILLED_KEY}", f"records filled-in values of a resolved "
+                                  f"scenario, which sets {' and '.join(TUNABLE[ctrl])} beside it; set both or "
+                                  f"leave {FILLED_KEY} out")
         try:
-            self.guidance._gain_sources = resolve_gains(self.guidance, self.aircraft)
+            filled = resolve_gains(self.guidance, self.aircraft)
         except GainsFileError as e:
             raise _FieldError("guidance.baseline_gains", str(e)) from None
+        for ctrl, record in filled.items():
+            setattr(getattr(self.guidance, ctrl), FILLED_KEY, FilledGains.model_validate(record) if record else None)
         if self.mission is None and self.guidance.controller != "scripted":
             raise _FieldError("mission", "a mission is required unless guidance.controller is scripted")
         self._check_envelope()

@@ -3,18 +3,23 @@ the aircraft's tuned guidance.yaml, PX4's defaults, or the scenario itself."""
 
 from __future__ import annotations
 
+import csv
+import json
 import shutil
 from pathlib import Path
 
 import pytest
 import yaml
 
-from harness.guidance_gains import GUIDANCE_FILE, guidance_file, tuned_gains
+from harness.cli import main
+from harness.guidance_gains import GUIDANCE_FILE, gains_source, guidance_file, tuned_gains
 from harness.resources import AIRCRAFT_ROOT
 from harness.scenario import L1Settings, ScenarioError, load_scenario, validate_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 PX4_L1 = {"period_s": 20.0, "damping": 0.75}
+#: metrics.json keys that measure the machine, not the run (docs/campaigns.md)
+WALL_TIME_KEYS = ("wall_time_s", "realtime_factor", "solve_ms")
 
 
 @pytest.fixture
@@ -54,17 +59,77 @@ def test_an_explicit_key_wins_and_the_source_says_so(aircraft):
     assert _gains(_scn(aircraft, l1=dict(PX4_L1))) == {**PX4_L1, "source": "scenario"}
 
 
-def test_the_resolved_scenario_flies_the_same_values_again(aircraft, tmp_path):
+def test_the_resolved_scenario_flies_the_same_values_from_the_same_source_again(aircraft, tmp_path):
     (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: 13.5, damping: 0.82}\n")
     scn = validate_scenario(_scn(aircraft))
     again = validate_scenario(scn.resolved_dict())
-    assert scn.resolved_dict()["guidance"]["l1"] == {"period_s": 13.5, "damping": 0.82}
-    # the file changes afterwards: the resolved scenario keeps what it flew
+    assert scn.resolved_dict()["guidance"]["l1"] == {
+        "filled": {"source": "tuned", "period_s": 13.5, "damping": 0.82}, "period_s": 13.5, "damping": 0.82}
+    assert again.resolved_dict() == scn.resolved_dict()  # a fixed point: same file, same campaign run id
+    # the file changes afterwards: the resolved scenario keeps what it flew, and where it came from
     (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: 9, damping: 0.6}\n")
     later = validate_scenario(scn.resolved_dict())
     assert again.guidance.gains_of("l1") == later.guidance.gains_of("l1") == {
-        "period_s": 13.5, "damping": 0.82, "source": "scenario"}
+        "period_s": 13.5, "damping": 0.82, "source": "tuned"}
     assert _gains(_scn(aircraft))["period_s"] == 9.0  # a fresh scenario reads the new file
+
+
+def test_a_key_changed_in_a_resolved_scenario_is_the_scenarios(aircraft):
+    """``--set`` (or an edit) of a recorded key: that key is the scenario's, the other keeps its
+    recorded source and value, and the record drops the changed key."""
+    (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: 13.5, damping: 0.82}\n")
+    doc = validate_scenario(_scn(aircraft, l1={"period_s": 17})).resolved_dict()
+    assert doc["guidance"]["l1"]["filled"] == {"source": "tuned", "damping": 0.82}
+    (aircraft / GUIDANCE_FILE).unlink()  # not read again: both keys are set
+    doc["guidance"]["l1"]["period_s"] = 17.0  # unchanged: still the scenario's
+    assert _gains(doc) == {"period_s": 17.0, "damping": 0.82, "source": "scenario+tuned"}
+    doc["guidance"]["l1"]["damping"] = 0.7
+    scn = validate_scenario(doc)
+    assert scn.guidance.gains_of("l1") == {"period_s": 17.0, "damping": 0.7, "source": "scenario"}
+    assert "filled" not in scn.resolved_dict()["guidance"]["l1"]
+
+
+@pytest.mark.parametrize("l1, field, needle", [
+    ({"period_s": 13.5, "filled": {"source": "tuned", "period_s": 13.5, "damping": 0.82}}, "guidance.l1.filled",
+     "set both"),
+    ({"period_s": 13.5, "damping": 0.8, "filled": {"source": "tuned"}}, "guidance.l1.filled", "records no value"),
+    ({"period_s": 13.5, "damping": 0.8, "filled": {"source": "mine", "damping": 0.8}}, "guidance.l1.filled.source",
+     "tuned"),
+])
+def test_a_bad_filled_record_is_bad_input_naming_the_field(aircraft, l1, field, needle):
+    with pytest.raises(ScenarioError) as e:
+        validate_scenario(_scn(aircraft, l1=l1), "s.yaml")
+    assert e.value.field == field and needle in e.value.message
+
+
+def _cells_but_solve_ms(path: Path) -> list[list[str]]:
+    """The CSV's cells as written, without ``solve_ms`` (the guidance call's wall-clock time)."""
+    rows = list(csv.reader(path.read_text().splitlines()))
+    drop = rows[0].index("solve_ms")
+    return [r[:drop] + r[drop + 1:] for r in rows]
+
+
+def test_a_reflown_run_directory_flies_the_same_gains_and_reports_their_source(aircraft, tmp_path):
+    """Through the CLI on JSBSim: ``harness run <rundir>/scenario.yaml`` flies the run again bit
+    for bit (the aircraft's tuned values changed in between are not read) and says the gains
+    are the tuned ones; a ``--set`` of one of them says so."""
+    (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: 13.5, damping: 0.82}\n")
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(_scn(aircraft)))
+    first, again, changed = tmp_path / "first", tmp_path / "again", tmp_path / "changed"
+    assert main(["run", str(path), "--duration", "4", "--no-rrd", "--no-progress", "--out", str(first)]) == 0
+    (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: 9, damping: 0.6}\n")
+    flags = ["--no-rrd", "--no-progress"]
+    assert main(["run", str(first / "scenario.yaml"), *flags, "--out", str(again)]) == 0
+    assert main(["run", str(first / "scenario.yaml"), *flags, "--set", "guidance.l1.period_s=15",
+                 "--out", str(changed)]) == 0
+    m1, m2, m3 = (json.loads((d / "metrics.json").read_text()) for d in (first, again, changed))
+    assert m1["guidance_gains"] == m2["guidance_gains"] == {"period_s": 13.5, "damping": 0.82, "source": "tuned"}
+    assert m3["guidance_gains"] == {"period_s": 15.0, "damping": 0.82, "source": "scenario+tuned"}
+    assert _cells_but_solve_ms(again / "timeseries.csv") == _cells_but_solve_ms(first / "timeseries.csv")
+    assert (again / "scenario.yaml").read_text() == (first / "scenario.yaml").read_text()
+    assert {k: v for k, v in m2.items() if k not in WALL_TIME_KEYS} == \
+        {k: v for k, v in m1.items() if k not in WALL_TIME_KEYS}
 
 
 @pytest.mark.parametrize("text, field", [
@@ -129,10 +194,14 @@ def test_every_tunable_law_present_is_resolved_the_same_way(aircraft):
         l1: L1Settings = L1Settings()
         npfg: NpfgLike = NpfgLike()
 
-    assert resolve_gains(Guidance(), str(aircraft)) == {"l1": "px4", "npfg": "px4"}
+    assert resolve_gains(Guidance(), str(aircraft)) == {"l1": {"source": "px4", **PX4_L1},
+                                                        "npfg": {"source": "px4", "period_s": 10.0, "damping": 0.7}}
     (aircraft / GUIDANCE_FILE).write_text("npfg: {period_s: 7, damping: 0.8}\n")
     g = Guidance.model_validate({"l1": {"period_s": 15}})
-    assert resolve_gains(g, str(aircraft)) == {"l1": "scenario+px4", "npfg": "tuned"}
+    filled = resolve_gains(g, str(aircraft))
+    assert filled == {"l1": {"source": "px4", "damping": 0.75}, "npfg": {"source": "tuned", "period_s": 7.0,
+                                                                         "damping": 0.8}}
+    assert gains_source(filled["l1"], "l1") == "scenario+px4" and gains_source(filled["npfg"], "npfg") == "tuned"
     assert (g.npfg.period_s, g.npfg.damping, g.l1.period_s, g.l1.damping) == (7.0, 0.8, 15.0, 0.75)
     # a scenario reads the file's npfg section only for npfg (ignored by a build without NPFG)
     assert _gains(_scn(aircraft)) == {**PX4_L1, "source": "px4"}

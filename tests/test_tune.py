@@ -145,12 +145,13 @@ def test_a_scenario_then_flies_the_tuned_values_and_px4_is_one_set_away(tuned, t
     gains = json.loads((tmp_path / "tuned" / "metrics.json").read_text())["guidance_gains"]
     assert gains == {"period_s": chosen["period_s"], "damping": chosen["damping"], "source": "tuned"}
     resolved = yaml.safe_load((tmp_path / "tuned" / "scenario.yaml").read_text())
-    assert resolved["guidance"]["l1"] == {"period_s": chosen["period_s"], "damping": chosen["damping"]}
-    # the resolved file flies the same values again (now given by the scenario)
+    values = {"period_s": chosen["period_s"], "damping": chosen["damping"]}
+    assert resolved["guidance"]["l1"] == {"filled": {"source": "tuned", **values}, **values}
+    # the resolved file flies the same values again, and says they are the tuned ones
     assert main(["run", str(tmp_path / "tuned" / "scenario.yaml"), "--no-rrd", "--no-progress",
                  "--out", str(tmp_path / "again")]) == 0
     again = json.loads((tmp_path / "again" / "metrics.json").read_text())["guidance_gains"]
-    assert again == {**gains, "source": "scenario"}
+    assert again == gains
     assert main([*base, "--out", str(tmp_path / "px4"), "--set", "guidance.baseline_gains=px4"]) == 0
     px4 = json.loads((tmp_path / "px4" / "metrics.json").read_text())["guidance_gains"]
     assert px4 == {"period_s": 20.0, "damping": 0.75, "source": "px4"}
