@@ -20,7 +20,11 @@ the L1 run measured in the same invocation.
 Two floors are timed in the same round-robin: ``bare plant + autopilot`` (the JSBSim plant
 and the autopilot stepped through the same scenario at a fixed bank reference, with the
 wind field, no guidance, estimation or logging: what any controller's run costs at least)
-and ``bare JSBSim run()`` (``FGFDMExec.run`` alone, commands held: the physics).
+and ``bare JSBSim run()`` (``FGFDMExec.run`` alone, commands held: the physics). The
+autopilot and the sensors and estimators run compiled, as in ``harness run``
+(``controllers/autopilot/native.py``, ``harness/estimation/native.py``: the same numbers
+bit for bit); ``l1, Python inner loop`` runs their Python classes instead, as a machine
+without a C compiler does.
 
     python benchmarks/bench_closed_loop.py [--scenario loiter_strong_wind] [--repeats 3] [--json]
 
@@ -38,6 +42,7 @@ percent of the truth's, and lost speed in percent of the truth's real-time facto
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import statistics
@@ -47,7 +52,10 @@ from pathlib import Path
 
 import numpy as np
 
+from controllers.autopilot import native as native_ap
+from controllers.autopilot.native import NativeAutopilot
 from harness.cli import resolve_scenario_path
+from harness.estimation import native as native_est
 from harness.outputs import write_run_dir
 from harness.recording import record_run
 from harness.runner import PLANT_DT_S, RunOptions, _make_plant, simulate
@@ -55,6 +63,9 @@ from harness.scenario import load_scenario
 from harness.wind import WindField
 
 TARGETS_X = {"nmpc": 150.0, "l1": 500.0, "bare": 0.0, "jsbsim": 0.0}
+PYTHON = "python"
+"""Pseudo-override of a set-up: the autopilot and the sensors and estimators run as the
+Python classes (as without a C compiler) instead of their compiled transcriptions."""
 #: Set-ups under the scenario's defaults (on JSBSim: estimated knowledge, typical sensors),
 #: plus L1 and the NMPC given the truth, so that the sensors' and estimators' share of the
 #: closed loop shows in the same run.
@@ -65,6 +76,7 @@ SETUPS: tuple[tuple[str, str, list[str]], ...] = (
     ("nmpc N=40 truth", "nmpc", ["knowledge=truth"]),
     ("nmpc N=40 interpreted", "nmpc", ["guidance.nmpc.codegen=false"]),
     ("nmpc N=80", "nmpc", ["guidance.nmpc.horizon=80"]),
+    ("l1, Python inner loop", "l1", [PYTHON]),
     ("bare plant + autopilot", "bare", []),
     ("bare JSBSim run()", "jsbsim", []),
 )
@@ -72,22 +84,47 @@ BARE_BANK_RAD = 0.5
 """Fixed bank reference of the bare loop (about the loiter's), rad."""
 
 
+@contextlib.contextmanager
+def python_inner_loop(on: bool):
+    """With ``on``: runs built inside use the Python autopilot and estimators."""
+    if not on:
+        yield
+        return
+    saved = native_ap._library, native_est._library
+    native_ap._library = native_est._library = lambda: None
+    try:
+        yield
+    finally:
+        native_ap._library, native_est._library = saved
+
+
 def time_bare(scn, physics_only: bool) -> float:
-    """Seconds of the bare loop over the scenario's duration (see the module docstring)."""
+    """Seconds of the bare loop over the scenario's duration (see the module docstring): the
+    autopilot stepped as the run loop steps it (compiled, or the Python class without a
+    compiler)."""
     wind = WindField(scn.wind)
     plant, ap, _ = _make_plant(scn, wind)
     v_sp, h_sp = scn.initial.airspeed_mps, scn.initial.alt_m
     n_steps = round(scn.duration_s / PLANT_DT_S)
     fdm = plant.fdm
+    fast = NativeAutopilot.build(ap)
     t0 = time.perf_counter()
     if physics_only:
         for _ in range(n_steps):
             fdm.run()
         return time.perf_counter() - t0
+    if fast is None:
+        for k in range(n_steps):
+            plant.set_wind(wind(k * PLANT_DT_S))
+            c = ap.step(BARE_BANK_RAD, v_sp, h_sp, *plant.measurements())
+            plant.apply(c.aileron, c.elevator, c.rudder, c.throttle)
+        return time.perf_counter() - t0
+    inp, out, run = fast.inputs, fast.outputs, fast.step
     for k in range(n_steps):
         plant.set_wind(wind(k * PLANT_DT_S))
-        c = ap.step(BARE_BANK_RAD, v_sp, h_sp, *plant.measurements())
-        plant.apply(c.aileron, c.elevator, c.rudder, c.throttle)
+        inp[:] = (BARE_BANK_RAD, v_sp, h_sp, *plant.measurements())
+        run()
+        plant.apply(out[0], out[1], out[2], out[3])
     return time.perf_counter() - t0
 
 
@@ -111,15 +148,17 @@ def run_setups(scenario: Path, setups, repeats: int) -> dict[str, dict]:
     """Time ``repeats`` complete runs of every set-up, round-robin (repeat i of every set-up
     before repeat i + 1 of any), so a slow spell of the machine hits all set-ups alike and
     the ratios stay meaningful. A first short run of each set-up builds and is not timed."""
-    scns = {label: (load_scenario(scenario, ov), ctrl, ov) for label, ctrl, ov in setups}
+    scns = {label: (load_scenario(scenario, [o for o in ov if o != PYTHON]), ctrl, ov)
+            for label, ctrl, ov in setups}
     times: dict[str, list[tuple[float, float]]] = {label: [] for label in scns}
     with tempfile.TemporaryDirectory() as tmp:
         for scn, ctrl, _ in scns.values():
             if ctrl not in ("bare", "jsbsim"):
                 simulate(scn, ctrl, options=RunOptions(progress=False, duration_s=1.0))  # build, cache
         for i in range(repeats):
-            for j, (label, (scn, ctrl, _)) in enumerate(scns.items()):
-                times[label].append(time_run(scn, ctrl, Path(tmp) / f"run{j}-{i}"))
+            for j, (label, (scn, ctrl, ov)) in enumerate(scns.items()):
+                with python_inner_loop(PYTHON in ov):
+                    times[label].append(time_run(scn, ctrl, Path(tmp) / f"run{j}-{i}"))
     return {label: summarize(scn, ctrl, ov, times[label]) for label, (scn, ctrl, ov) in scns.items()}
 
 
