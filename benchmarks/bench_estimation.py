@@ -2,7 +2,8 @@
 
 Flies the JSBSim Techpod with the autopilot for 60 s (bank steps, 6/3 m/s wind), timing
 each guidance step of plant + autopilot (6 plant steps at 120 Hz and one full state
-read), and records the true states. Then, on those states with the ``typical`` sensors,
+read; the autopilot compiled as in a run, the Python class without a compiler), and
+records the true states. Then, on those states with the ``typical`` sensors,
 times each call of ``SensorSuite.sample``, ``NavigationFilter.update`` and
 ``WindEstimator.update`` and of the three together (the Python classes), of the compiled
 pipeline that replaces them in a run (``NativePipeline.step``, its inputs filled from the
@@ -23,6 +24,7 @@ import statistics
 import time
 
 from controllers.autopilot import Autopilot, load_gains
+from controllers.autopilot.native import NativeAutopilot
 from harness.cli import resolve_scenario_path
 from harness.estimation.knowledge import Knowledge
 from harness.estimation.native import NativePipeline
@@ -44,6 +46,7 @@ def fly_plant() -> tuple[list[float], list[AircraftState]]:
     s = plant.reset(0, 0, 100, 14, 0, wind_ned_mps=(6.0, 3.0, 0.0))
     ap = Autopilot(load_gains("techpod"), DT_S, math.radians(35))
     ap.reset(plant.trim["throttle"], plant.trim["pitch_rad"], s.airspeed_mps)
+    fast = NativeAutopilot.build(ap)  # stepped as the run loop steps it (compiled when possible)
     walls, states = [], []
     n = int(DURATION_S / DT_S) // STEPS_PER_GUIDANCE
     for g in range(n):
@@ -52,8 +55,14 @@ def fly_plant() -> tuple[list[float], list[AircraftState]]:
         ref = math.radians(25.0) * (1 if (g // 200) % 2 else -1) if g >= 100 else 0.0
         for _ in range(STEPS_PER_GUIDANCE):
             plant.set_wind((6.0, 3.0, 0.0))
-            c = ap.step(ref, 14.0, 100.0, *plant.measurements())
-            plant.apply(c.aileron, c.elevator, c.rudder, c.throttle)
+            if fast is None:
+                c = ap.step(ref, 14.0, 100.0, *plant.measurements())
+                plant.apply(c.aileron, c.elevator, c.rudder, c.throttle)
+            else:
+                fast.inputs[:] = (ref, 14.0, 100.0, *plant.measurements())
+                fast.step()
+                out = fast.outputs
+                plant.apply(out[0], out[1], out[2], out[3])
         walls.append(time.perf_counter() - t0)
     return walls, states
 
