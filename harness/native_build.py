@@ -93,10 +93,14 @@ def compile_library(source: bytes, name: str, *, what: str, fallback: str,
         if proc.returncode != 0:
             log.warning("%s: compilation failed; %s:\n%s", what, fallback, proc.stderr[-2000:])
             return None
-        directory.mkdir(parents=True, exist_ok=True)
-        part = lib.with_suffix(f".so.{os.getpid()}.tmp")
-        shutil.copyfile(tmp_lib, part)
-        os.replace(part, lib)  # atomic for concurrent builders
+        try:
+            directory.mkdir(parents=True, exist_ok=True)
+            part = lib.with_suffix(f".so.{os.getpid()}.tmp")
+            shutil.copyfile(tmp_lib, part)
+            os.replace(part, lib)  # atomic for concurrent builders
+        except OSError as exc:  # a read-only or full cache: this process goes without
+            log.warning("%s: cannot store the compiled library in %s (%s); %s", what, directory, exc, fallback)
+            return None
         log.info("%s: compiled %s in %.1f s", what, lib, time.perf_counter() - t0)
     return lib
 

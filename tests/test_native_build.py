@@ -1,0 +1,111 @@
+"""Run-time C compilation: the cache, and every way it can fail falling back with a warning."""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+
+import pytest
+
+from harness import native_build
+
+from support import without_compiler
+
+pytestmark = pytest.mark.skipif(native_build.compiler() is None, reason="no C compiler")
+
+SOURCE = "double fw_test_twice(double x) { return 2.0 * x; }\n"
+
+
+def _declare(lib: ctypes.CDLL) -> None:
+    lib.fw_test_twice.restype, lib.fw_test_twice.argtypes = ctypes.c_double, [ctypes.c_double]
+
+
+def _load(**kw):
+    return native_build.load_library(SOURCE, "fw_test", what="test", fallback="going without",
+                                      declare=kw.pop("declare", _declare), **kw)
+
+
+@pytest.fixture
+def cache(monkeypatch, tmp_path):
+    monkeypatch.setenv(native_build.CACHE_ENV, str(tmp_path / "cache"))
+    monkeypatch.setattr(native_build, "_loaded", {})
+    return tmp_path / "cache"
+
+
+def test_compiles_once_and_loads_from_the_cache(cache, monkeypatch):
+    lib = _load()
+    assert lib.fw_test_twice(1.25) == 2.5
+    built = list(cache.glob("fw_test_*.so"))
+    assert len(built) == 1
+    assert _load() is lib  # loaded once per process
+    monkeypatch.setattr(native_build, "_loaded", {})
+    mtime = built[0].stat().st_mtime_ns
+    assert _load().fw_test_twice(3.0) == 6.0  # a new process: from the cache, not rebuilt
+    assert built[0].stat().st_mtime_ns == mtime and list(cache.glob("*")) == built
+
+
+def test_other_flags_are_another_library(cache):
+    a = native_build.compile_library(SOURCE.encode(), "fw_test", what="test", fallback="-")
+    b = native_build.compile_library(SOURCE.encode(), "fw_test", what="test", fallback="-", flags=("-O1",))
+    assert a != b and a.is_file() and b.is_file()
+
+
+def test_no_compiler(monkeypatch, tmp_path, caplog):
+    without_compiler(monkeypatch, tmp_path)
+    with caplog.at_level(logging.WARNING):
+        assert _load() is None
+    assert "test: no C compiler found" in caplog.text and "going without" in caplog.text
+
+
+def test_a_compilation_error(cache, caplog):
+    with caplog.at_level(logging.WARNING):
+        lib = native_build.load_library("this is not C", "fw_test_bad", what="test", fallback="going without",
+                                        declare=_declare)
+    assert lib is None
+    assert "compilation failed; going without" in caplog.text and "error" in caplog.text
+    assert not list(cache.glob("fw_test_bad*"))
+
+
+def test_an_unwritable_cache(monkeypatch, tmp_path, caplog):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a directory")
+    monkeypatch.setenv(native_build.CACHE_ENV, str(blocker / "cache"))
+    monkeypatch.setattr(native_build, "_loaded", {})
+    with caplog.at_level(logging.WARNING):
+        assert _load() is None
+    assert "cannot store the compiled library" in caplog.text
+
+
+def test_a_broken_cached_library(cache, monkeypatch, caplog):
+    path = native_build.compile_library(SOURCE.encode(), "fw_test", what="test", fallback="-",
+                                        flags=native_build.IEEE_FLAGS)
+    path.write_bytes(b"\x7fELF truncated")
+    with caplog.at_level(logging.WARNING):
+        assert _load() is None
+    assert "cannot load" in caplog.text
+
+
+def test_a_library_without_the_declared_function(cache, caplog):
+    def declare_missing(lib):
+        lib.fw_no_such_function.restype = ctypes.c_double
+
+    with caplog.at_level(logging.WARNING):
+        assert _load(declare=declare_missing) is None
+    assert "cannot load" in caplog.text
+
+
+def test_a_run_with_an_unusable_cache_still_flies(monkeypatch, tmp_path, caplog):
+    """``harness run`` on JSBSim with the cache path blocked: warnings, the Python paths, a
+    complete run directory."""
+    from harness.cli import main
+
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a directory")
+    monkeypatch.setenv(native_build.CACHE_ENV, str(blocker / "cache"))
+    monkeypatch.setattr(native_build, "_loaded", {})
+    out = tmp_path / "run"
+    with caplog.at_level(logging.WARNING):
+        rc = main(["run", "line_crosswind", "--controller", "l1", "--duration", "3", "--out", str(out), "--no-rrd"])
+    assert rc == 0
+    assert (out / "metrics.json").is_file() and not (out / "INCOMPLETE").exists()
+    assert "autopilot: cannot store" in caplog.text and "estimation: cannot store" in caplog.text
