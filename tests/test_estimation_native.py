@@ -104,9 +104,10 @@ def test_same_numbers_with_irregular_intervals():
 def test_same_numbers_with_long_queues():
     # 50 Hz fixes arriving 2 s late; calls every 0.1 s for 10 s, then every 0.01 s: about
     # 100 fixes pending and 300 stored estimates, so the C side's queues grow past their
-    # first allocation while both are wrapped around (their oldest entries already gone)
+    # first allocation while both are wrapped around (their oldest entries already gone);
+    # then a 3 s gap, after which all the pending fixes arrive at one call
     states = list(fly(40.0, dt_s=0.01, yaw_rate=_racetrack, wind=_turbulent(9)))
-    picked = states[:1000:10] + states[1000:]
+    picked = states[:1000:10] + states[1000:2500] + states[2800:]
     n, _ = _compare(_scn("sensors.gnss.rate_hz=50", "sensors.gnss.latency_s=2.0"), picked)
     assert n == len(picked)
 

@@ -314,20 +314,18 @@ int fw_est_step(void *p, const double *s, double *out) {
   if (e->z_pos[2] + 4 > e->z_len[2]) need |= 4;
   if (e->z_pos[3] + 3 > e->z_len[3]) need |= 8;
   if (need) return need;
-  /* GNSS: schedule, take and deliver fixes */
-  fix_t fix, arrived[64]; int n_arrived = 0;
+  /* GNSS: schedule and take fixes; the first call's fix is delivered at once, later ones
+     queue for their latency and the arrived ones (a prefix of the queue) are fused below */
+  fix_t fix, first_fix; int have_first = 0, n_arrived = 0;
   while ((double)e->next_slot / c[C_GNSS_RATE] <= t + c[C_TIME_EPS]) e->next_slot += 1;
   if (due) {
     take_fix(e, s, &fix);
-    if (first) { arrived[0] = fix; n_arrived = 1; }
+    if (first) { first_fix = fix; have_first = 1; }
     else { fix.t_arrive = t + c[C_GNSS_LAT]; pend_push(e, &fix); }
   }
-  if (!first) {
-    while (e->pend_n && e->pend[e->pend_head].t_arrive <= t + c[C_TIME_EPS] && n_arrived < 64) {
-      arrived[n_arrived++] = e->pend[e->pend_head];
-      e->pend_head = (e->pend_head + 1) % e->pend_cap; e->pend_n--;
-    }
-  }
+  if (!first)
+    while (n_arrived < e->pend_n
+           && e->pend[(e->pend_head + n_arrived) % e->pend_cap].t_arrive <= t + c[C_TIME_EPS]) n_arrived++;
   double *za = take(e, 1, 1);
   double airspeed = c[C_AS_SCALE] * s[7] + c[C_AS_SIG] * za[0];
   double *zt = take(e, 2, 4);
@@ -356,15 +354,14 @@ int fw_est_step(void *p, const double *s, double *out) {
   double roll = s[8] + e0, pitch = s[10] + e1, yaw = py_wrap_pi(s[11] + e2);
   /* navigation */
   int i;
-  if (!e->h_n) {
-    if (!n_arrived) return -2;
-    fix_t *f = &arrived[0];
+  if (!e->h_n) {  /* the first call: start from its fix (it delivers no other) */
+    if (!have_first) return -2;
+    fix_t *f = &first_fix;
     double age = t - f->t_valid;
     nav_entry x0; x0.t = t; x0.dt = 0.0;
     for (i = 0; i < 3; ++i) { x0.vel[i] = f->vel[i]; x0.pos[i] = f->pos[i] + x0.vel[i] * age; }
     x0.ppp = c[C_R_POS]; x0.ppv = 0.0; x0.pvv = c[C_R_VEL];
     hist_push(e, &x0);
-    for (i = 1; i < n_arrived; ++i) nav_fuse(e, &arrived[i]);
   } else {
     nav_entry *last = hist_at(e, e->h_n - 1), x1;
     double ndt = t - last->t;
@@ -378,7 +375,11 @@ int fw_est_step(void *p, const double *s, double *out) {
     hist_push(e, &x1);
     double keep_after = t - c[C_KEEP_S];
     while (e->h_n > 2 && hist_at(e, 1)->t < keep_after) { e->h_head = (e->h_head + 1) % e->h_cap; e->h_n--; }
-    for (i = 0; i < n_arrived; ++i) nav_fuse(e, &arrived[i]);
+    for (i = 0; i < n_arrived; ++i) {  /* oldest first, taken off the queue */
+      fix = e->pend[e->pend_head];
+      e->pend_head = (e->pend_head + 1) % e->pend_cap; e->pend_n--;
+      nav_fuse(e, &fix);
+    }
   }
   nav_entry *cur = hist_at(e, e->h_n - 1);
   /* wind, on its schedule (period 0: every call) */
