@@ -1,7 +1,10 @@
 """Benchmark: JSBSim Techpod + autopilot step rate and real-time factor (issue 2).
 
 Baseline in the same run: bare ``FGFDMExec.run()`` with fixed commands. Reports median
-and max over repeats of a 120 s flight (30 deg bank step at 5 s), and the ratio.
+and max over repeats of a 120 s flight (30 deg bank step at 5 s), and the ratio, with the
+autopilot stepped as the run loop steps it (compiled, ``controllers/autopilot/native.py``;
+the same numbers bit for bit) and as its Python class (a machine without a C compiler).
+The set-ups alternate within each repeat.
 
     python benchmarks/bench_plant.py [--repeats 5] [--json]
 """
@@ -15,6 +18,7 @@ import statistics
 import time
 
 from controllers.autopilot import Autopilot, load_gains
+from controllers.autopilot.native import NativeAutopilot
 from harness.plant.jsbsim_plant import JSBSimPlant
 
 DT_S = 1.0 / 120.0
@@ -32,12 +36,14 @@ def bare_run() -> float:
     return time.perf_counter() - t0
 
 
-def plant_and_autopilot() -> float:
-    """Wall time of 120 s of plant + autopilot at 120 Hz (full state read at 20 Hz)."""
+def plant_and_autopilot(compiled: bool = True) -> float:
+    """Wall time of 120 s of plant + autopilot at 120 Hz (full state read at 20 Hz); the
+    autopilot compiled (when a compiler exists) or its Python class."""
     plant = JSBSimPlant("techpod", DT_S)
     s = plant.reset(0, 0, 100, 14, 0)
     ap = Autopilot(load_gains("techpod"), DT_S, math.radians(35))
     ap.reset(plant.trim["throttle"], plant.trim["pitch_rad"], s.airspeed_mps)
+    fast = NativeAutopilot.build(ap) if compiled else None
     n = int(DURATION_S / DT_S)
     t0 = time.perf_counter()
     for k in range(n):
@@ -45,9 +51,19 @@ def plant_and_autopilot() -> float:
         if k % 6 == 0:
             plant.state()
         plant.set_wind((0.0, 0.0, 0.0))
-        c = ap.step(ref, 14.0, 100.0, *plant.measurements())
-        plant.apply(c.aileron, c.elevator, c.rudder, c.throttle)
+        if fast is None:
+            c = ap.step(ref, 14.0, 100.0, *plant.measurements())
+            plant.apply(c.aileron, c.elevator, c.rudder, c.throttle)
+        else:
+            fast.inputs[:] = (ref, 14.0, 100.0, *plant.measurements())
+            fast.step()
+            out = fast.outputs
+            plant.apply(out[0], out[1], out[2], out[3])
     return time.perf_counter() - t0
+
+
+CASES = {"bare_jsbsim": bare_run, "plant_autopilot": plant_and_autopilot,
+         "plant_autopilot_python": lambda: plant_and_autopilot(compiled=False)}
 
 
 def main() -> None:
@@ -57,25 +73,29 @@ def main() -> None:
     args = ap.parse_args()
     n_steps = int(DURATION_S / DT_S)
     res = {}
-    for name, fn in (("bare_jsbsim", bare_run), ("plant_autopilot", plant_and_autopilot)):
-        walls = [fn() for _ in range(args.repeats)]
+    walls_of: dict[str, list[float]] = {name: [] for name in CASES}
+    for _ in range(args.repeats):
+        for name, fn in CASES.items():
+            walls_of[name].append(fn())
+    for name, walls in walls_of.items():
         res[name] = {
             "wall_median_s": statistics.median(walls), "wall_max_s": max(walls),
             "steps_per_s_median": n_steps / statistics.median(walls),
             "realtime_factor_median": DURATION_S / statistics.median(walls),
             "realtime_factor_min": DURATION_S / max(walls),
         }
-    res["ratio_plant_autopilot_vs_bare"] = (res["plant_autopilot"]["wall_median_s"]
-                                            / res["bare_jsbsim"]["wall_median_s"])
+    for name in ("plant_autopilot", "plant_autopilot_python"):
+        res[f"ratio_{name}_vs_bare"] = res[name]["wall_median_s"] / res["bare_jsbsim"]["wall_median_s"]
     if args.json:
         print(json.dumps(res, indent=2))
         return
-    print(f"{'case':18s} {'steps/s (median)':>17s} {'RT factor median':>17s} {'RT factor worst':>16s}")
-    for name in ("bare_jsbsim", "plant_autopilot"):
+    print(f"{'case':24s} {'steps/s (median)':>17s} {'RT factor median':>17s} {'RT factor worst':>16s}")
+    for name in CASES:
         r = res[name]
-        print(f"{name:18s} {r['steps_per_s_median']:17.0f} {r['realtime_factor_median']:17.0f} "
+        print(f"{name:24s} {r['steps_per_s_median']:17.0f} {r['realtime_factor_median']:17.0f} "
               f"{r['realtime_factor_min']:16.0f}")
-    print(f"plant+autopilot costs {res['ratio_plant_autopilot_vs_bare']:.1f}x bare JSBSim")
+    print(f"plant+autopilot costs {res['ratio_plant_autopilot_vs_bare']:.1f}x bare JSBSim "
+          f"({res['ratio_plant_autopilot_python_vs_bare']:.1f}x with the Python autopilot)")
 
 
 if __name__ == "__main__":
