@@ -151,6 +151,7 @@ def compute_metrics(result: RunResult) -> dict[str, Any]:
         "latency_setting_ms": str(result.extras.get("latency_setting_ms", 0.0)),
         "wind_error_ne_mps": [float(v) for v in result.extras.get("wind_error_ne_mps", (0.0, 0.0))],
         "guidance_gains": guidance_gains(result.extras.get("guidance_gains")),
+        "code_paths": code_paths(result.extras.get("code_paths")),
         "completed": bool(result.completed),
         "failure": None if result.failure is None else str(result.failure),
         "sim_duration_s": sim_duration_s,
@@ -171,6 +172,13 @@ def compute_metrics(result: RunResult) -> dict[str, Any]:
         "no_data": no_data,
     })
     return metrics
+
+
+def code_paths(paths: Any) -> dict[str, str]:
+    """``{guidance, autopilot, estimation}``: what code computed each (docs/metrics.md);
+    ``unknown`` for a result that does not say."""
+    paths = paths or {}
+    return {k: str(paths.get(k, "unknown")) for k in ("guidance", "autopilot", "estimation")}
 
 
 def guidance_gains(gains: Any) -> dict[str, Any]:

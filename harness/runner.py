@@ -229,6 +229,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     first = True
     # the per-plant-step calls as local names (the loop below runs 120 times a simulated second)
     dt_s, wind_at, command_at = PLANT_DT_S, wind.__call__, delay.at
+    fast_ap = None
     if ap is not None:
         set_wind, measure, ap_step, apply = plant.set_wind, plant.measurements, ap.step, plant.apply
         # the autopilot's step compiled (the same numbers bit for bit), None without a compiler
@@ -348,6 +349,10 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                 "latency_setting_ms": scn.guidance.latency_ms,
                 "wind_error_ne_mps": tuple(scn.estimation.wind_error_ne_mps),
                 "guidance_gains": scn.guidance.gains_of(name),
+                "code_paths": {"guidance": guid.implementation,
+                               "autopilot": "none" if ap is None else ("compiled" if fast_ap is not None else "python"),
+                               "estimation": ("none" if knowledge.mode != "estimated"
+                                              else "compiled" if knowledge.native else "python")},
                 "loop": bool(path.loop) if path is not None else False,
                 "mission_finished": bool(tracker.finished) if tracker is not None else False},
     )

@@ -7,14 +7,16 @@ import dataclasses
 import numpy as np
 import pytest
 
+from harness import native_build
 from harness.cli import main, resolve_scenario_path
+from harness.metrics import compute_metrics
 from harness.outputs import read_timeseries_csv
 from harness.plant.state import AircraftState
 from harness.runner import PLANT_DT_S, RunOptions, simulate, trimmed_jsbsim_plant
 from harness.scenario import load_scenario
 from harness.wind import WindField
 
-from support import check_run_dir
+from support import check_run_dir, without_compiler
 
 
 def _run(name: str, *overrides: str):
@@ -127,3 +129,31 @@ def test_estimated_knowledge_is_deterministic_per_seed(tmp_path):
         texts.append(_without_wall_clock((out / "timeseries.csv").read_text()))
     assert len(texts[0]) == 1 + 241 and texts[0] == texts[1]  # header + 20 Hz for 12 s
     assert texts[0] != texts[2]
+
+
+@pytest.mark.parametrize("controller, overrides, want", [
+    ("l1", [], {"guidance": "python", "autopilot": "compiled", "estimation": "compiled"}),
+    ("nmpc", ["knowledge=truth"], {"guidance": "nmpc rti native (generated C)", "autopilot": "compiled",
+                                    "estimation": "none"}),
+    ("nmpc", ["plant=kinematic"], {"guidance": "nmpc rti native (generated C)", "autopilot": "none",
+                                   "estimation": "none"}),
+    ("nmpc", ["guidance.nmpc.codegen=false"], {"guidance": "nmpc rti conic (interpreted)",
+                                               "autopilot": "compiled", "estimation": "compiled"}),
+])
+def test_metrics_say_what_code_ran(controller, overrides, want):
+    if native_build.compiler() is None:
+        pytest.skip("no C compiler")
+    scn = load_scenario(resolve_scenario_path("line_crosswind"), overrides)
+    r = simulate(scn, controller, options=RunOptions(progress=False, duration_s=2.0))
+    assert compute_metrics(r)["code_paths"] == want
+
+
+def test_metrics_say_when_the_python_paths_ran(monkeypatch, tmp_path):
+    from harness.metrics import compute_metrics
+
+
+    without_compiler(monkeypatch, tmp_path)
+    scn = load_scenario(resolve_scenario_path("line_crosswind"), [])
+    r = simulate(scn, "nmpc", options=RunOptions(progress=False, duration_s=2.0))
+    assert compute_metrics(r)["code_paths"] == {"guidance": "nmpc rti conic (interpreted)", "autopilot": "python",
+                                                "estimation": "python"}

@@ -81,6 +81,12 @@ class Guidance(ABC):
 
     name: str = "guidance"
 
+    @property
+    def implementation(self) -> str:
+        """What computes a step, for the run's ``metrics.json`` ``code_paths.guidance``:
+        ``python`` unless a law runs compiled code (the NMPC names its solver path)."""
+        return "python"
+
     def __init__(self, bank_limit_rad: float) -> None:
         self.bank_limit_rad = float(bank_limit_rad)
 

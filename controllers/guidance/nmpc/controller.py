@@ -75,6 +75,13 @@ class NmpcGuidance(Guidance):
 
     name = "nmpc"
 
+    @property
+    def implementation(self) -> str:
+        """The solver's path (:attr:`RtiSolver.implementation
+        <controllers.guidance.nmpc.solver.RtiSolver.implementation>`): the compiled native step
+        and the interpreted ``conic`` path agree to HPIPM's tolerance, not bit for bit."""
+        return f"nmpc {self.solver.implementation}"
+
     def __init__(self, bank_limit_rad: float, settings: NmpcSettings | None = None,
                  roll_model: RollModel | None = None) -> None:
         super().__init__(bank_limit_rad)

@@ -334,6 +334,15 @@ class RtiSolver:
 
     mode = "rti"
     uses_duals = False
+
+    @property
+    def implementation(self) -> str:
+        """What runs a step: ``rti native (generated C)``, ``rti conic (generated C)`` or
+        ``rti conic (interpreted)`` (the last two solve the QP with HPIPM through ``conic``)."""
+        if self.qp_path == "native":
+            return "rti native (generated C)"
+        return "rti conic (generated C)" if self.codegen_active else "rti conic (interpreted)"
+
     """The step ignores ``lam_g`` (Gauss-Newton Hessian, cold-started QP): callers need not align it."""
 
     def __init__(self, ocp: LateralOcp, codegen: bool = False, hessian_reg: float = 1e-4,
@@ -501,6 +510,8 @@ class ConvergedSolver:
     mode = "converged"
     uses_duals = True
     """``lam_g`` warm-starts IPOPT's duals."""
+    implementation = "converged (IPOPT, interpreted)"
+    """What runs a solve (see :attr:`RtiSolver.implementation`)."""
 
     def __init__(self, ocp: LateralOcp, tol: float = 1e-8, max_iter: int = 200) -> None:
         self.ocp = ocp
