@@ -129,9 +129,6 @@ class WindEstimator:
         self._period_s = 1.0 / settings.rate_hz if settings.rate_hz else 0.0
         self._since_s = 0.0
         self._held: WindEstimate | None = None
-        if self._period_s:  # on a schedule: every call goes through it (the default path stays one call)
-            self._run = self.update
-            self.update = self._update_on_schedule  # type: ignore[method-assign]
         #: Number of re-initialisations after persistent rejection (diagnostics).
         self.resets: int = 0
         #: Last innovations (airspeed m/s, sideslip rad) and whether they were fused.
@@ -220,7 +217,9 @@ class WindEstimator:
     # ------------------------------------------------------------------ public
     def update(self, dt_s: float, vel_ned_mps: Sequence[float] | np.ndarray, airspeed_meas_mps: float,
                roll_rad: float, pitch_rad: float, yaw_rad: float) -> WindEstimate:
-        """Propagate over ``dt_s`` and fuse one airspeed and one zero-sideslip measurement.
+        """Propagate over ``dt_s`` and fuse one airspeed and one zero-sideslip measurement
+        (on the schedule of ``rate_hz``, when set: the filter runs once a period has passed
+        since it last ran, over that whole time; in between the last estimate is returned).
 
         Parameters
         ----------
@@ -237,6 +236,13 @@ class WindEstimator:
         WindEstimate
             wind (NED, blowing toward) and airspeed scale after this call
         """
+        if self._period_s:
+            return self._update_on_schedule(dt_s, vel_ned_mps, airspeed_meas_mps, roll_rad, pitch_rad, yaw_rad)
+        return self._run(dt_s, vel_ned_mps, airspeed_meas_mps, roll_rad, pitch_rad, yaw_rad)
+
+    def _run(self, dt_s: float, vel_ned_mps: Sequence[float] | np.ndarray, airspeed_meas_mps: float,
+             roll_rad: float, pitch_rad: float, yaw_rad: float) -> WindEstimate:
+        """One filter step (:meth:`update` without the schedule)."""
         vn, ve, vd = vel_ned_mps
         if self._x is None:
             self._initialise((vn, ve, vd), airspeed_meas_mps, yaw_rad, 1.0, INIT_SCALE_SIGMA ** 2)
@@ -288,7 +294,7 @@ class WindEstimator:
     def _update_on_schedule(self, dt_s: float, vel_ned_mps: Sequence[float] | np.ndarray,
                             airspeed_meas_mps: float, roll_rad: float, pitch_rad: float,
                             yaw_rad: float) -> WindEstimate:
-        """:meth:`update` at most every ``1 / rate_hz`` s: the filter runs over the time since it
+        """:meth:`_run` at most every ``1 / rate_hz`` s: the filter runs over the time since it
         last ran once that reaches the period; in between the last estimate is returned."""
         self._since_s += dt_s
         if self._held is not None and self._since_s < self._period_s - SCHEDULE_EPS_S:
