@@ -13,7 +13,7 @@ import logging
 import math
 import platform
 import subprocess
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -61,7 +61,7 @@ CASE_METRICS: tuple[str, ...] = (
     "completed", "failure", "knowledge", "sensors", "guidance_gains", "xtrack_rms_settled_m", "xtrack_max_settled_m",
     "bank_ref_max_abs_deg",
     "bank_ref_limit_violations", "bank_ref_step_mean_deg", "solver_failures", "segments_completed",
-    "realtime_factor", "solve_ms",
+    "realtime_factor", "solve_ms", "code_paths",
 )
 
 
@@ -136,6 +136,21 @@ def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]
     return lines
 
 
+def code_paths_line(metrics: Iterable[Mapping[str, Any]]) -> str:
+    """One sentence naming the code that computed the cases (``metrics.json`` ``code_paths``):
+    the NMPC's solver path, whose interpreted and compiled forms agree to the QP solver's
+    tolerance only, and whether the autopilot and the estimators ran compiled."""
+    seen: dict[str, set[str]] = {"guidance": set(), "autopilot": set(), "estimation": set()}
+    for m in metrics:
+        for k, v in (m.get("code_paths") or {}).items():
+            # the baseline laws are Python by construction; "none": not flown (kinematic, truth)
+            if k in seen and v != "none" and not (k == "guidance" and v == "python"):
+                seen[k].add(str(v))
+    text = {k: ", ".join(f"`{v}`" for v in sorted(vals)) or "-" for k, vals in seen.items()}
+    return (f"Code that ran (docs/metrics.md, `code_paths`): NMPC {text['guidance']}; autopilot "
+            f"{text['autopilot']}; sensors and estimators {text['estimation']}.")
+
+
 def report_markdown(claims: Sequence[Claim], outcomes: Mapping[str, CaseOutcome], *, out_dir: Path,
                     header: Mapping[str, Any], figures: Mapping[str, Path], sysid_dir: Path | None) -> str:
     """The text of ``REPORT.md``."""
@@ -151,6 +166,7 @@ def report_markdown(claims: Sequence[Claim], outcomes: Mapping[str, CaseOutcome]
               "In the simulation study guidance knows the true state and wind (as in the paper); on the "
               "JSBSim Techpod it knows what simulated sensors and estimators give it (column "
               "*guidance knew* of the case table; docs/sensors-and-estimation.md).", ""]
+    lines += [code_paths_line(o.metrics for o in outcomes.values()), ""]
     lines += ["## Verdicts", ""]
     lines += _md_table(("", "claim", "verdict", "evidence"),
                        [(c.claim_id, c.title, f"**{c.verdict}**", c.evidence) for c in claims])
