@@ -194,7 +194,7 @@ def test_quick_suite_writes_the_report(quick_report: Path) -> None:
     paths = {cid: case["metrics"]["code_paths"] for cid, case in report["cases"].items()}
     nmpc = sorted({p["guidance"] for p in paths.values() if p["guidance"] != "python"})
     assert nmpc and all(v.startswith("nmpc rti ") for v in nmpc), nmpc
-    assert "Code that ran" in text and all(f"`{v}`" in text for v in nmpc)
+    assert "Code that ran" in text and all(f"`{v.removeprefix('nmpc ')}`" in text for v in nmpc)
     assert {p["autopilot"] for p in paths.values()} >= {"none"}  # the simulation study: kinematic
     # every case directory is a normal run directory (docs/run-directory.md)
     for cid in ("sim-paper_table-n80-no-penalty", "calm_dubins-l1"):

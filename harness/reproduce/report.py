@@ -145,7 +145,7 @@ def code_paths_line(metrics: Iterable[Mapping[str, Any]]) -> str:
         for k, v in (m.get("code_paths") or {}).items():
             # the baseline laws are Python by construction; "none": not flown (kinematic, truth)
             if k in seen and v != "none" and not (k == "guidance" and v == "python"):
-                seen[k].add(str(v))
+                seen[k].add(str(v).removeprefix("nmpc "))
     text = {k: ", ".join(f"`{v}`" for v in sorted(vals)) or "-" for k, vals in seen.items()}
     return (f"Code that ran (docs/metrics.md, `code_paths`): NMPC {text['guidance']}; autopilot "
             f"{text['autopilot']}; sensors and estimators {text['estimation']}.")
