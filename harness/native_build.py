@@ -9,7 +9,8 @@ Python or interpreted path, with one warning per process, when no compiler works
 
 Libraries go to ``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harness``, named
 ``<name>_<hash>.so``; a library is written under a temporary name and renamed into place, so
-concurrent builders (campaign workers) never load a half-written file.
+concurrent builders (campaign workers) never load a half-written file; a cached library cut
+short (shorter than its ELF headers say) is compiled again rather than loaded.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import hashlib
 import logging
 import os
 import shutil
+import struct
 import subprocess
 import tempfile
 import time
@@ -81,7 +83,10 @@ def compile_library(source: bytes, name: str, *, what: str, fallback: str,
     directory = Path(directory) if directory is not None else cache_dir()
     lib = directory / f"{name}_{key}.so"
     if lib.is_file():
-        return lib
+        if _complete(lib):
+            return lib
+        # loading a library cut short kills the process (SIGBUS), so build it again
+        log.warning("%s: the cached %s is truncated; compiling it again", what, lib)
     with tempfile.TemporaryDirectory(prefix="fw_build_") as tmp:
         src_path = Path(tmp) / f"{name}.c"
         src_path.write_bytes(source)
@@ -97,12 +102,51 @@ def compile_library(source: bytes, name: str, *, what: str, fallback: str,
             directory.mkdir(parents=True, exist_ok=True)
             part = lib.with_suffix(f".so.{os.getpid()}.tmp")
             shutil.copyfile(tmp_lib, part)
+            with open(part, "rb") as fh:  # the data on disk before the name: no truncated
+                os.fsync(fh.fileno())     # library after a crash
             os.replace(part, lib)  # atomic for concurrent builders
         except OSError as exc:  # a read-only or full cache: this process goes without
             log.warning("%s: cannot store the compiled library in %s (%s); %s", what, directory, exc, fallback)
             return None
         log.info("%s: compiled %s in %.1f s", what, lib, time.perf_counter() - t0)
     return lib
+
+
+def _complete(path: Path) -> bool:
+    """False when ``path`` is an ELF file shorter than its own headers say.
+
+    A cached library can be cut short (a crash before its data reached the disk, a full
+    disk when the cache was copied); ``dlopen`` maps such a file and the process dies of
+    SIGBUS on the first page past its end, so it must never be loaded. A file that is not
+    ELF is left to ``dlopen``, which rejects garbage with an error.
+
+    Parameters
+    ----------
+    path : the shared library
+
+    Returns
+    -------
+    Whether the program headers, every loaded segment and the section headers lie inside
+    the file.
+    """
+    data = path.read_bytes()
+    if data[:4] != b"\x7fELF":
+        return len(data) >= 4  # an empty file is a library cut short too
+    wide, order = data[4:5] == b"\x02", "<" if data[5:6] == b"\x01" else ">"
+    # ELF64 / ELF32: e_phoff and e_shoff; e_phentsize, e_phnum, e_shentsize and e_shnum;
+    # a program header's p_type, p_offset and p_filesz
+    offsets, counts, segment = (("QQ", 32), ("HHHH", 54), "I4xQ16xQ") if wide else (("II", 28), ("HHHH", 42), "II8xI")
+    try:
+        phoff, shoff = struct.unpack_from(order + offsets[0], data, offsets[1])
+        phentsize, phnum, shentsize, shnum = struct.unpack_from(order + counts[0], data, counts[1])
+        ends = [phoff + phentsize * phnum, shoff + shentsize * shnum]
+        for i in range(phnum):
+            p_type, p_offset, p_filesz = struct.unpack_from(order + segment, data, phoff + i * phentsize)
+            if p_type == 1:  # PT_LOAD
+                ends.append(p_offset + p_filesz)
+    except struct.error:  # the headers themselves are cut
+        return False
+    return max(ends) <= len(data)
 
 
 IEEE_FLAGS: tuple[str, ...] = ("-ffp-contract=off", "-fno-fast-math")

@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import ctypes
 import logging
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -79,10 +83,33 @@ def test_an_unwritable_cache(monkeypatch, tmp_path, caplog):
 def test_a_broken_cached_library(cache, monkeypatch, caplog):
     path = native_build.compile_library(SOURCE.encode(), "fw_test", what="test", fallback="-",
                                         flags=native_build.IEEE_FLAGS)
-    path.write_bytes(b"\x7fELF truncated")
+    path.write_bytes(b"not a shared library")  # not ELF: for dlopen to reject
     with caplog.at_level(logging.WARNING):
         assert _load() is None
     assert "cannot load" in caplog.text
+
+
+@pytest.mark.parametrize("keep", [0.0, 0.3, 0.9])
+def test_a_truncated_cached_library_is_built_again(cache, keep):
+    """A cached library cut short (a crash before its data reached the disk) would kill the
+    process that maps it with SIGBUS: it is compiled again instead (in a child process,
+    which is what a crash would take down)."""
+    path = native_build.compile_library(SOURCE.encode(), "fw_test", what="test", fallback="-",
+                                        flags=native_build.IEEE_FLAGS)
+    whole = path.read_bytes()
+    path.write_bytes(whole[:int(len(whole) * keep)])
+    child = ("import ctypes, logging; logging.basicConfig(level=logging.WARNING)\n"
+             "from harness import native_build\n"
+             f"lib = native_build.load_library({SOURCE!r}, 'fw_test', what='test', fallback='going without',\n"
+             "    declare=lambda lib: setattr(lib.fw_test_twice, 'restype', ctypes.c_double))\n"
+             "print(lib.fw_test_twice(ctypes.c_double(1.5)))\n")
+    root = Path(__file__).resolve().parent.parent
+    proc = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, cwd=root,
+                          env={**os.environ, "PYTHONPATH": str(root), native_build.CACHE_ENV: str(cache)})
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "3.0"
+    assert "is truncated; compiling it again" in proc.stderr
+    assert len(path.read_bytes()) == len(whole) and native_build._complete(path)
 
 
 def test_a_library_without_the_declared_function(cache, caplog):
