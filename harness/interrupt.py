@@ -76,7 +76,9 @@ class StopRequest:
             self.signum = int(signum)
 
 
-_current = StopRequest()
+_IDLE = StopRequest()
+"""The stop request while no :func:`graceful_interrupt` is active (no handler sets it)."""
+_current = _IDLE
 
 
 def stop_requested() -> bool:
@@ -90,6 +92,15 @@ def current() -> StopRequest:
     return _current
 
 
+def forget_inherited() -> None:
+    """In a process forked inside :func:`graceful_interrupt` (a campaign's local worker):
+    drop the stop request copied from the parent. A worker forked after the campaign's
+    stop signal would otherwise see :func:`stop_requested` and end its first run at t = 0;
+    the parent decides what happens to its workers."""
+    global _current
+    _current = _IDLE
+
+
 def interrupted_failure(t_s: float) -> str:
     """The ``failure`` text of a run stopped at simulated time ``t_s`` (s)."""
     return f"interrupted at t={t_s:.2f} s"
@@ -100,11 +111,15 @@ def graceful_interrupt() -> Iterator[StopRequest]:
     """Turn SIGINT/SIGTERM into a stop request while active; yields the :class:`StopRequest`.
 
     The first signal sets the request and logs a warning; a second one raises
-    :class:`AbortNow` from the handler. The previous handlers and stop request are
-    restored on exit, so the context manager nests and can be entered again.
+    :class:`AbortNow` from the handler. Nested in an active one whose stop was already
+    requested, it starts requested (by the same signal). The previous handlers and stop
+    request are restored on exit, so the context manager nests and can be entered again.
     """
     global _current
-    outer, stop = _current, StopRequest()
+    outer = _current
+    # a signal the enclosing context already received (a campaign stopped while it was being
+    # planned or its workers started) stops the work of this one too, before it begins
+    stop = StopRequest(None if outer is _IDLE else outer.signum)
     _current = stop
     installed: dict[int, object] = {}
 

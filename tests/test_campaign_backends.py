@@ -5,6 +5,7 @@ clear bad-input error within seconds, with nothing written."""
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import time
 from dataclasses import dataclass
@@ -117,6 +118,27 @@ def test_dask_stop_tells_the_runs_in_flight_from_the_queued_ones(tmp_path: Path,
         (tmp_path / "release").touch()  # the worker thread cannot be killed: let it end
         b.close()
     assert started == tasks[:1] and queued == tasks[1:]
+
+
+def test_a_worker_forked_after_the_stop_signal_flies_its_run(tmp_path: Path) -> None:
+    """The campaign's stop arrives while its pool is being started (the workers are forked
+    after it): a worker does not inherit the stop request, so a run it was given flies to
+    the end instead of ending at t = 0 as a failed row that a resume would not fly again."""
+    from harness.campaign.execute import RunTask, execute_run
+    from harness.interrupt import graceful_interrupt
+    from harness.scenario import validate_scenario
+
+    scn = validate_scenario({"name": "s", "duration_s": 2, "plant": "kinematic",
+                             "mission": {"type": "circle", "radius_m": 60}, "guidance": {"controller": "l1"}})
+    with graceful_interrupt() as stop:
+        stop.request(signal.SIGTERM)
+        backend = LocalBackend(1, execute_run, failed_outcome)
+        try:
+            (outcome,) = _drain(backend, [RunTask("r", scn)]).values()
+        finally:
+            backend.close()
+    assert (outcome.status, outcome.failure) == ("completed", None)
+    assert outcome.metrics["sim_duration_s"] == pytest.approx(2.0)
 
 
 def test_jobs_must_be_positive(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:

@@ -270,6 +270,32 @@ def test_signal_writes_tables_then_resume_finishes(slow_campaign: Path, tmp_path
             assert r == before[r["run_id"]]  # finished rows are kept, not flown again
 
 
+def test_a_signal_before_the_first_run_flies_nothing(tmp_path: Path, monkeypatch) -> None:
+    """SIGTERM while the campaign starts its workers (after it was planned, before the first
+    run): no run flies, every row is 'not started', the exit status is 143."""
+    import harness.campaign.cli as campaign_cli
+
+    p = tmp_path / "c.yaml"
+    p.write_text("name: early\nscenarios: [examples/circle_calm]\ncontrollers: [l1]\n"
+                 "set: {duration_s: 3, metrics.settle_s: 1}\nseeds: [1, 2, 3]\nkeep: metrics\n")
+    make_backend = campaign_cli.make_backend
+
+    def make_backend_then_signal(*args):
+        backend = make_backend(*args)
+        os.kill(os.getpid(), signal.SIGTERM)
+        return backend
+
+    monkeypatch.setattr(campaign_cli, "make_backend", make_backend_then_signal)
+    out = tmp_path / "out"
+    assert _sweep([str(p), "--jobs", "1", "--out", str(out)]) == 143
+    rows = _rows(out)
+    assert len(rows) == 3
+    assert {(r["status"], r["failure"]) for r in rows} == {("interrupted", "not started (stopped by signal 15)")}
+    monkeypatch.setattr(campaign_cli, "make_backend", make_backend)
+    assert main(["sweep", str(p), "--resume", "--out", str(out), "--jobs", "1", "--no-progress"]) == 0
+    assert {r["status"] for r in _rows(out)} == {"completed"}
+
+
 def test_sigkill_then_resume_has_every_run_exactly_once(slow_campaign: Path, tmp_path: Path) -> None:
     out = tmp_path / "out"
     proc = _start(slow_campaign, out)

@@ -178,6 +178,25 @@ def test_stop_request_in_process():
     assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
 
 
+def test_a_nested_stop_starts_with_a_signal_already_received():
+    """A signal the command received before a nested context began (e.g. while a campaign
+    was being planned) is that context's first signal: its work stops before it starts, and
+    a second signal aborts."""
+    with graceful_interrupt() as outer:
+        with graceful_interrupt() as fresh:
+            assert not fresh.requested
+        os.kill(os.getpid(), signal.SIGTERM)
+        assert outer.requested
+        with graceful_interrupt() as inner:
+            assert inner.requested and inner.signum == signal.SIGTERM and inner.exit_status == 143
+            with pytest.raises(AbortNow):
+                os.kill(os.getpid(), signal.SIGINT)
+        assert current() is outer
+    assert not stop_requested()
+    with graceful_interrupt() as later:  # a later command starts afresh
+        assert not later.requested
+
+
 def test_stopped_simulation_keeps_rows(monkeypatch):
     """The run loop honours a stop request at its next guidance step."""
     from controllers.guidance.l1 import L1Guidance
