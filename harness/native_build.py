@@ -1,13 +1,15 @@
 """Compile C source into a shared library once, cached on disk by a hash of source and flags.
 
-The harness compiles two kinds of C at run time, both optional (each falls back to a
+The harness compiles three kinds of C at run time, all optional (each falls back to a
 Python or interpreted path, with one warning per process, when no compiler works):
 
 - the NMPC's generated RTI step (:mod:`controllers.guidance.nmpc.solver`, ``guidance.nmpc.codegen``);
-- the sensors and estimators (:mod:`harness.estimation.native`), a transcription of the Python
-  classes that gives the same numbers bit for bit.
+- the autopilot's plant step (:mod:`controllers.autopilot.native`) and the sensors and
+  estimators (:mod:`harness.estimation.native`), transcriptions of the Python classes that
+  give the same numbers bit for bit.
 
-Libraries go to ``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harness``, named
+The compiler is ``$CC``, a command as ``make`` reads it (default ``gcc``; ``CC="ccache
+gcc"`` works). Libraries go to ``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harness``, named
 ``<name>_<hash>.so``; a library is written under a temporary name and renamed into place, so
 concurrent builders (campaign workers) never load a half-written file; a cached library cut
 short (shorter than its ELF headers say) is compiled again rather than loaded.
@@ -19,6 +21,7 @@ import ctypes
 import hashlib
 import logging
 import os
+import shlex
 import shutil
 import struct
 import subprocess
@@ -46,9 +49,24 @@ def cache_dir() -> Path:
     return Path(env).expanduser() if env else DEFAULT_CACHE_DIR
 
 
+def _compiler_command() -> tuple[str, list[str] | None]:
+    """``$CC`` as given (default ``gcc``), and as a command: the compiler's path, then the
+    words that follow it (``CC="ccache gcc"``, ``CC="gcc -m64"``, as ``make`` reads it);
+    None when the first word is not on the PATH."""
+    given = os.environ.get("CC", "gcc")
+    try:
+        words = shlex.split(given)
+    except ValueError:  # unbalanced quotes: no command
+        words = []
+    path = shutil.which(words[0]) if words else None
+    return given, [path, *words[1:]] if path else None
+
+
 def compiler() -> str | None:
-    """Path of the C compiler (``$CC``, default ``gcc``), or None when it is not on the PATH."""
-    return shutil.which(os.environ.get("CC", "gcc"))
+    """Path of the C compiler (the first word of ``$CC``, default ``gcc``), or None when it
+    is not on the PATH."""
+    command = _compiler_command()[1]
+    return command[0] if command else None
 
 
 def compile_library(source: bytes, name: str, *, what: str, fallback: str,
@@ -71,8 +89,7 @@ def compile_library(source: bytes, name: str, *, what: str, fallback: str,
     Path of the shared library, or None (with a logged warning: once per process when no
     compiler is found) when there is no compiler or the compilation fails.
     """
-    cc_name = os.environ.get("CC", "gcc")
-    cc = shutil.which(cc_name)
+    cc_name, cc = _compiler_command()
     if cc is None:
         if (what, cc_name) not in _WARNED_NO_COMPILER:  # a campaign builds many solvers
             _WARNED_NO_COMPILER.add((what, cc_name))
@@ -93,7 +110,7 @@ def compile_library(source: bytes, name: str, *, what: str, fallback: str,
         tmp_lib = Path(tmp) / f"{name}.so"
         t0 = time.perf_counter()
         # the flags come after the source so that libraries named there resolve its symbols
-        proc = subprocess.run([cc, *CFLAGS, str(src_path), "-o", str(tmp_lib), *flags, "-lm"],
+        proc = subprocess.run([*cc, *CFLAGS, str(src_path), "-o", str(tmp_lib), *flags, "-lm"],
                               capture_output=True, text=True)
         if proc.returncode != 0:
             log.warning("%s: compilation failed; %s:\n%s", what, fallback, proc.stderr[-2000:])

@@ -61,6 +61,24 @@ def test_no_compiler(monkeypatch, tmp_path, caplog):
     assert "test: no C compiler found" in caplog.text and "going without" in caplog.text
 
 
+def test_a_compiler_command_with_arguments(cache, monkeypatch):
+    """``$CC`` is a command, as ``make`` reads it: a compiler with options (or behind a
+    wrapper such as ccache) is used, not taken for a missing compiler."""
+    monkeypatch.setenv("CC", f"{native_build.compiler()} -Wall")
+    assert native_build.compiler() is not None
+    lib = _load()
+    assert lib is not None and lib.fw_test_twice(1.25) == 2.5
+
+
+def test_a_compiler_command_that_cannot_be_parsed(monkeypatch, tmp_path, caplog):
+    monkeypatch.setenv("CC", "gcc 'unbalanced")
+    monkeypatch.setenv(native_build.CACHE_ENV, str(tmp_path))
+    monkeypatch.setattr(native_build, "_loaded", {})
+    with caplog.at_level(logging.WARNING):
+        assert native_build.compiler() is None and _load() is None
+    assert "no C compiler found (CC=gcc 'unbalanced)" in caplog.text
+
+
 def test_a_compilation_error(cache, caplog):
     with caplog.at_level(logging.WARNING):
         lib = native_build.load_library("this is not C", "fw_test_bad", what="test", fallback="going without",
