@@ -17,6 +17,7 @@ short (shorter than its ELF headers say) is compiled again rather than loaded.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import hashlib
 import logging
@@ -115,14 +116,16 @@ def compile_library(source: bytes, name: str, *, what: str, fallback: str,
         if proc.returncode != 0:
             log.warning("%s: compilation failed; %s:\n%s", what, fallback, proc.stderr[-2000:])
             return None
+        part = lib.with_suffix(f".so.{os.getpid()}.tmp")
         try:
             directory.mkdir(parents=True, exist_ok=True)
-            part = lib.with_suffix(f".so.{os.getpid()}.tmp")
             shutil.copyfile(tmp_lib, part)
             with open(part, "rb") as fh:  # the data on disk before the name: no truncated
                 os.fsync(fh.fileno())     # library after a crash
             os.replace(part, lib)  # atomic for concurrent builders
         except OSError as exc:  # a read-only or full cache: this process goes without
+            with contextlib.suppress(OSError):
+                part.unlink(missing_ok=True)  # no partial copy left in the cache
             log.warning("%s: cannot store the compiled library in %s (%s); %s", what, directory, exc, fallback)
             return None
         log.info("%s: compiled %s in %.1f s", what, lib, time.perf_counter() - t0)

@@ -98,6 +98,19 @@ def test_an_unwritable_cache(monkeypatch, tmp_path, caplog):
     assert "cannot store the compiled library" in caplog.text
 
 
+def test_a_cache_that_fails_after_the_copy_keeps_no_partial_file(cache, monkeypatch, caplog):
+    """A rename that fails (as a full disk can make the copy before it fail) leaves no
+    temporary file behind in the cache."""
+    def no_rename(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(native_build.os, "replace", no_rename)
+    with caplog.at_level(logging.WARNING):
+        assert _load() is None
+    assert "cannot store the compiled library" in caplog.text and "No space left" in caplog.text
+    assert list(cache.iterdir()) == []
+
+
 def test_a_broken_cached_library(cache, monkeypatch, caplog):
     path = native_build.compile_library(SOURCE.encode(), "fw_test", what="test", fallback="-",
                                         flags=native_build.IEEE_FLAGS)
