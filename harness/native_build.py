@@ -10,8 +10,9 @@ Python or interpreted path, with one warning per process, when no compiler works
 
 The compiler is ``$CC``, a command as ``make`` reads it (default ``gcc``; ``CC="ccache
 gcc"`` works). Libraries go to ``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harness``, named
-``<name>_<hash>.so``; a library is written under a temporary name and renamed into place, so
-concurrent builders (campaign workers) never load a half-written file; a cached library cut
+``<name>_<hash>.so``; a library is written under a temporary name (of the process and
+thread) and renamed into place, so concurrent builders (campaign workers, a Dask worker's
+threads) never load a half-written file; a cached library cut
 short (shorter than its ELF headers say) is compiled again rather than loaded.
 """
 
@@ -27,6 +28,7 @@ import shutil
 import struct
 import subprocess
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -116,7 +118,8 @@ def compile_library(source: bytes, name: str, *, what: str, fallback: str,
         if proc.returncode != 0:
             log.warning("%s: compilation failed; %s:\n%s", what, fallback, proc.stderr[-2000:])
             return None
-        part = lib.with_suffix(f".so.{os.getpid()}.tmp")
+        # a name of this process and thread: concurrent builders never write into one file
+        part = lib.with_suffix(f".so.{os.getpid()}.{threading.get_ident()}.tmp")
         try:
             directory.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(tmp_lib, part)
@@ -176,6 +179,8 @@ semantics."""
 
 _loaded: dict[tuple[str, str], ctypes.CDLL | None] = {}
 """Libraries loaded in this process by (name, cache directory); None: unavailable."""
+_LOAD_LOCK = threading.Lock()
+"""Held while :func:`load_library` builds and loads a library."""
 
 
 def load_library(source: str, name: str, *, what: str, fallback: str,
@@ -190,18 +195,21 @@ def load_library(source: str, name: str, *, what: str, fallback: str,
     declare : sets ``restype``/``argtypes`` of the functions the caller uses
     """
     key = (name, str(cache_dir()))
-    if key not in _loaded:
-        lib = None
-        path = compile_library(source.encode(), name, what=what, fallback=fallback, flags=flags)
-        if path is not None:
-            try:
-                lib = ctypes.CDLL(str(path))
-                declare(lib)
-            except (OSError, AttributeError) as exc:
-                log.warning("%s: cannot load %s (%s); %s", what, path, exc, fallback)
-                lib = None
-        _loaded[key] = lib
-    return _loaded[key]
+    if key in _loaded:
+        return _loaded[key]
+    with _LOAD_LOCK:  # threads of one process (a Dask worker's) build and load it once
+        if key not in _loaded:
+            lib = None
+            path = compile_library(source.encode(), name, what=what, fallback=fallback, flags=flags)
+            if path is not None:
+                try:
+                    lib = ctypes.CDLL(str(path))
+                    declare(lib)
+                except (OSError, AttributeError) as exc:
+                    log.warning("%s: cannot load %s (%s); %s", what, path, exc, fallback)
+                    lib = None
+            _loaded[key] = lib
+        return _loaded[key]
 
 
 class NativeHandle:

@@ -5,8 +5,10 @@ from __future__ import annotations
 import ctypes
 import logging
 import os
+import shutil
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import pytest
@@ -109,6 +111,60 @@ def test_a_cache_that_fails_after_the_copy_keeps_no_partial_file(cache, monkeypa
         assert _load() is None
     assert "cannot store the compiled library" in caplog.text and "No space left" in caplog.text
     assert list(cache.iterdir()) == []
+
+
+def test_threads_building_one_library_at_once(cache, monkeypatch, caplog):
+    """Two threads of one process (a Dask worker runs tasks in threads) compile the same
+    library at the same instant: each stores its copy under its own temporary name, and
+    both get the library (no 'cannot store' warning, no file written into by both)."""
+    copy = shutil.copyfile
+    both_copied = threading.Barrier(2, timeout=30)
+
+    def copy_then_wait(src, dst):
+        out = copy(src, dst)
+        both_copied.wait()  # both copies made before either is renamed into place
+        return out
+
+    monkeypatch.setattr(native_build.shutil, "copyfile", copy_then_wait)
+    paths = []
+
+    def build():
+        paths.append(native_build.compile_library(SOURCE.encode(), "fw_test", what="test", fallback="-"))
+
+    with caplog.at_level(logging.WARNING):
+        threads = [threading.Thread(target=build) for _ in range(2)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    assert "cannot store" not in caplog.text
+    assert len(paths) == 2 and paths[0] == paths[1] and paths[0].is_file()
+    assert [p.name for p in cache.iterdir()] == [paths[0].name]
+
+
+def test_threads_loading_one_library_compile_it_once(cache, monkeypatch):
+    runs = []
+    run = subprocess.run
+
+    def counted(*args, **kw):
+        runs.append(args)
+        return run(*args, **kw)
+
+    monkeypatch.setattr(native_build.subprocess, "run", counted)
+    start = threading.Barrier(4, timeout=30)
+    libs = []
+
+    def load():
+        start.wait()
+        libs.append(_load())
+
+    threads = [threading.Thread(target=load) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(runs) == 1
+    assert len(libs) == 4 and libs[0] is not None and all(lib is libs[0] for lib in libs)
 
 
 def test_a_broken_cached_library(cache, monkeypatch, caplog):
