@@ -1,26 +1,34 @@
 """Compile C source into a shared library once, cached on disk by a hash of source and flags.
 
-The harness compiles two kinds of C at run time, both optional (each falls back to a
+The harness compiles three kinds of C at run time, all optional (each falls back to a
 Python or interpreted path, with one warning per process, when no compiler works):
 
 - the NMPC's generated RTI step (:mod:`controllers.guidance.nmpc.solver`, ``guidance.nmpc.codegen``);
-- the sensors and estimators (:mod:`harness.estimation.native`), a transcription of the Python
-  classes that gives the same numbers bit for bit.
+- the autopilot's plant step (:mod:`controllers.autopilot.native`) and the sensors and
+  estimators (:mod:`harness.estimation.native`), transcriptions of the Python classes that
+  give the same numbers bit for bit.
 
-Libraries go to ``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harness``, named
-``<name>_<hash>.so``; a library is written under a temporary name and renamed into place, so
-concurrent builders (campaign workers) never load a half-written file.
+The compiler is ``$CC``, a command as ``make`` reads it (default ``gcc``; ``CC="ccache
+gcc"`` works). Libraries go to ``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harness``, named
+``<name>_<hash>.so``; a library is written under a temporary name (of the process and
+thread) and renamed into place, so concurrent builders (campaign workers, a Dask worker's
+threads) never load a half-written file; a cached library cut
+short (shorter than its ELF headers say) is compiled again rather than loaded.
 """
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import hashlib
 import logging
 import os
+import shlex
 import shutil
+import struct
 import subprocess
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -44,9 +52,24 @@ def cache_dir() -> Path:
     return Path(env).expanduser() if env else DEFAULT_CACHE_DIR
 
 
+def _compiler_command() -> tuple[str, list[str] | None]:
+    """``$CC`` as given (default ``gcc``), and as a command: the compiler's path, then the
+    words that follow it (``CC="ccache gcc"``, ``CC="gcc -m64"``, as ``make`` reads it);
+    None when the first word is not on the PATH."""
+    given = os.environ.get("CC", "gcc")
+    try:
+        words = shlex.split(given)
+    except ValueError:  # unbalanced quotes: no command
+        words = []
+    path = shutil.which(words[0]) if words else None
+    return given, [path, *words[1:]] if path else None
+
+
 def compiler() -> str | None:
-    """Path of the C compiler (``$CC``, default ``gcc``), or None when it is not on the PATH."""
-    return shutil.which(os.environ.get("CC", "gcc"))
+    """Path of the C compiler (the first word of ``$CC``, default ``gcc``), or None when it
+    is not on the PATH."""
+    command = _compiler_command()[1]
+    return command[0] if command else None
 
 
 def compile_library(source: bytes, name: str, *, what: str, fallback: str,
@@ -69,8 +92,7 @@ def compile_library(source: bytes, name: str, *, what: str, fallback: str,
     Path of the shared library, or None (with a logged warning: once per process when no
     compiler is found) when there is no compiler or the compilation fails.
     """
-    cc_name = os.environ.get("CC", "gcc")
-    cc = shutil.which(cc_name)
+    cc_name, cc = _compiler_command()
     if cc is None:
         if (what, cc_name) not in _WARNED_NO_COMPILER:  # a campaign builds many solvers
             _WARNED_NO_COMPILER.add((what, cc_name))
@@ -81,28 +103,73 @@ def compile_library(source: bytes, name: str, *, what: str, fallback: str,
     directory = Path(directory) if directory is not None else cache_dir()
     lib = directory / f"{name}_{key}.so"
     if lib.is_file():
-        return lib
+        if _complete(lib):
+            return lib
+        # loading a library cut short kills the process (SIGBUS), so build it again
+        log.warning("%s: the cached %s is truncated; compiling it again", what, lib)
     with tempfile.TemporaryDirectory(prefix="fw_build_") as tmp:
         src_path = Path(tmp) / f"{name}.c"
         src_path.write_bytes(source)
         tmp_lib = Path(tmp) / f"{name}.so"
         t0 = time.perf_counter()
         # the flags come after the source so that libraries named there resolve its symbols
-        proc = subprocess.run([cc, *CFLAGS, str(src_path), "-o", str(tmp_lib), *flags, "-lm"],
+        proc = subprocess.run([*cc, *CFLAGS, str(src_path), "-o", str(tmp_lib), *flags, "-lm"],
                               capture_output=True, text=True)
         if proc.returncode != 0:
             log.warning("%s: compilation failed; %s:\n%s", what, fallback, proc.stderr[-2000:])
             return None
+        # a name of this process and thread: concurrent builders never write into one file
+        part = lib.with_suffix(f".so.{os.getpid()}.{threading.get_ident()}.tmp")
         try:
             directory.mkdir(parents=True, exist_ok=True)
-            part = lib.with_suffix(f".so.{os.getpid()}.tmp")
             shutil.copyfile(tmp_lib, part)
+            with open(part, "rb") as fh:  # the data on disk before the name: no truncated
+                os.fsync(fh.fileno())     # library after a crash
             os.replace(part, lib)  # atomic for concurrent builders
         except OSError as exc:  # a read-only or full cache: this process goes without
+            with contextlib.suppress(OSError):
+                part.unlink(missing_ok=True)  # no partial copy left in the cache
             log.warning("%s: cannot store the compiled library in %s (%s); %s", what, directory, exc, fallback)
             return None
         log.info("%s: compiled %s in %.1f s", what, lib, time.perf_counter() - t0)
     return lib
+
+
+def _complete(path: Path) -> bool:
+    """False when ``path`` is an ELF file shorter than its own headers say.
+
+    A cached library can be cut short (a crash before its data reached the disk, a full
+    disk when the cache was copied); ``dlopen`` maps such a file and the process dies of
+    SIGBUS on the first page past its end, so it must never be loaded. A file that is not
+    ELF is left to ``dlopen``, which rejects garbage with an error.
+
+    Parameters
+    ----------
+    path : the shared library
+
+    Returns
+    -------
+    Whether the program headers, every loaded segment and the section headers lie inside
+    the file.
+    """
+    data = path.read_bytes()
+    if data[:4] != b"\x7fELF":
+        return len(data) >= 4  # an empty file is a library cut short too
+    wide, order = data[4:5] == b"\x02", "<" if data[5:6] == b"\x01" else ">"
+    # ELF64 / ELF32: e_phoff and e_shoff; e_phentsize, e_phnum, e_shentsize and e_shnum;
+    # a program header's p_type, p_offset and p_filesz
+    offsets, counts, segment = (("QQ", 32), ("HHHH", 54), "I4xQ16xQ") if wide else (("II", 28), ("HHHH", 42), "II8xI")
+    try:
+        phoff, shoff = struct.unpack_from(order + offsets[0], data, offsets[1])
+        phentsize, phnum, shentsize, shnum = struct.unpack_from(order + counts[0], data, counts[1])
+        ends = [phoff + phentsize * phnum, shoff + shentsize * shnum]
+        for i in range(phnum):
+            p_type, p_offset, p_filesz = struct.unpack_from(order + segment, data, phoff + i * phentsize)
+            if p_type == 1:  # PT_LOAD
+                ends.append(p_offset + p_filesz)
+    except struct.error:  # the headers themselves are cut
+        return False
+    return max(ends) <= len(data)
 
 
 IEEE_FLAGS: tuple[str, ...] = ("-ffp-contract=off", "-fno-fast-math")
@@ -112,6 +179,8 @@ semantics."""
 
 _loaded: dict[tuple[str, str], ctypes.CDLL | None] = {}
 """Libraries loaded in this process by (name, cache directory); None: unavailable."""
+_LOAD_LOCK = threading.Lock()
+"""Held while :func:`load_library` builds and loads a library."""
 
 
 def load_library(source: str, name: str, *, what: str, fallback: str,
@@ -126,18 +195,21 @@ def load_library(source: str, name: str, *, what: str, fallback: str,
     declare : sets ``restype``/``argtypes`` of the functions the caller uses
     """
     key = (name, str(cache_dir()))
-    if key not in _loaded:
-        lib = None
-        path = compile_library(source.encode(), name, what=what, fallback=fallback, flags=flags)
-        if path is not None:
-            try:
-                lib = ctypes.CDLL(str(path))
-                declare(lib)
-            except (OSError, AttributeError) as exc:
-                log.warning("%s: cannot load %s (%s); %s", what, path, exc, fallback)
-                lib = None
-        _loaded[key] = lib
-    return _loaded[key]
+    if key in _loaded:
+        return _loaded[key]
+    with _LOAD_LOCK:  # threads of one process (a Dask worker's) build and load it once
+        if key not in _loaded:
+            lib = None
+            path = compile_library(source.encode(), name, what=what, fallback=fallback, flags=flags)
+            if path is not None:
+                try:
+                    lib = ctypes.CDLL(str(path))
+                    declare(lib)
+                except (OSError, AttributeError) as exc:
+                    log.warning("%s: cannot load %s (%s); %s", what, path, exc, fallback)
+                    lib = None
+            _loaded[key] = lib
+        return _loaded[key]
 
 
 class NativeHandle:

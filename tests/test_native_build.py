@@ -4,6 +4,12 @@ from __future__ import annotations
 
 import ctypes
 import logging
+import os
+import shutil
+import subprocess
+import sys
+import threading
+from pathlib import Path
 
 import pytest
 
@@ -57,6 +63,24 @@ def test_no_compiler(monkeypatch, tmp_path, caplog):
     assert "test: no C compiler found" in caplog.text and "going without" in caplog.text
 
 
+def test_a_compiler_command_with_arguments(cache, monkeypatch):
+    """``$CC`` is a command, as ``make`` reads it: a compiler with options (or behind a
+    wrapper such as ccache) is used, not taken for a missing compiler."""
+    monkeypatch.setenv("CC", f"{native_build.compiler()} -Wall")
+    assert native_build.compiler() is not None
+    lib = _load()
+    assert lib is not None and lib.fw_test_twice(1.25) == 2.5
+
+
+def test_a_compiler_command_that_cannot_be_parsed(monkeypatch, tmp_path, caplog):
+    monkeypatch.setenv("CC", "gcc 'unbalanced")
+    monkeypatch.setenv(native_build.CACHE_ENV, str(tmp_path))
+    monkeypatch.setattr(native_build, "_loaded", {})
+    with caplog.at_level(logging.WARNING):
+        assert native_build.compiler() is None and _load() is None
+    assert "no C compiler found (CC=gcc 'unbalanced)" in caplog.text
+
+
 def test_a_compilation_error(cache, caplog):
     with caplog.at_level(logging.WARNING):
         lib = native_build.load_library("this is not C", "fw_test_bad", what="test", fallback="going without",
@@ -76,13 +100,103 @@ def test_an_unwritable_cache(monkeypatch, tmp_path, caplog):
     assert "cannot store the compiled library" in caplog.text
 
 
+def test_a_cache_that_fails_after_the_copy_keeps_no_partial_file(cache, monkeypatch, caplog):
+    """A rename that fails (as a full disk can make the copy before it fail) leaves no
+    temporary file behind in the cache."""
+    def no_rename(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(native_build.os, "replace", no_rename)
+    with caplog.at_level(logging.WARNING):
+        assert _load() is None
+    assert "cannot store the compiled library" in caplog.text and "No space left" in caplog.text
+    assert list(cache.iterdir()) == []
+
+
+def test_threads_building_one_library_at_once(cache, monkeypatch, caplog):
+    """Two threads of one process (a Dask worker runs tasks in threads) compile the same
+    library at the same instant: each stores its copy under its own temporary name, and
+    both get the library (no 'cannot store' warning, no file written into by both)."""
+    copy = shutil.copyfile
+    both_copied = threading.Barrier(2, timeout=30)
+
+    def copy_then_wait(src, dst):
+        out = copy(src, dst)
+        both_copied.wait()  # both copies made before either is renamed into place
+        return out
+
+    monkeypatch.setattr(native_build.shutil, "copyfile", copy_then_wait)
+    paths = []
+
+    def build():
+        paths.append(native_build.compile_library(SOURCE.encode(), "fw_test", what="test", fallback="-"))
+
+    with caplog.at_level(logging.WARNING):
+        threads = [threading.Thread(target=build) for _ in range(2)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    assert "cannot store" not in caplog.text
+    assert len(paths) == 2 and paths[0] == paths[1] and paths[0].is_file()
+    assert [p.name for p in cache.iterdir()] == [paths[0].name]
+
+
+def test_threads_loading_one_library_compile_it_once(cache, monkeypatch):
+    runs = []
+    run = subprocess.run
+
+    def counted(*args, **kw):
+        runs.append(args)
+        return run(*args, **kw)
+
+    monkeypatch.setattr(native_build.subprocess, "run", counted)
+    start = threading.Barrier(4, timeout=30)
+    libs = []
+
+    def load():
+        start.wait()
+        libs.append(_load())
+
+    threads = [threading.Thread(target=load) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(runs) == 1
+    assert len(libs) == 4 and libs[0] is not None and all(lib is libs[0] for lib in libs)
+
+
 def test_a_broken_cached_library(cache, monkeypatch, caplog):
     path = native_build.compile_library(SOURCE.encode(), "fw_test", what="test", fallback="-",
                                         flags=native_build.IEEE_FLAGS)
-    path.write_bytes(b"\x7fELF truncated")
+    path.write_bytes(b"not a shared library")  # not ELF: for dlopen to reject
     with caplog.at_level(logging.WARNING):
         assert _load() is None
     assert "cannot load" in caplog.text
+
+
+@pytest.mark.parametrize("keep", [0.0, 0.3, 0.9])
+def test_a_truncated_cached_library_is_built_again(cache, keep):
+    """A cached library cut short (a crash before its data reached the disk) would kill the
+    process that maps it with SIGBUS: it is compiled again instead (in a child process,
+    which is what a crash would take down)."""
+    path = native_build.compile_library(SOURCE.encode(), "fw_test", what="test", fallback="-",
+                                        flags=native_build.IEEE_FLAGS)
+    whole = path.read_bytes()
+    path.write_bytes(whole[:int(len(whole) * keep)])
+    child = ("import ctypes, logging; logging.basicConfig(level=logging.WARNING)\n"
+             "from harness import native_build\n"
+             f"lib = native_build.load_library({SOURCE!r}, 'fw_test', what='test', fallback='going without',\n"
+             "    declare=lambda lib: setattr(lib.fw_test_twice, 'restype', ctypes.c_double))\n"
+             "print(lib.fw_test_twice(ctypes.c_double(1.5)))\n")
+    root = Path(__file__).resolve().parent.parent
+    proc = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, cwd=root,
+                          env={**os.environ, "PYTHONPATH": str(root), native_build.CACHE_ENV: str(cache)})
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "3.0"
+    assert "is truncated; compiling it again" in proc.stderr
+    assert len(path.read_bytes()) == len(whole) and native_build._complete(path)
 
 
 def test_a_library_without_the_declared_function(cache, caplog):
