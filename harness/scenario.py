@@ -1202,6 +1202,10 @@ def read_yaml_file(path: str | Path, what: str = "scenario") -> tuple[Any, str]:
     (:func:`check_document_size`)."""
     path = Path(path)
     source = str(path)
+    if path.is_dir():
+        hint = (f"; to fly a run directory again, give its scenario.yaml ({path / 'scenario.yaml'})"
+                if (path / "scenario.yaml").is_file() else "")
+        raise ScenarioError(source, "", f"is a directory, not a {what} file{hint}")
     if not path.is_file():
         raise ScenarioError(source, "", f"no such {what} file")
     try:

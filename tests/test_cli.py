@@ -168,3 +168,20 @@ def test_compare_refuses_a_controller_the_scenario_cannot_fly_before_anything_is
     assert rc == 2
     assert f"{scn}: mission: a mission is required" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_a_directory_as_the_scenario_is_bad_input_with_a_hint(tmp_path, capsys):
+    run_dir = tmp_path / "flown"
+    assert main(["run", "circle_calm", "--controller", "l1", "--duration", "2", "--out", str(run_dir),
+                 "--no-rrd"]) == 0
+    capsys.readouterr()
+    assert main(["run", str(run_dir), "--out", str(tmp_path / "again")]) == 2
+    err = capsys.readouterr().err
+    assert f"{run_dir}: is a directory, not a scenario file" in err
+    assert f"give its scenario.yaml ({run_dir / 'scenario.yaml'})" in err
+    assert not (tmp_path / "again").exists()
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert main(["run", str(empty)]) == 2
+    err = capsys.readouterr().err
+    assert "is a directory, not a scenario file" in err and "give its" not in err
