@@ -814,6 +814,20 @@ class GuidanceSettings(_Model):
     def bank_limit_rad(self) -> float:
         return math.radians(self.bank_limit_deg)
 
+    def gains_warnings(self, controller: str) -> list[str]:
+        """Why a tunable controller's gains may not be what ``baseline_gains`` suggests: a
+        resolved file (a run directory's ``scenario.yaml``) keeps the values it recorded as
+        filled from another source (``filled``); ``baseline_gains`` fills only keys not set."""
+        settings = getattr(self, controller, None) if controller in TUNABLE else None
+        filled = getattr(settings, FILLED_KEY, None) if settings is not None else None
+        if filled is None or filled.source == self.baseline_gains:
+            return []
+        keys = [k for k in TUNABLE[controller] if getattr(filled, k) is not None]
+        return [f"guidance.{controller}: {' and '.join(keys)} fly the values filled from '{filled.source}' when "
+                f"this file was resolved (guidance.{controller}.{FILLED_KEY}), not from guidance.baseline_gains: "
+                f"{self.baseline_gains}, which fills only keys that are not set; remove {' and '.join(keys)} and "
+                f"{FILLED_KEY} to take them from '{self.baseline_gains}'"]
+
     def gains_of(self, controller: str) -> dict[str, float | str] | None:
         """``{period_s, damping, source}`` a tunable controller flies with (None for the others);
         ``source`` read off the record of what was filled in (``filled``,

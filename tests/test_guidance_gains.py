@@ -205,3 +205,33 @@ def test_every_tunable_law_present_is_resolved_the_same_way(aircraft):
     assert (g.npfg.period_s, g.npfg.damping, g.l1.period_s, g.l1.damping) == (7.0, 0.8, 15.0, 0.75)
     # a scenario reads the file's npfg section only for npfg (ignored by a build without NPFG)
     assert _gains(_scn(aircraft)) == {**PX4_L1, "source": "px4"}
+
+
+def test_switching_baseline_gains_in_a_resolved_file_warns_that_the_recorded_values_fly(aircraft, tmp_path):
+    """A run directory's file keeps its filled-in values; changing only ``baseline_gains``
+    there does not re-fill them, and the run says so (the values and their source stay)."""
+    (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: 13.5, damping: 0.82}\n")
+    resolved = validate_scenario(_scn(aircraft)).resolved_dict()
+    assert validate_scenario(resolved).guidance.gains_warnings("l1") == []  # re-flown as written
+    resolved["guidance"]["baseline_gains"] = "px4"
+    guidance = validate_scenario(resolved).guidance
+    [warning] = guidance.gains_warnings("l1")
+    assert "period_s and damping fly the values filled from 'tuned'" in warning
+    assert "remove period_s and damping and filled to take them from 'px4'" in warning
+    assert guidance.gains_of("l1") == {"period_s": 13.5, "damping": 0.82, "source": "tuned"}
+    # NPFG had no tuned entry, so PX4's values were filled in: the record agrees with px4
+    assert guidance.gains_warnings("npfg") == []
+    del resolved["guidance"]["l1"]["filled"], resolved["guidance"]["l1"]["period_s"]
+    del resolved["guidance"]["l1"]["damping"]
+    px4 = validate_scenario(resolved).guidance  # as the warning says: PX4's values, no warning
+    assert px4.gains_of("l1") == {**PX4_L1, "source": "px4"} and px4.gains_warnings("l1") == []
+
+
+def test_the_run_logs_the_gains_warning(aircraft, tmp_path, caplog):
+    (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: 13.5, damping: 0.82}\n")
+    resolved = validate_scenario(_scn(aircraft)).resolved_dict()
+    resolved["guidance"]["baseline_gains"] = "px4"
+    path = tmp_path / "edited.yaml"
+    path.write_text(yaml.safe_dump(resolved))
+    assert main(["run", str(path), "--duration", "2", "--no-rrd", "--no-progress", "--out", str(tmp_path / "o")]) == 0
+    assert "guidance.l1: period_s and damping fly the values filled from 'tuned'" in caplog.text
