@@ -229,6 +229,7 @@ def _state_of(ap: Autopilot) -> list[float]:
 N_CFG = 47 + len(STATE_FIELDS)
 """Length of :func:`_config` (the C enum's ``N_CFG``)."""
 
+
 def _declare(lib: ctypes.CDLL) -> None:
     vp = ctypes.c_void_p
     lib.fw_ap_create.restype, lib.fw_ap_create.argtypes = vp, [vp]

@@ -424,6 +424,7 @@ def _config(sensors: SensorSuite, nav: NavigationFilter, west: WindEstimator) ->
 N_CFG = 44
 """Length of :func:`_config` (the C enum's ``N_CFG``)."""
 
+
 def _declare(lib: ctypes.CDLL) -> None:
     vp = ctypes.c_void_p
     lib.fw_est_create.restype, lib.fw_est_create.argtypes = vp, [vp]
