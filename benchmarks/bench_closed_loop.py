@@ -9,13 +9,16 @@ then the rest of the run directory (:func:`harness.outputs.write_run_dir` withou
 all of that part's time). Each set-up is repeated, round-robin with the others,
 ``--repeats`` times; the table gives median and worst real-time factors of
 
-- ``loop + rrd``: simulation with logging and the rerun recording (the figure the target is about),
-- ``whole run``: everything ``harness run`` writes, PNG included (a fixed ~0.1-0.3 s
-  per run that weighs heavily on short runs),
+- ``loop``: the closed loop alone, plant + autopilot + estimation + guidance + the in-loop
+  logging from the first plant step to the last (``RunResult.wall_time_s``, what
+  ``metrics.json`` calls ``realtime_factor``),
+- ``loop + rrd``: the whole ``simulate()`` call (the set-up before the loop included:
+  loading and trimming JSBSim, building guidance) and the rerun recording,
+- ``whole run``: everything ``harness run`` does and writes, PNG included,
 
-the median wall time of the rest of the run directory, and each set-up's median
-loop + rrd time as a ratio to
-the L1 run measured in the same invocation.
+the median wall times of the set-up, of the recording and of the rest of the run directory
+(``outputs`` = recording + rest), and each set-up's median time as a ratio to the L1 run
+measured in the same invocation.
 
 Two floors are timed in the same round-robin: ``bare plant + autopilot`` (the JSBSim plant
 and the autopilot stepped through the same scenario at a fixed bank reference, with the
@@ -28,12 +31,14 @@ without a C compiler does.
 
     python benchmarks/bench_closed_loop.py [--scenario loiter_strong_wind] [--repeats 3] [--json]
 
-Targets (whole closed loop with logging): NMPC >= 150x real time and at most 2x an L1 run,
-L1 >= 500x; under the default (estimated) knowledge L1 >= 200x, and the sensors and
-estimators cost the loop at most 10 % of its speed (its real-time factor under estimated
-knowledge at least 0.9 times the factor of the same loop given the truth; equivalently its
-time at most 1/0.9 = 1.111 times). That cost is the median of the paired ratios (repeat i
-under estimated knowledge over repeat i given the truth, flown back to back) with a
+Targets (README *Benchmarks*): the closed loop (``loop``) NMPC >= 150x real time and at most
+2x an L1 run, L1 >= 500x; a run's outputs other than the flight (``outputs``: the rerun
+recording and the rest of the run directory) under 0.1 s; under the default (estimated)
+knowledge L1 >= 200x, and the sensors and estimators cost the loop at most 10 % of its
+speed (its real-time factor under estimated knowledge at least 0.9 times the factor of the
+same loop given the truth; equivalently its time at most 1/0.9 = 1.111 times). That cost
+is the median of the paired ratios (repeat i under estimated knowledge over repeat i given
+the truth, flown back to back) with a
 bootstrap 95 % interval: this VM's speed drifts by tens of percent between minutes, which a
 ratio of two separate medians does not cancel. It is printed both ways: extra time in
 percent of the truth's, and lost speed in percent of the truth's real-time factor.
@@ -128,20 +133,23 @@ def time_bare(scn, physics_only: bool) -> float:
     return time.perf_counter() - t0
 
 
-def time_run(scn, controller: str, out: Path) -> tuple[float, float]:
-    """One complete run into ``out``: (loop + rrd seconds, rest of the run directory seconds)."""
+def time_run(scn, controller: str, out: Path) -> dict[str, float]:
+    """One complete run into ``out``: seconds of the set-up, the closed loop, the recording
+    and the rest of the run directory (a bare loop: all of it is loop)."""
     if controller in ("bare", "jsbsim"):
-        return time_bare(scn, controller == "jsbsim"), 0.0
+        bare = time_bare(scn, controller == "jsbsim")
+        return {"setup": 0.0, "loop": bare, "rrd": 0.0, "rest": 0.0}
     out.mkdir()
     t0 = time.perf_counter()
     result = simulate(scn, controller, options=RunOptions(progress=False))
-    record_run(result, out / "run.rrd")
     t1 = time.perf_counter()
-    write_run_dir(result, scn, out, rrd=False)
+    record_run(result, out / "run.rrd")
     t2 = time.perf_counter()
+    write_run_dir(result, scn, out, rrd=False)
+    t3 = time.perf_counter()
     if not result.completed:
         raise RuntimeError(f"{controller} run did not complete: {result.failure}")
-    return t1 - t0, t2 - t1
+    return {"setup": (t1 - t0) - result.wall_time_s, "loop": result.wall_time_s, "rrd": t2 - t1, "rest": t3 - t2}
 
 
 def run_setups(scenario: Path, setups, repeats: int) -> dict[str, dict]:
@@ -150,7 +158,7 @@ def run_setups(scenario: Path, setups, repeats: int) -> dict[str, dict]:
     the ratios stay meaningful. A first short run of each set-up builds and is not timed."""
     scns = {label: (load_scenario(scenario, [o for o in ov if o != PYTHON]), ctrl, ov)
             for label, ctrl, ov in setups}
-    times: dict[str, list[tuple[float, float]]] = {label: [] for label in scns}
+    times: dict[str, list[dict[str, float]]] = {label: [] for label in scns}
     with tempfile.TemporaryDirectory() as tmp:
         for scn, ctrl, _ in scns.values():
             if ctrl not in ("bare", "jsbsim"):
@@ -162,24 +170,28 @@ def run_setups(scenario: Path, setups, repeats: int) -> dict[str, dict]:
     return {label: summarize(scn, ctrl, ov, times[label]) for label, (scn, ctrl, ov) in scns.items()}
 
 
-def summarize(scn, controller: str, overrides: list[str], times: list[tuple[float, float]]) -> dict:
-    """Real-time factors of one set-up from its ``(loop + rrd, rest)`` times."""
-    loop_s = [a for a, _ in times]
-    rest_s = [b for _, b in times]
-    whole_s = [a + b for a, b in times]
-    repeats = len(times)
+def summarize(scn, controller: str, overrides: list[str], times: list[dict[str, float]]) -> dict:
+    """Real-time factors and part times of one set-up from its runs' :func:`time_run` parts."""
+    med = statistics.median
+    closed_s = [t["loop"] for t in times]
+    loop_rrd_s = [t["setup"] + t["loop"] + t["rrd"] for t in times]
+    whole_s = [sum(t.values()) for t in times]
     duration = scn.duration_s
     return {
-        "controller": controller, "overrides": overrides, "repeats": repeats, "sim_duration_s": duration,
-        "loop_rrd_rtf_median": duration / statistics.median(loop_s),
-        "loop_rrd_rtf_worst": duration / max(loop_s),
-        "whole_rtf_median": duration / statistics.median(whole_s), "whole_rtf_worst": duration / max(whole_s),
-        "rest_median_s": statistics.median(rest_s), "loop_rrd_median_s": statistics.median(loop_s),
-        "loop_rrd_min_s": min(loop_s), "loop_rrd_s": loop_s,
+        "controller": controller, "overrides": overrides, "repeats": len(times), "sim_duration_s": duration,
+        "loop_rtf_median": duration / med(closed_s), "loop_rtf_worst": duration / max(closed_s),
+        "loop_median_s": med(closed_s), "loop_min_s": min(closed_s), "loop_s": closed_s,
+        "loop_rrd_rtf_median": duration / med(loop_rrd_s), "loop_rrd_rtf_worst": duration / max(loop_rrd_s),
+        "loop_rrd_median_s": med(loop_rrd_s), "loop_rrd_min_s": min(loop_rrd_s), "loop_rrd_s": loop_rrd_s,
+        "whole_rtf_median": duration / med(whole_s), "whole_rtf_worst": duration / max(whole_s),
+        "setup_median_s": med(t["setup"] for t in times), "rrd_median_s": med(t["rrd"] for t in times),
+        "rest_median_s": med(t["rest"] for t in times),
+        "outputs_median_s": med(t["rrd"] + t["rest"] for t in times),
+        "outputs_max_s": max(t["rrd"] + t["rest"] for t in times),
     }
 
 
-def estimator_cost(est: dict, truth: dict) -> dict:
+def estimator_cost(est: dict, truth: dict, key: str = "loop_rrd") -> dict:
     """Extra loop + rrd time of a set-up under estimated knowledge over the same set-up given
     the truth, in percent, and the speed it loses (``1 - 1 / ratio``). Repeat i of both ran
     back to back (round-robin), so their ratio is a paired sample that a slow spell of this
@@ -187,7 +199,7 @@ def estimator_cost(est: dict, truth: dict) -> dict:
     figure to quote, beside the ratio of the medians and of the fastest runs."""
     from harness.campaign.stats import bootstrap_median_ci
 
-    ratios = np.array([a / b for a, b in zip(est["loop_rrd_s"], truth["loop_rrd_s"])])
+    ratios = np.array([a / b for a, b in zip(est[f"{key}_s"], truth[f"{key}_s"])])
     lo, hi = bootstrap_median_ci(ratios)
     med = float(np.median(ratios))
     # lost speed, 1 - RTF_est / RTF_truth = 1 - 1 / ratio: monotone in the ratio, so the
@@ -196,8 +208,8 @@ def estimator_cost(est: dict, truth: dict) -> dict:
             "ci95_pct": (100.0 * (lo - 1.0), 100.0 * (hi - 1.0)),
             "speed_loss_pct": 100.0 * (1.0 - 1.0 / med),
             "speed_loss_ci95_pct": (100.0 * (1.0 - 1.0 / lo), 100.0 * (1.0 - 1.0 / hi)),
-            "of_medians_pct": 100.0 * (est["loop_rrd_median_s"] / truth["loop_rrd_median_s"] - 1.0),
-            "of_fastest_pct": 100.0 * (est["loop_rrd_min_s"] / truth["loop_rrd_min_s"] - 1.0)}
+            "of_medians_pct": 100.0 * (est[f"{key}_median_s"] / truth[f"{key}_median_s"] - 1.0),
+            "of_fastest_pct": 100.0 * (est[f"{key}_min_s"] / truth[f"{key}_min_s"] - 1.0)}
 
 
 def main() -> None:
@@ -209,32 +221,34 @@ def main() -> None:
     logging.basicConfig(level=logging.ERROR)  # the loiter's feasibility warning is expected
     path = resolve_scenario_path(args.scenario)
     rows = run_setups(path, SETUPS, args.repeats)
-    base = rows["l1"]["loop_rrd_median_s"]
-    for r in rows.values():
-        r["wall_ratio_to_l1"] = r["loop_rrd_median_s"] / base
+    for key in ("loop", "loop_rrd"):
+        base = rows["l1"][f"{key}_median_s"]
+        for r in rows.values():
+            r[f"{key}_ratio_to_l1"] = r[f"{key}_median_s"] / base
+    costs = {f"{ctrl}, {key}": estimator_cost(rows[ctrl], rows[f"{ctrl} truth"], key)
+             for ctrl in ("l1", "nmpc N=40") for key in ("loop", "loop_rrd")}
     if args.json:
-        costs = {ctrl: estimator_cost(rows[ctrl], rows[f"{ctrl} truth"]) for ctrl in ("l1", "nmpc N=40")}
         print(json.dumps({"scenario": str(path), "targets_x": TARGETS_X, "results": rows,
                           "estimator_cost": costs}, indent=2))
         return
-    head = (f"{'set-up':<22} {'loop+rrd RTF med':>16} {'worst':>6} {'whole run RTF med':>17} {'worst':>6} "
-            f"{'rest s':>6} {'loop / L1':>9} {'target':>7}")
+    head = (f"{'set-up':<22} {'loop RTF med':>12} {'worst':>6} {'/ L1':>5} {'loop+rrd med':>12} {'/ L1':>5} "
+            f"{'whole med':>9} {'set-up s':>8} {'rrd s':>6} {'outputs s':>9} {'target':>7}")
     print(f"{path.stem}, {next(iter(rows.values()))['sim_duration_s']:.0f} s simulated, "
-          f"{args.repeats} runs per set-up")
+          f"{args.repeats} runs per set-up; RTF = real-time factor, / L1 = median time over the L1 run's, "
+          "outputs = recording + rest of the run directory (median)")
     print(head)
     print("-" * len(head))
     for label, r in rows.items():
         target = TARGETS_X[r["controller"]]
-        print(f"{label:<22} {r['loop_rrd_rtf_median']:>15.0f}x {r['loop_rrd_rtf_worst']:>5.0f}x "
-              f"{r['whole_rtf_median']:>16.0f}x {r['whole_rtf_worst']:>5.0f}x {r['rest_median_s']:>6.2f} "
-              f"{r['wall_ratio_to_l1']:>9.2f} >={target:>4.0f}x")
-    for ctrl in ("l1", "nmpc N=40"):
-        c = estimator_cost(rows[ctrl], rows[f"{ctrl} truth"])
-        print(f"sensors + estimators, {ctrl}: {c['speed_loss_pct']:.1f} % of the loop's speed given the truth "
+        print(f"{label:<22} {r['loop_rtf_median']:>11.0f}x {r['loop_rtf_worst']:>5.0f}x {r['loop_ratio_to_l1']:>5.2f} "
+              f"{r['loop_rrd_rtf_median']:>11.0f}x {r['loop_rrd_ratio_to_l1']:>5.2f} {r['whole_rtf_median']:>8.0f}x "
+              f"{r['setup_median_s']:>8.3f} {r['rrd_median_s']:>6.3f} {r['outputs_median_s']:>9.3f} "
+              f">={target:>4.0f}x")
+    for name, c in costs.items():
+        print(f"sensors + estimators, {name}: {c['speed_loss_pct']:.1f} % of the speed given the truth "
               f"(95 % CI {c['speed_loss_ci95_pct'][0]:.1f} to {c['speed_loss_ci95_pct'][1]:.1f} %; target: at "
-              f"most 10 %), i.e. {c['paired_median_pct']:+.1f} % time (CI {c['ci95_pct'][0]:+.1f} to "
-              f"{c['ci95_pct'][1]:+.1f} %); median of the {c['pairs']} paired rounds; ratio of medians "
-              f"{c['of_medians_pct']:+.1f} %, of the fastest runs {c['of_fastest_pct']:+.1f} % time")
+              f"most 10 %), i.e. {c['paired_median_pct']:+.1f} % time; median of the {c['pairs']} paired rounds; "
+              f"ratio of medians {c['of_medians_pct']:+.1f} %, of the fastest runs {c['of_fastest_pct']:+.1f} %")
 
 
 if __name__ == "__main__":

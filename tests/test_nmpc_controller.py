@@ -234,3 +234,35 @@ def test_offset_free_prediction_removes_the_offset_of_a_wrong_wind(error) -> Non
     paper, offset_free = settled_rms(False), settled_rms(True)
     assert paper > 3.0 * with_truth + 1.0     # the paper's formulation settles off the path
     assert offset_free < with_truth + 0.05    # the offset-free one as well as with the true wind
+
+
+def test_runs_share_the_ocp_and_its_compiled_step_but_not_the_solver_state():
+    """Two controllers of the same settings share the (immutable) OCP and, compiled, its
+    library; each has its own solver arrays and QP context, and the second flies the same
+    numbers as the first."""
+    from controllers.guidance.nmpc.ocp import shared_ocp
+
+    settings = NmpcSettings()
+    a, b = NmpcGuidance(math.radians(35), settings), NmpcGuidance(math.radians(35), settings)
+    assert a.ocp is b.ocp is shared_ocp(settings.horizon, settings.dt_s, settings.integrator_substeps)
+    assert NmpcGuidance(math.radians(35), NmpcSettings(horizon=20)).ocp is not a.ocp
+    assert a.solver is not b.solver and a.solver.w_guess is not b.solver.w_guess
+    if a.solver.qp_path == "native":
+        assert a.solver._native._ctx.value != b.solver._native._ctx.value
+    path = Line((0.0, 0.0), (1000.0, 0.0))
+    runs = []
+    for ctrl in (a, b):
+        plant = KinematicPlant(dt_s=1.0 / 120.0)
+        st = plant.reset(0.0, 12.0, 100.0, 14.0, 0.3)
+        refs = []
+        for k in range(60):
+            inp = GuidanceInput(k * 0.05, st, np.array([0.0, 2.0, 0.0]), path, None)
+            if k == 0:
+                ctrl.reset(inp)
+            out = ctrl.step(inp)
+            refs.append(out.bank_ref_rad)
+            for _ in range(6):
+                st = plant.step(out.bank_ref_rad, (0.0, 2.0, 0.0))
+        runs.append(refs)
+    assert max(abs(r) for r in runs[0]) > 0.05  # it steered back to the line
+    assert runs[0] == runs[1]

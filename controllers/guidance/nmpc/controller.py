@@ -48,7 +48,7 @@ import numpy as np
 
 from controllers.guidance.base import Guidance, GuidanceInput, GuidanceOutput
 from controllers.guidance.nmpc.model import IP_V, IP_WE, IP_WN, NP, NX, model_params, update_model_params
-from controllers.guidance.nmpc.ocp import LateralOcp, PlanAligner, align_plan, plan_change_weights
+from controllers.guidance.nmpc.ocp import PlanAligner, align_plan, plan_change_weights, shared_ocp
 from controllers.guidance.nmpc.solver import SolveResult, make_solver
 from harness.mission.geometry import Segment
 from harness.plant.kinematic import KinematicPlant
@@ -88,7 +88,7 @@ class NmpcGuidance(Guidance):
         self.settings = settings if settings is not None else NmpcSettings()
         self.roll_model = roll_model if roll_model is not None else RollModel()
         s = self.settings
-        self.ocp = LateralOcp(s.horizon, s.dt_s, s.integrator_substeps)
+        self.ocp = shared_ocp(s.horizon, s.dt_s, s.integrator_substeps)
         self.solver = make_solver(self.ocp, s.solver, codegen=s.codegen)
         n, nw = self.ocp.horizon, self.ocp.nw
         # the solver's own input arrays, filled in place every call (no copies into the solver)

@@ -323,3 +323,16 @@ class LateralOcp:
         xs[0] = x0
         xs[1:] = np.asarray(self._f_rollout(x0, np.reshape(u_traj, (1, -1)), p_model)).T
         return xs
+
+
+@lru_cache(maxsize=8)
+def shared_ocp(horizon: int = 40, dt_s: float = 0.1, substeps: int = 1) -> LateralOcp:
+    """The :class:`LateralOcp` of these settings (default model), built once per process.
+
+    Building one takes tens of milliseconds of CasADi graph work, a sizeable share of a short
+    run; a comparison, a campaign worker or a benchmark flies many runs with the same OCP.
+    The OCP holds symbolic expressions, functions of them and index arrays, none changed
+    after construction (:meth:`LateralOcp.rollout` adds its mapped function once), so runs
+    can share it; each builds its own solver, whose arrays and QP workspace are per run.
+    """
+    return LateralOcp(horizon, dt_s, substeps)

@@ -49,7 +49,9 @@ import logging
 import math
 import os
 import tempfile
+import threading
 import time
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -268,6 +270,29 @@ def build_library(functions: list[ca.Function], name: str, directory: Path | Non
                                         flags=link_flags, salt=ca.__version__, directory=directory)
 
 
+_NATIVE_LIBS: weakref.WeakKeyDictionary[LateralOcp, dict[tuple[float, str], Path]] = weakref.WeakKeyDictionary()
+"""The native libraries built in this process, per OCP object, by (Hessian term, cache directory)."""
+_NATIVE_LIBS_LOCK = threading.Lock()
+
+
+def _native_library(ocp: LateralOcp, hessian_reg: float, cache: Path | None) -> Path | None:
+    """The compiled native RTI step of ``ocp`` (:func:`build_library` of its generated
+    functions and :data:`native.SHIM_SOURCE`), generated once per OCP object and process:
+    a shared OCP (:func:`~controllers.guidance.nmpc.ocp.shared_ocp`) builds its functions and
+    their C once for all the runs of a comparison or a campaign worker."""
+    key = (float(hessian_reg), str(Path(cache) if cache is not None else native_build.cache_dir()))
+    with _NATIVE_LIBS_LOCK:
+        lib = _NATIVE_LIBS.get(ocp, {}).get(key)
+        if lib is not None and lib.is_file():
+            return lib
+        funcs = [_prep_function(ocp), _lin_stages_function(ocp, hessian_reg), _post_function(ocp)]
+        lib = build_library(funcs, f"fw_nmpc_rti_native_n{ocp.horizon}", cache,
+                            extra_source=native.SHIM_SOURCE, link_flags=tuple(native.build_flags()))
+        if lib is not None:
+            _NATIVE_LIBS.setdefault(ocp, {})[key] = lib
+        return lib
+
+
 def compile_functions(functions: list[ca.Function], name: str,
                       directory: Path | None = None) -> list[ca.Function] | None:
     """Compile ``functions`` with :func:`build_library` and load them with ``casadi.external``.
@@ -362,9 +387,7 @@ class RtiSolver:
         self._lam_zero = np.zeros(ocp.ng)  # the native step's multipliers (it computes none)
         self._lam_zero.setflags(write=False)
         if codegen and qp == "native" and native.available():
-            funcs = [_prep_function(ocp), _lin_stages_function(ocp, hessian_reg), _post_function(ocp)]
-            lib = build_library(funcs, f"fw_nmpc_rti_native_n{ocp.horizon}", cache,
-                                extra_source=native.SHIM_SOURCE, link_flags=tuple(native.build_flags()))
+            lib = _native_library(ocp, hessian_reg, cache)
             if lib is not None:
                 try:
                     self._native = NativeRti(lib, ocp.horizon, ocp.nw, int(qp_iter_max),
