@@ -100,3 +100,26 @@ def test_without_a_compiler_the_python_autopilot_runs(monkeypatch, tmp_path, cap
             assert NativeAutopilot.build(ap) is None
     assert caplog.text.count("no C compiler") == 1
     assert "Python autopilot" in caplog.text
+
+
+def test_the_bound_step_keeps_its_compiled_state_alive():
+    """Only the step and its arrays kept (the handle itself dropped and collected): the C
+    state stays, and the numbers are still the Python autopilot's."""
+    import gc
+
+    ref = Autopilot(load_gains("techpod"), DT, math.radians(35.0))
+    ref.reset(0.31, 0.04, 14.0, 0.1)
+    ap = Autopilot(load_gains("techpod"), DT, math.radians(35.0))
+    ap.reset(0.31, 0.04, 14.0, 0.1)
+    fast = NativeAutopilot.build(ap)
+    inputs, outputs, step = fast.inputs, fast.outputs, fast.step
+    del fast
+    gc.collect()
+    junk = [bytearray(4096) for _ in range(64)]  # reuse of freed memory would show here
+    rnd = random.Random(3)
+    for _ in range(500):
+        args = _random_inputs(rnd)
+        inputs[:] = args
+        step()
+        assert tuple(outputs[:]) == tuple(ref.step(*args))
+    del junk

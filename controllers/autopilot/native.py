@@ -266,7 +266,9 @@ class NativeAutopilot(native_build.NativeHandle):
         self.outputs = (ctypes.c_double * N_OUT)()
         step, ctx = lib.fw_ap_step, self._ctx
         inp, out = ctypes.addressof(self.inputs), ctypes.addressof(self.outputs)
-        self.step = lambda: step(ctx, inp, out)
+        # the bound call holds this handle (its default), so the C state it points at lives
+        # as long as the call does, even when only the call is kept
+        self.step = lambda _handle=self: step(ctx, inp, out)
 
     @classmethod
     def build(cls, ap: Autopilot) -> NativeAutopilot | None:

@@ -467,7 +467,9 @@ class NativePipeline(native_build.NativeHandle):
         self.outputs = (ctypes.c_double * N_OUT)()
         step = lib.fw_est_step
         ctx, inp, out = self._ctx, ctypes.addressof(self.inputs), ctypes.addressof(self.outputs)
-        self._call = lambda: step(ctx, inp, out)
+        # the bound call holds this handle (its default), so the C state it points at lives
+        # as long as the call does, even when only the call is kept
+        self._call = lambda _handle=self: step(ctx, inp, out)
         self._t_prev: float | None = None
 
     @classmethod
