@@ -56,9 +56,6 @@ airspeed scale; the sample's measured airspeed, roll, pitch, yaw (wrapped) and r
 #: Tuples of a stream's normals copied into its buffer per refill.
 REFILL_TUPLES: int = 1024
 
-STREAMS: tuple[str, ...] = ("gnss", "airspeed", "attitude", "imu")
-"""Buffer order of the sensor suite's normal streams (:data:`harness.sensors.suite._STREAMS`)."""
-
 #: Return codes of ``fw_est_step`` besides 0 (done) and the refill bit mask (1 << stream).
 STATUS_TIME_BACKWARDS = -1
 STATUS_NO_FIRST_FIX = -2
@@ -460,9 +457,10 @@ class NativePipeline(native_build.NativeHandle):
         if len(cfg) != N_CFG:
             raise RuntimeError(f"estimation: {len(cfg)} constants for {N_CFG} slots")
         super().__init__(lib, "fw_est", cfg)
-        #: the suite's normal streams (iterators of tuples), continued exactly where it left them
+        #: the suite's normal streams (iterators of tuples), continued exactly where it left
+        #: them, in the C side's stream order (0 GNSS, 1 airspeed, 2 attitude, 3 IMU)
         self._streams = [sensors._z_gnss, sensors._z_air, sensors._z_att, sensors._z_imu]
-        self._buffers: list[np.ndarray] = [np.zeros(0)] * len(STREAMS)
+        self._buffers: list[np.ndarray] = [np.zeros(0)] * len(self._streams)
         self.inputs = (ctypes.c_double * N_IN)()
         self.outputs = (ctypes.c_double * N_OUT)()
         step = lib.fw_est_step
