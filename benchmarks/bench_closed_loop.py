@@ -58,9 +58,9 @@ from pathlib import Path
 import numpy as np
 
 from controllers.autopilot import native as native_ap
-from controllers.autopilot.native import NativeAutopilot
 from harness.cli import resolve_scenario_path
 from harness.estimation import native as native_est
+from harness.inner_loop import autopilot_stepper
 from harness.outputs import write_run_dir
 from harness.recording import record_run
 from harness.runner import PLANT_DT_S, RunOptions, _make_plant, simulate
@@ -112,24 +112,15 @@ def time_bare(scn, physics_only: bool) -> float:
     v_sp, h_sp = scn.initial.airspeed_mps, scn.initial.alt_m
     n_steps = round(scn.duration_s / PLANT_DT_S)
     fdm = plant.fdm
-    fast = NativeAutopilot.build(ap)
+    step, _ = autopilot_stepper(plant, ap)
     t0 = time.perf_counter()
     if physics_only:
         for _ in range(n_steps):
             fdm.run()
         return time.perf_counter() - t0
-    if fast is None:
-        for k in range(n_steps):
-            plant.set_wind(wind(k * PLANT_DT_S))
-            c = ap.step(BARE_BANK_RAD, v_sp, h_sp, *plant.measurements())
-            plant.apply(c.aileron, c.elevator, c.rudder, c.throttle)
-        return time.perf_counter() - t0
-    inp, out, run = fast.inputs, fast.outputs, fast.step
     for k in range(n_steps):
         plant.set_wind(wind(k * PLANT_DT_S))
-        inp[:] = (BARE_BANK_RAD, v_sp, h_sp, *plant.measurements())
-        run()
-        plant.apply(out[0], out[1], out[2], out[3])
+        step(BARE_BANK_RAD, v_sp, h_sp)
     return time.perf_counter() - t0
 
 

@@ -24,12 +24,12 @@ import statistics
 import time
 
 from controllers.autopilot import Autopilot, load_gains
-from controllers.autopilot.native import NativeAutopilot
 from harness.cli import resolve_scenario_path
 from harness.estimation.knowledge import Knowledge
 from harness.estimation.native import NativePipeline
 from harness.estimation.navigation import NavigationFilter
 from harness.estimation.wind import WindEstimator
+from harness.inner_loop import autopilot_stepper
 from harness.plant.jsbsim_plant import JSBSimPlant
 from harness.plant.state import AircraftState
 from harness.scenario import EstimationSettings, SensorSettings, load_scenario
@@ -46,7 +46,7 @@ def fly_plant() -> tuple[list[float], list[AircraftState]]:
     s = plant.reset(0, 0, 100, 14, 0, wind_ned_mps=(6.0, 3.0, 0.0))
     ap = Autopilot(load_gains("techpod"), DT_S, math.radians(35))
     ap.reset(plant.trim["throttle"], plant.trim["pitch_rad"], s.airspeed_mps)
-    fast = NativeAutopilot.build(ap)  # stepped as the run loop steps it (compiled when possible)
+    step, _ = autopilot_stepper(plant, ap)  # as the run loop steps it (compiled when possible)
     walls, states = [], []
     n = int(DURATION_S / DT_S) // STEPS_PER_GUIDANCE
     for g in range(n):
@@ -55,14 +55,7 @@ def fly_plant() -> tuple[list[float], list[AircraftState]]:
         ref = math.radians(25.0) * (1 if (g // 200) % 2 else -1) if g >= 100 else 0.0
         for _ in range(STEPS_PER_GUIDANCE):
             plant.set_wind((6.0, 3.0, 0.0))
-            if fast is None:
-                c = ap.step(ref, 14.0, 100.0, *plant.measurements())
-                plant.apply(c.aileron, c.elevator, c.rudder, c.throttle)
-            else:
-                fast.inputs[:] = (ref, 14.0, 100.0, *plant.measurements())
-                fast.step()
-                out = fast.outputs
-                plant.apply(out[0], out[1], out[2], out[3])
+            step(ref, 14.0, 100.0)
         walls.append(time.perf_counter() - t0)
     return walls, states
 

@@ -18,7 +18,7 @@ import statistics
 import time
 
 from controllers.autopilot import Autopilot, load_gains
-from controllers.autopilot.native import NativeAutopilot
+from harness.inner_loop import autopilot_stepper
 from harness.plant.jsbsim_plant import JSBSimPlant
 
 DT_S = 1.0 / 120.0
@@ -43,7 +43,7 @@ def plant_and_autopilot(compiled: bool = True) -> float:
     s = plant.reset(0, 0, 100, 14, 0)
     ap = Autopilot(load_gains("techpod"), DT_S, math.radians(35))
     ap.reset(plant.trim["throttle"], plant.trim["pitch_rad"], s.airspeed_mps)
-    fast = NativeAutopilot.build(ap) if compiled else None
+    step, _ = autopilot_stepper(plant, ap, compiled)
     n = int(DURATION_S / DT_S)
     t0 = time.perf_counter()
     for k in range(n):
@@ -51,14 +51,7 @@ def plant_and_autopilot(compiled: bool = True) -> float:
         if k % 6 == 0:
             plant.state()
         plant.set_wind((0.0, 0.0, 0.0))
-        if fast is None:
-            c = ap.step(ref, 14.0, 100.0, *plant.measurements())
-            plant.apply(c.aileron, c.elevator, c.rudder, c.throttle)
-        else:
-            fast.inputs[:] = (ref, 14.0, 100.0, *plant.measurements())
-            fast.step()
-            out = fast.outputs
-            plant.apply(out[0], out[1], out[2], out[3])
+        step(ref, 14.0, 100.0)
     return time.perf_counter() - t0
 
 

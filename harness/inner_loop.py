@@ -1,7 +1,10 @@
-"""Fly the JSBSim plant with the autopilot only, following a bank-reference schedule.
+"""The inner loop's plant step, and flights of the JSBSim plant with the autopilot only.
 
-Used by the inner-loop tests and by roll identification (``harness sysid``): no mission,
-no guidance law, the bank reference is a function of time.
+:func:`autopilot_stepper` is the one place a plant step reads the autopilot's measurements,
+steps the autopilot (compiled when possible) and applies its commands; the run loop, the
+benchmarks and :func:`fly_bank_schedule` all step through it. :func:`fly_bank_schedule`
+follows a bank-reference schedule, for the inner-loop tests and roll identification
+(``harness sysid``): no mission, no guidance law, the bank reference a function of time.
 """
 
 from __future__ import annotations
@@ -12,9 +15,47 @@ from collections.abc import Callable
 import numpy as np
 
 from controllers.autopilot import Autopilot, AutopilotGains, load_gains
+from controllers.autopilot.native import NativeAutopilot
 from harness.plant.jsbsim_plant import JSBSimPlant
 
-PLANT_DT_S = 1.0 / 120.0
+PLANT_DT_S: float = 1.0 / 120.0
+"""The plant step of every JSBSim flight (s): the autopilot runs at 120 Hz."""
+
+
+def autopilot_stepper(plant: JSBSimPlant, ap: Autopilot,
+                      compiled: bool = True) -> tuple[Callable[[float, float, float], None], bool]:
+    """One plant step of the inner loop: ``step(bank_ref_rad, airspeed_sp_mps, alt_sp_m)``
+    reads the plant's measurements, steps the autopilot and applies its surface and throttle
+    commands (advancing the plant by one ``dt_s``).
+
+    The autopilot runs compiled (:class:`~controllers.autopilot.native.NativeAutopilot`, the
+    same numbers bit for bit) when a C compiler is available and it has no throttle
+    override, else (and with ``compiled`` False) as its Python class. Build the stepper after
+    ``ap.reset`` (the compiled step continues the state it finds) and step only through it
+    from then on.
+
+    Returns
+    -------
+    (step, compiled) : the step, and whether the autopilot runs compiled
+    """
+    measure, apply = plant.measurements, plant.apply
+    fast = NativeAutopilot.build(ap) if compiled else None
+    if fast is None:
+        ap_step = ap.step
+
+        def step(bank_ref_rad: float, airspeed_sp_mps: float, alt_sp_m: float) -> None:
+            c = ap_step(bank_ref_rad, airspeed_sp_mps, alt_sp_m, *measure())
+            apply(c[0], c[1], c[2], c[3])
+
+        return step, False
+    inp, out, run = fast.inputs, fast.outputs, fast.step
+
+    def step(bank_ref_rad: float, airspeed_sp_mps: float, alt_sp_m: float) -> None:
+        inp[:] = (bank_ref_rad, airspeed_sp_mps, alt_sp_m, *measure())  # Autopilot.step's arguments
+        run()
+        apply(out[0], out[1], out[2], out[3])
+
+    return step, True
 
 
 def fly_bank_schedule(bank_ref_fn: Callable[[float], float], duration_s: float, *,
@@ -47,6 +88,7 @@ def fly_bank_schedule(bank_ref_fn: Callable[[float], float], duration_s: float, 
     ap = Autopilot(gains or load_gains(aircraft), PLANT_DT_S, bank_limit_rad)
     ap.reset(plant.trim["throttle"], plant.trim["pitch_rad"], s0.airspeed_mps)
     ap.throttle_override = throttle_override
+    step, _ = autopilot_stepper(plant, ap)
     decim = max(1, int(round(1.0 / (sample_hz * PLANT_DT_S))))
     n = int(round(duration_s / PLANT_DT_S))
     keys = ("t_s", "bank_ref_rad", "bank_rad", "bank_rate_rps", "beta_rad", "alpha_rad", "north_m",
@@ -65,8 +107,7 @@ def fly_bank_schedule(bank_ref_fn: Callable[[float], float], duration_s: float, 
         if k == n:
             break
         plant.set_wind(wind_ned_mps)
-        c = ap.step(ref, airspeed_mps, alt_m, *plant.measurements())
-        plant.apply(c.aileron, c.elevator, c.rudder, c.throttle)
+        step(ref, airspeed_mps, alt_m)
     data = np.array(rows)
     return {key: data[:, i] for i, key in enumerate(keys)}
 

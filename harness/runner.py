@@ -19,11 +19,11 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from controllers.autopilot import Autopilot, load_gains
-from controllers.autopilot.native import NativeAutopilot
 from controllers.guidance.base import Guidance, GuidanceInput
 from controllers.registry import make_guidance
 from harness.envelope import Envelope, load_envelope
 from harness.estimation.knowledge import Knowledge
+from harness.inner_loop import PLANT_DT_S, autopilot_stepper
 from harness.interrupt import interrupted_failure, stop_requested
 from harness.mission.builder import MissionPath, path_for_scenario
 from harness.mission.tracker import MissionTracker
@@ -37,7 +37,6 @@ if TYPE_CHECKING:
 
 log = logging.getLogger(__name__)
 
-PLANT_DT_S: float = 1.0 / 120.0
 #: Altitude below which the run counts as a crash (m above home; the skids touch at ~0.1 m).
 GROUND_ALT_M: float = 0.5
 #: Bank beyond which the aircraft counts as out of control.
@@ -229,13 +228,10 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     first = True
     # the per-plant-step calls as local names (the loop below runs 120 times a simulated second)
     dt_s, wind_at, command_at = PLANT_DT_S, wind.__call__, delay.at
-    fast_ap = None
+    ap_compiled = False
     if ap is not None:
-        set_wind, measure, ap_step, apply = plant.set_wind, plant.measurements, ap.step, plant.apply
-        # the autopilot's step compiled (the same numbers bit for bit), None without a compiler
-        fast_ap = NativeAutopilot.build(ap)
-        if fast_ap is not None:
-            ap_in, ap_out, ap_run = fast_ap.inputs, fast_ap.outputs, fast_ap.step
+        set_wind = plant.set_wind
+        inner_step, ap_compiled = autopilot_stepper(plant, ap)
     wall0 = time.perf_counter()
     k = 0
     # Objects alive before the loop (scenario, JSBSim wrapper, earlier runs' plots in a
@@ -316,13 +312,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
             applied = command_at(k)
             if ap is not None:
                 set_wind(w)
-                if fast_ap is not None:  # the arguments of Autopilot.step, in its order
-                    ap_in[:] = (applied, v_cmd, h_sp, *measure())
-                    ap_run()
-                    apply(ap_out[0], ap_out[1], ap_out[2], ap_out[3])
-                else:
-                    aileron, elevator, rudder, throttle, _, _ = ap_step(applied, v_cmd, h_sp, *measure())
-                    apply(aileron, elevator, rudder, throttle)
+                inner_step(applied, v_cmd, h_sp)
             else:
                 plant.step(applied, w)
             k += 1
@@ -350,7 +340,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                 "wind_error_ne_mps": tuple(scn.estimation.wind_error_ne_mps),
                 "guidance_gains": scn.guidance.gains_of(name),
                 "code_paths": {"guidance": guid.implementation,
-                               "autopilot": "none" if ap is None else ("compiled" if fast_ap is not None else "python"),
+                               "autopilot": "none" if ap is None else ("compiled" if ap_compiled else "python"),
                                "estimation": ("none" if knowledge.mode != "estimated"
                                               else "compiled" if knowledge.native else "python")},
                 "loop": bool(path.loop) if path is not None else False,
