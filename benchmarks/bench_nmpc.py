@@ -30,6 +30,8 @@ the 2 ms target; the NMPC maximum also per mission (median over missions).
     python benchmarks/bench_nmpc.py [--horizons 40,80] [--repeats 5] [--no-codegen] [--conic] [--json]
 
 ``--conic`` adds the compiled reference path (HPIPM through CasADi's ``conic``) per horizon.
+Generated C runs twice per horizon: with the diagnostics (the cost and the predicted
+cross-track errors, ``diag yes``) and without them, as ``harness run`` calls it (``diag no``).
 
 Targets: N = 40 median <= 0.12 ms and <= 1.5x the QP solver's own time, max <= 2 ms;
 N = 80 median <= 0.25 ms.
@@ -102,13 +104,17 @@ def spread(ms: np.ndarray) -> dict:
             "over_limit_pct": float(100.0 * np.mean(ms > LIMIT_MS))}
 
 
-def run_case(horizon: int, codegen: bool, repeats: int, qp: str = "native") -> dict:
-    """Time ``repeats`` closed-loop loiters (missions) of one set-up, with the control."""
+def run_case(horizon: int, codegen: bool, repeats: int, qp: str = "native", diagnostics: bool = True) -> dict:
+    """Time ``repeats`` closed-loop loiters (missions) of one set-up, with the control.
+
+    ``diagnostics=False`` is the run loop's setting (``Guidance.set_diagnostics``): the
+    native step skips the cost and the predicted cross-track errors."""
     roll = RollModel()
     t0 = time.perf_counter()
     nmpc = NmpcGuidance(math.radians(35.0), NmpcSettings(horizon=horizon, codegen=codegen), roll)
     if qp == "conic" and nmpc.solver.qp_path != "conic":  # the reference path, built the same way
         nmpc.solver = RtiSolver(nmpc.ocp, codegen=codegen, qp=qp)
+    nmpc.set_diagnostics(diagnostics)
     build_s = time.perf_counter() - t0
 
     def mission(guidance: Guidance):
@@ -142,6 +148,7 @@ def run_case(horizon: int, codegen: bool, repeats: int, qp: str = "native") -> d
     python_ms = s - np.array([p["native_call"] for p in parts]) if call is not None else None
     return {
         "horizon": horizon, "codegen": nmpc.solver.codegen_active, "qp_path": nmpc.solver.qp_path,
+        "diagnostics": diagnostics,
         "calls": int(s.size), "parts_ms": part_ms,
         "step_to_qp": step_med / qp_med if qp_med > 0 else math.inf,
         "solver_to_qp": float(np.median(solver_all)) / qp_med if qp_med > 0 else math.inf,
@@ -167,27 +174,31 @@ def main() -> None:
     ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = ap.parse_args()
     horizons = [int(h) for h in args.horizons.split(",")]
-    cases = [(n, cg, "native") for n in horizons for cg in ((False,) if args.no_codegen else (False, True))]
+    cases = [(n, False, "native", True) for n in horizons]
+    if not args.no_codegen:  # with and without diagnostics (the run loop's setting)
+        cases += [(n, True, "native", diag) for n in horizons for diag in (True, False)]
     if args.conic and not args.no_codegen:
-        cases += [(n, True, "conic") for n in horizons]
-    rows = [run_case(n, cg, args.repeats, qp) for n, cg, qp in cases]
+        cases += [(n, True, "conic", True) for n in horizons]
+    rows = [run_case(n, cg, args.repeats, qp, diag) for n, cg, qp, diag in cases]
     if args.json:
         print(json.dumps({"targets_ms": TARGETS_MS, "results": rows}, indent=2))
         return
-    head = (f"{'N':>3} {'codegen':>7} {'calls':>5} | {'step med':>8} {'p99':>6} {'p99.9':>6} {'max':>6} "
+    head = (f"{'N':>3} {'codegen':>7} {'diag':>4} {'calls':>5} | {'step med':>8} {'p99':>6} {'p99.9':>6} {'max':>6} "
             f"{'>2ms %':>6} {'mission max med':>15} | {'control med':>11} {'p99.9':>6} {'max':>6} "
             f"{'>2ms %':>6} | {'QP it':>5} {'build s':>7} {'RMS e_t':>7}")
     print(head)
     print("-" * len(head))
     for r in rows:
         st, c = r["step_ms"], r["control_ms"]
-        print(f"{r['horizon']:>3} {r['codegen']!s:>7} {r['calls']:>5} | {st['median']:>8.3f} {st['p99']:>6.3f} "
-              f"{st['p999']:>6.2f} {st['max']:>6.1f} {st['over_limit_pct']:>6.2f} "
+        diag = "yes" if r["diagnostics"] else "no"
+        print(f"{r['horizon']:>3} {r['codegen']!s:>7} {diag:>4} {r['calls']:>5} | {st['median']:>8.3f} "
+              f"{st['p99']:>6.3f} {st['p999']:>6.2f} {st['max']:>6.1f} {st['over_limit_pct']:>6.2f} "
               f"{r['step_mission_max_ms']['median']:>15.2f} | {c['median']:>11.3f} {c['p999']:>6.2f} "
               f"{c['max']:>6.1f} {c['over_limit_pct']:>6.2f} | {r['qp_iterations_mean']:>5.2f} "
               f"{r['build_s']:>7.2f} {r['xtrack_rms_settled_m']:>7.2f}")
     print()
-    head = (f"{'N':>3} {'path':>6} | {'prep+lin':>8} {'QP set-up':>9} {'QP solve':>8} {'max':>6} {'post':>6} | "
+    head = (f"{'N':>3} {'path':>6} {'diag':>4} | {'prep+lin':>8} {'QP set-up':>9} {'QP solve':>8} {'max':>6} "
+            f"{'post':>6} | "
             f"{'C call':>6} {'solver':>6} {'step':>6} {'Python':>6} | {'step/QP':>7} {'solver/QP':>9} "
             f"{'step/call':>9} {'fallback %':>10}")
     print(head)
@@ -197,12 +208,14 @@ def main() -> None:
         call = format(p["native_call"]["median"], ".4f") if "native_call" in p else "-"
         py = format(r["python_ms"]["median"], ".4f") if r["python_ms"] is not None else "-"
         ratio = format(r["step_to_native_call"], ".2f") if math.isfinite(r["step_to_native_call"]) else "-"
-        print(f"{r['horizon']:>3} {r['qp_path'] + ('' if r['codegen'] else '*'):>6} | {p['prep_lin']['median']:>8.4f} "
+        print(f"{r['horizon']:>3} {r['qp_path'] + ('' if r['codegen'] else '*'):>6} "
+              f"{'yes' if r['diagnostics'] else 'no':>4} | {p['prep_lin']['median']:>8.4f} "
               f"{p['qp_setup']['median']:>9.4f} {p['qp_solve']['median']:>8.4f} {p['qp_solve']['max']:>6.3f} "
               f"{p['post']['median']:>6.4f} | {call:>6} {r['solver_ms']['median']:>6.3f} "
               f"{r['step_ms']['median']:>6.3f} {py:>6} | {r['step_to_qp']:>7.2f} {r['solver_to_qp']:>9.2f} {ratio:>9} "
               f"{format(r['hpipm_share_pct'], '.1f') if r['qp_path'] == 'native' else '-':>10}")
-    print("times in ms (medians over the same calls; * interpreted); C call: the compiled step as Python sees it"
+    print("times in ms (medians over the same calls; * interpreted); diag no: without the cost and predicted"
+          " errors, as in a run (the conic path computes them always); C call: the compiled step as Python sees it"
           " (native path); Python: step minus its C call, per call; control: a fixed work unit of the same median"
           " duration run after every NMPC call; targets (step): N=40 median <= 0.12 and <= 1.5x QP solve,"
           " max <= 2; N=80 median <= 0.25")

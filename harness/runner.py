@@ -210,7 +210,11 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     tracker = MissionTracker(path) if path is not None else None
     wind = WindField(scn.wind)
     plant, ap, state = _make_plant(scn, wind)
-    guid = guidance if guidance is not None else make_guidance(name, scn)
+    if guidance is None:
+        guid = make_guidance(name, scn)
+        guid.set_diagnostics(False)  # the loop reads neither the cost nor the extras
+    else:
+        guid = guidance
     knowledge = Knowledge(scn)
     delay = CommandDelay(scn.guidance.latency_ms, PLANT_DT_S)
 

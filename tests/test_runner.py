@@ -157,3 +157,24 @@ def test_metrics_say_when_the_python_paths_ran(monkeypatch, tmp_path):
     r = simulate(scn, "nmpc", options=RunOptions(progress=False, duration_s=2.0))
     assert compute_metrics(r)["code_paths"] == {"guidance": "nmpc rti conic (interpreted)", "autopilot": "python",
                                                 "estimation": "python"}
+
+
+def test_the_run_loop_turns_guidance_diagnostics_off(monkeypatch):
+    """The loop reads neither the NMPC's cost nor its extras: it asks for none (a sixth of the
+    compiled step), and a guidance object handed in is left as it is."""
+    from controllers.guidance.base import Guidance
+    from controllers.guidance.nmpc.controller import NmpcGuidance
+    from controllers.registry import make_guidance
+
+    calls = []
+    for cls in (Guidance, NmpcGuidance):
+        def recorded(self, on, _inner=cls.set_diagnostics):
+            calls.append((self.name, on))
+            _inner(self, on)
+        monkeypatch.setattr(cls, "set_diagnostics", recorded)
+    scn = load_scenario(resolve_scenario_path("loiter_strong_wind"), [])
+    for controller in ("nmpc", "l1"):
+        assert simulate(scn, controller, options=RunOptions(progress=False, duration_s=0.5)).completed
+    own = make_guidance("nmpc", scn)
+    simulate(scn, guidance=own, options=RunOptions(progress=False, duration_s=0.5))
+    assert calls == [("nmpc", False), ("l1", False)]

@@ -90,6 +90,13 @@ class Guidance(ABC):
     def __init__(self, bank_limit_rad: float) -> None:
         self.bank_limit_rad = float(bank_limit_rad)
 
+    def set_diagnostics(self, on: bool) -> None:  # noqa: B027 - optional hook
+        """Whether :meth:`step` computes the diagnostics the run loop does not read
+        (``GuidanceOutput.cost`` and ``extras``) where they cost time; on by default. Laws
+        that compute them for free ignore this; the NMPC skips its cost and predicted
+        cross-track errors when off (:meth:`RtiSolver.diagnostics
+        <controllers.guidance.nmpc.solver.RtiSolver.diagnostics>`)."""
+
     def reset(self, inp: GuidanceInput) -> None:  # noqa: B027 - optional hook
         """Called once before the first :meth:`step` with the initial situation."""
 

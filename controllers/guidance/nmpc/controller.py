@@ -70,7 +70,9 @@ class NmpcGuidance(Guidance):
     -----
     ``GuidanceOutput.solve_ms`` is the wall time of the whole :meth:`step`;
     ``extras`` holds ``solver_ms`` (solver call only), ``qp_iterations``,
-    ``predicted_e_t`` (N+1,) and ``plan_bank_ref_rad`` (N,).
+    ``predicted_e_t`` (N+1,) and ``plan_bank_ref_rad`` (N,). ``cost`` and ``predicted_e_t``
+    are NaN after :meth:`set_diagnostics` ``(False)`` on the native path (the run loop's
+    setting: it reads neither).
     """
 
     name = "nmpc"
@@ -112,6 +114,13 @@ class NmpcGuidance(Guidance):
         self._segments: tuple[Segment | None, Segment | None] | None = None
         self._p_fixed_finite = False     # the model parameters other than airspeed and wind
         self._dist_n = self._dist_e = 0.0  # ground-velocity disturbance estimate d, NE, m/s
+
+    def set_diagnostics(self, on: bool) -> None:
+        """Compute ``cost`` and ``extras["predicted_e_t"]`` (default on); off, the compiled
+        native step leaves them NaN and is about a sixth cheaper (:attr:`RtiSolver.diagnostics
+        <controllers.guidance.nmpc.solver.RtiSolver.diagnostics>`). The plan, and so the
+        bank reference, is the same bit for bit. The run loop turns them off."""
+        self.solver.diagnostics = on
 
     @classmethod
     def from_scenario(cls, scn: Scenario) -> NmpcGuidance:

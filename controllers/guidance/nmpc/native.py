@@ -13,7 +13,8 @@
    (``d_ocp_qp_set_*`` with the stage blocks, ``d_ocp_qp_ipm_solve``): no sparse-to-stage
    conversion, no CasADi ``conic`` layer;
 4. the generated ``post`` (``w + dw``, cost, cross-track errors) and a finiteness check of
-   the result.
+   the result; with diagnostics off (:meth:`NativeRti.set_diagnostics`, what the closed-loop
+   runner asks for: it reads neither) only ``w + dw`` and its finiteness check.
 
 Why the Riccati pass: the BLASFEO shipped with casadi is its generic (unvectorised)
 target, so HPIPM's interior point takes about 0.1 ms for the 3-5 iterations it needs at
@@ -84,7 +85,7 @@ typedef struct {
   double *w_lin, *hs, *gs, *as, *gaps, *h_n, *g_n, *lbu, *ubu, *dw;
   int *nx, *nu, *nbx, *nbu, *ng, *ns;
   int idxbx0[FW_NX], idxbu[1];
-  int riccati_first, *fix;
+  int riccati_first, diagnostics, *fix;
   double *ric_P, *ric_p, *ric_K, *ric_k, *ric_Se, *ric_Re, *ric_re, *mu;
 } fw_ctx;
 
@@ -148,6 +149,7 @@ CASADI_SYMBOL_EXPORT void *fw_rti_create(int n, int nw, int iter_max) {
   c->ric_re = calloc(n, sizeof(double)); c->mu = calloc(n, sizeof(double));
   c->fix = calloc(n, sizeof(int));
   c->riccati_first = 1;
+  c->diagnostics = 1;
   return c;
 }
 
@@ -166,6 +168,12 @@ CASADI_SYMBOL_EXPORT void fw_rti_free(void *ptr) {
 
 CASADI_SYMBOL_EXPORT void fw_rti_set_riccati_first(void *ptr, int on) {
   ((fw_ctx *)ptr)->riccati_first = on;
+}
+
+/* on (default): post evaluates the cost and the horizon's cross-track errors at the new
+   iterate; off: only w_lin + dw (cost and e_t NaN, the finiteness check on w alone). */
+CASADI_SYMBOL_EXPORT void fw_rti_set_diagnostics(void *ptr, int on) {
+  ((fw_ctx *)ptr)->diagnostics = on;
 }
 
 /* Riccati recursion of the QP with the bank steps of the stages with fix[k] != 0 held at
@@ -341,12 +349,19 @@ CASADI_SYMBOL_EXPORT int fw_rti_solve(void *ptr, const double *w_guess, const do
     }
   }
 post:
-  m = &c->m_post;
-  m->arg[0] = c->w_lin; m->arg[1] = c->dw; m->arg[2] = P;
-  m->res[0] = w_out; m->res[1] = cost; m->res[2] = e_t;
-  if (fw_nmpc_post(m->arg, m->res, m->iw, m->w, 0)) status = -3;
-  else if ((status == 0 || status == 1)
-           && !(fw_all_finite(w_out, FW_NXU * n + FW_NX) && isfinite(cost[0]))) status = -4;
+  if (c->diagnostics) {
+    m = &c->m_post;
+    m->arg[0] = c->w_lin; m->arg[1] = c->dw; m->arg[2] = P;
+    m->res[0] = w_out; m->res[1] = cost; m->res[2] = e_t;
+    if (fw_nmpc_post(m->arg, m->res, m->iw, m->w, 0)) status = -3;
+    else if ((status == 0 || status == 1)
+             && !(fw_all_finite(w_out, FW_NXU * n + FW_NX) && isfinite(cost[0]))) status = -4;
+  } else {  /* the same sum as the generated post's, without its cost and e_t */
+    for (i = 0; i < FW_NXU * n + FW_NX; ++i) w_out[i] = c->w_lin[i] + c->dw[i];
+    cost[0] = NAN;
+    for (k = 0; k <= n; ++k) e_t[k] = NAN;
+    if ((status == 0 || status == 1) && !fw_all_finite(w_out, FW_NXU * n + FW_NX)) status = -4;
+  }
   t4 = fw_now();
   memcpy(w_lin_out, c->w_lin, sizeof(double) * (size_t)(FW_NXU * n + FW_NX));
   info[0] = status; info[1] = iters; info[2] = t1 - t0; info[3] = t2 - t1; info[4] = t3 - t2;
@@ -404,6 +419,8 @@ class NativeRti:
         self._lib.fw_rti_free.restype = None
         self._lib.fw_rti_set_riccati_first.argtypes = [ctypes.c_void_p, ctypes.c_int]
         self._lib.fw_rti_set_riccati_first.restype = None
+        self._lib.fw_rti_set_diagnostics.argtypes = [ctypes.c_void_p, ctypes.c_int]
+        self._lib.fw_rti_set_diagnostics.restype = None
         solve = self._lib.fw_rti_solve
         solve.restype = ctypes.c_int
         solve.argtypes = [ctypes.c_void_p] * 10
@@ -426,6 +443,11 @@ class NativeRti:
     def set_riccati_first(self, on: bool) -> None:
         """Try the bound-free Riccati solve before HPIPM (default on; off: HPIPM always)."""
         self._lib.fw_rti_set_riccati_first(self._ctx, int(bool(on)))
+
+    def set_diagnostics(self, on: bool) -> None:
+        """Evaluate the cost and the horizon's cross-track errors at the new iterate (default
+        on); off: ``cost`` and ``e_t`` are NaN and only the decision vector is checked finite."""
+        self._lib.fw_rti_set_diagnostics(self._ctx, int(bool(on)))
 
     @property
     def qp_used(self) -> str:

@@ -392,6 +392,9 @@ class RtiSolver:
         self._native: NativeRti | None = None
         self._lam_zero = np.zeros(ocp.ng)  # the native step's multipliers (it computes none)
         self._lam_zero.setflags(write=False)
+        self._nan_e_t = np.full(ocp.horizon + 1, math.nan)  # e_t without diagnostics
+        self._nan_e_t.setflags(write=False)
+        self._diagnostics = True
         if codegen and qp == "native" and native.available():
             lib = _native_library(ocp, hessian_reg, cache)
             if lib is not None:
@@ -436,6 +439,21 @@ class RtiSolver:
         self._qp = _Buffered(qp, list(self._lin.res))
         dw, self._lam_a = self._qp.res
         self._post = _Buffered(post, [w_lin, dw, self.P])
+
+    @property
+    def diagnostics(self) -> bool:
+        """Evaluate the cost and the horizon's cross-track errors at the new iterate (default
+        True). False, on the native path: the step skips them (``cost`` NaN, ``e_t`` NaN, a
+        shared read-only vector) and checks only the decision vector for finiteness; the
+        decision vector is the same bit for bit. About a sixth of the compiled call at
+        N = 40. The conic reference path always computes them."""
+        return self._diagnostics
+
+    @diagnostics.setter
+    def diagnostics(self, on: bool) -> None:
+        self._diagnostics = bool(on)
+        if self._native is not None:
+            self._native.set_diagnostics(self._diagnostics)
 
     @property
     def last_parts_ms(self) -> dict[str, float]:
@@ -483,8 +501,9 @@ class RtiSolver:
         if code not in (_HPIPM_OK, _HPIPM_MAX_ITER):  # includes a non-finite result (checked in C)
             return self._failure(nat.w_lin, native.status_text(code), iters, t0)
         return SolveResult(w=nat.w.copy(), lam_g=self._lam_zero, cost=float(nat.cost[0]),
-                           e_t=nat.e_t.copy(), status=_HPIPM_STATUS[code], success=True,
-                           iterations=iters, solve_ms=(time.perf_counter() - t0) * 1e3)
+                           e_t=nat.e_t.copy() if self._diagnostics else self._nan_e_t,
+                           status=_HPIPM_STATUS[code], success=True, iterations=iters,
+                           solve_ms=(time.perf_counter() - t0) * 1e3)
 
     def _solve_conic(self, t0: float) -> SolveResult:
         pc = time.perf_counter
