@@ -107,6 +107,11 @@ class AircraftFileError(ValueError):
     and what is wrong."""
 
 
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+"""libyaml's safe loader where PyYAML has it (several times faster: every run reads the
+aircraft's autopilot, envelope, roll model and guidance files), else the Python one."""
+
+
 def read_aircraft_yaml(path: Path) -> dict:
     """The mapping of a YAML file of an aircraft folder (safe loader; an empty file is ``{}``).
 
@@ -117,7 +122,7 @@ def read_aircraft_yaml(path: Path) -> dict:
     """
     try:
         with open(path, encoding="utf-8") as f:
-            doc = yaml.safe_load(f)
+            doc = yaml.load(f, Loader=_YAML_LOADER)  # noqa: S506 - a safe loader
     except (OSError, UnicodeDecodeError) as e:
         raise AircraftFileError(f"{path}: cannot be read: {e}") from None
     except yaml.YAMLError as e:

@@ -166,3 +166,15 @@ def test_an_installed_wheel_lists_and_flies_its_scenarios_from_another_directory
     assert run.returncode == 0, run.stderr
     metrics = json.loads((elsewhere / "run" / "metrics.json").read_text())
     assert metrics["completed"] is True and metrics["scenario"] == "loiter_strong_wind"
+
+
+def test_aircraft_yaml_reads_as_the_python_safe_loader_does():
+    """The libyaml loader gives the same mappings as PyYAML's own safe loader on every
+    shipped aircraft file (and is the one in use where PyYAML has it)."""
+    from harness import resources
+
+    files = sorted(Path(resources.aircraft_dir("techpod")).glob("*.yaml"))
+    assert len(files) >= 4
+    for path in files:
+        assert resources.read_aircraft_yaml(path) == yaml.safe_load(path.read_text(encoding="utf-8")), path
+    assert resources._YAML_LOADER is getattr(yaml, "CSafeLoader", yaml.SafeLoader)
