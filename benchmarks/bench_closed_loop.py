@@ -29,6 +29,11 @@ autopilot and the sensors and estimators run compiled, as in ``harness run``
 bit for bit); ``l1, Python inner loop`` runs their Python classes instead, as a machine
 without a C compiler does.
 
+The ratios of one set-up's time to another's (the NMPC's to L1's, each to the bare plant +
+autopilot loop) are also given paired: repeat i of both ran in the same round, so the
+median of the per-round ratios with its bootstrap 95 % interval does not move with the
+machine's speed the way a ratio of two medians over a drifting minute does.
+
     python benchmarks/bench_closed_loop.py [--scenario loiter_strong_wind] [--repeats 3] [--json]
 
 Targets (README *Benchmarks*): the closed loop (``loop``) NMPC >= 150x real time and at most
@@ -182,6 +187,23 @@ def summarize(scn, controller: str, overrides: list[str], times: list[dict[str, 
     }
 
 
+def paired_ratio(a: dict, b: dict, key: str = "loop") -> dict:
+    """Time of set-up ``a`` over set-up ``b``, repeat by repeat: repeat i of both ran in the
+    same round (round-robin), so a slow spell of this VM hits both sides of each ratio. The
+    median of the ratios with its bootstrap 95 % interval, beside the ratio of the medians."""
+    from harness.campaign.stats import bootstrap_median_ci
+
+    ratios = np.array([x / y for x, y in zip(a[f"{key}_s"], b[f"{key}_s"])])
+    lo, hi = bootstrap_median_ci(ratios)
+    return {"pairs": int(ratios.size), "median": float(np.median(ratios)), "ci95": (float(lo), float(hi)),
+            "of_medians": a[f"{key}_median_s"] / b[f"{key}_median_s"], "all": ratios.tolist()}
+
+
+PAIRED = (("nmpc N=40", "l1", "loop", 2.0), ("nmpc N=40", "l1", "loop_rrd", 2.0),
+          ("l1", "bare plant + autopilot", "loop", None), ("nmpc N=40", "bare plant + autopilot", "loop", None))
+"""Paired ratios the table reports: (set-up, over set-up, times, target maximum or None)."""
+
+
 def estimator_cost(est: dict, truth: dict, key: str = "loop_rrd") -> dict:
     """Extra loop + rrd time of a set-up under estimated knowledge over the same set-up given
     the truth, in percent, and the speed it loses (``1 - 1 / ratio``). Repeat i of both ran
@@ -218,9 +240,10 @@ def main() -> None:
             r[f"{key}_ratio_to_l1"] = r[f"{key}_median_s"] / base
     costs = {f"{ctrl}, {key}": estimator_cost(rows[ctrl], rows[f"{ctrl} truth"], key)
              for ctrl in ("l1", "nmpc N=40") for key in ("loop", "loop_rrd")}
+    paired = {f"{a} / {b}, {key}": paired_ratio(rows[a], rows[b], key) for a, b, key, _ in PAIRED}
     if args.json:
         print(json.dumps({"scenario": str(path), "targets_x": TARGETS_X, "results": rows,
-                          "estimator_cost": costs}, indent=2))
+                          "estimator_cost": costs, "paired_ratios": paired}, indent=2))
         return
     head = (f"{'set-up':<22} {'loop RTF med':>12} {'worst':>6} {'/ L1':>5} {'loop+rrd med':>12} {'/ L1':>5} "
             f"{'whole med':>9} {'set-up s':>8} {'rrd s':>6} {'outputs s':>9} {'target':>7}")
@@ -235,6 +258,10 @@ def main() -> None:
               f"{r['loop_rrd_rtf_median']:>11.0f}x {r['loop_rrd_ratio_to_l1']:>5.2f} {r['whole_rtf_median']:>8.0f}x "
               f"{r['setup_median_s']:>8.3f} {r['rrd_median_s']:>6.3f} {r['outputs_median_s']:>9.3f} "
               f">={target:>4.0f}x")
+    for (name, c), (_, _, _, target) in zip(paired.items(), PAIRED):
+        print(f"time of {name}: {c['median']:.2f}x (95 % CI {c['ci95'][0]:.2f} to {c['ci95'][1]:.2f}; median of "
+              f"the {c['pairs']} paired rounds; ratio of medians {c['of_medians']:.2f})"
+              + (f"; target at most {target:g}x" if target else ""))
     for name, c in costs.items():
         print(f"sensors + estimators, {name}: {c['speed_loss_pct']:.1f} % of the speed given the truth "
               f"(95 % CI {c['speed_loss_ci95_pct'][0]:.1f} to {c['speed_loss_ci95_pct'][1]:.1f} %; target: at "
