@@ -267,8 +267,9 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                     active, upcoming = tracker.active, tracker.upcoming(UPCOMING_SEGMENTS)
                     nxt = upcoming[0] if upcoming else None
                     # given the truth, guidance's state is the plant's own: its position as well
-                    err = tracker.errors(est_p_ne if est is state else state.position_ne, state.course_rad)
-                    seg_idx, e_t, e_chi = tracker.index, err.xtrack_m, err.course_err_rad
+                    e_t, e_chi = tracker.track_errors(est_p_ne if est is state else state.position_ne,
+                                                      state.course_rad)
+                    seg_idx = tracker.index
                     est_e_t = active.xtrack_m(est.north_m, est.east_m)
                 inp = GuidanceInput(t_s, est, seen.wind_ned_mps, active, nxt, upcoming)
                 if first:

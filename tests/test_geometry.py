@@ -200,3 +200,23 @@ def test_line_tangent_is_kept_read_only_and_a_replaced_line_gets_its_own():
     with pytest.raises(ValueError, match="read-only"):
         t[0] = 1.0
     np.testing.assert_array_equal(dataclasses.replace(line, end_ne=(0.0, 5.0)).tangent_ne, [0.0, 1.0])
+
+
+@settings(max_examples=300, deadline=None)
+@given(n=st.floats(-500, 500), e=st.floats(-500, 500), course=st.floats(-4.0, 4.0),
+       direction=st.sampled_from([1, -1]), seg=st.sampled_from(["line", "arc", "centre"]))
+def test_track_errors_are_the_path_errors_bit_for_bit(n: float, e: float, course: float, direction: int,
+                                                      seg: str) -> None:
+    """The run loop's ``track_errors`` is ``errors`` without the result object; the arc's
+    errors equal its closest point and tangent as ``point_at``/``tangent_at`` give them."""
+    path = (Line((10.0, -20.0), (250.0, 80.0)) if seg == "line"
+            else Arc((30.0, -40.0), 70.0, direction, start_rad=0.3, sweep_rad=2.0))
+    p = np.array([30.0, -40.0]) if seg == "centre" else np.array([n, e])
+    full = path.errors(p, course)
+    assert path.track_errors(p, course) == (full.xtrack_m, full.course_err_rad)
+    if isinstance(path, Arc):
+        d, t = path.point_at(full.along_m), path.tangent_at(full.along_m)
+        np.testing.assert_allclose(full.closest_ne, d, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(full.tangent_ne, t, rtol=0, atol=1e-12)
+        assert full.xtrack_m == cross2(*(full.closest_ne - p), *full.tangent_ne)
+        assert full.course_err_rad == wrap_pi(math.atan2(full.tangent_ne[1], full.tangent_ne[0]) - course)

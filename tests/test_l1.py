@@ -220,3 +220,17 @@ def test_closed_loop_box_with_tracker() -> None:
     log.info("L1 box: max |e_t| = %.3g m, rms %.3g m", np.abs(et).max(), np.sqrt(np.mean(et**2)))
     assert tracker.segments_completed >= len(path.segments) + 3  # a lap and a bit
     assert np.abs(et).max() < 3.5
+
+
+def test_without_diagnostics_the_same_bank_reference_and_no_extras():
+    """``set_diagnostics(False)`` (the run loop's setting) drops the extras only."""
+    rng = np.random.default_rng(5)
+    on, off = L1Guidance(math.radians(35.0)), L1Guidance(math.radians(35.0))
+    off.set_diagnostics(False)
+    for seg in (Line((0.0, 0.0), (300.0, 100.0)), Arc((50.0, 20.0), 60.0, -1)):
+        for _ in range(50):
+            n, e = rng.uniform(-200, 200, 2)
+            st = _state(float(n), float(e), float(rng.uniform(-math.pi, math.pi)), float(rng.uniform(8, 20)))
+            inp = GuidanceInput(0.0, st, np.zeros(3), seg, None)
+            a, b = on.step(inp), off.step(inp)
+            assert a.bank_ref_rad == b.bank_ref_rad and a.extras and b.extras == {}

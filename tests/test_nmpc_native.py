@@ -108,7 +108,8 @@ def test_native_reports_parts_and_failures(flight_inputs) -> None:
 
 def test_without_diagnostics_the_same_plan_bit_for_bit() -> None:
     """Diagnostics off (the run loop's setting): the same bank references and plans over a
-    closed loop that reaches the bank bound, cost and predicted e_t NaN; on again, both back."""
+    closed loop that reaches the bank bound, the cost NaN and only the scalar extras; on
+    again, the cost and the predicted errors are back."""
     roll = RollModel()
     flights = {}
     for on in (True, False):
@@ -121,19 +122,20 @@ def test_without_diagnostics_the_same_plan_bit_for_bit() -> None:
             out = step(inp)
             plans.append(g.plan_rad)
             costs.append(out.cost)
-            e_ts.append(out.extras["predicted_e_t"].copy())
+            e_ts.append(out.extras["predicted_e_t"].copy() if g.diagnostics else out.extras)
             return out
 
         g.step = keep
         res = fly_kinematic(g, KinematicPlant.from_roll_model(roll), Arc((0.0, 0.0), 60.0, 1), None,
                             (0.0, -10.0, 0.0), 12.0, rate_hz=20.0, north_m=100.0)
         assert not res.failed.any()
-        flights[on] = (res, np.array(plans), np.array(costs), np.array(e_ts), g)
+        flights[on] = (res, np.array(plans), np.array(costs), np.array(e_ts) if on else e_ts, g)
     (a, plans_a, cost_a, e_t_a, _), (b, plans_b, cost_b, e_t_b, g_off) = flights[True], flights[False]
     assert np.array_equal(a.bank_ref_rad, b.bank_ref_rad) and np.array_equal(plans_a, plans_b)
     assert np.isclose(np.abs(plans_a).max(), math.radians(35.0)), "the flight must reach the bank bound"
     assert np.all(np.isfinite(cost_a)) and np.all(np.isfinite(e_t_a))
-    assert np.all(np.isnan(cost_b)) and np.all(np.isnan(e_t_b))
+    assert np.all(np.isnan(cost_b))
+    assert all(set(extras) == {"solver_ms", "qp_iterations"} for extras in e_t_b)
     # on again: the same solve gives the cost and errors of the diagnosing solver
     w, x0, P = g_off.inputs[-1]
     g_off.set_diagnostics(True)

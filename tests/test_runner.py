@@ -163,15 +163,15 @@ def test_the_run_loop_turns_guidance_diagnostics_off(monkeypatch):
     """The loop reads neither the NMPC's cost nor its extras: it asks for none (a sixth of the
     compiled step), and a guidance object handed in is left as it is."""
     from controllers.guidance.base import Guidance
-    from controllers.guidance.nmpc.controller import NmpcGuidance
     from controllers.registry import make_guidance
 
     calls = []
-    for cls in (Guidance, NmpcGuidance):
-        def recorded(self, on, _inner=cls.set_diagnostics):
-            calls.append((self.name, on))
-            _inner(self, on)
-        monkeypatch.setattr(cls, "set_diagnostics", recorded)
+
+    def recorded(self, on, _inner=Guidance.set_diagnostics):  # the NMPC's calls it too
+        calls.append((self.name, on))
+        _inner(self, on)
+
+    monkeypatch.setattr(Guidance, "set_diagnostics", recorded)
     scn = load_scenario(resolve_scenario_path("loiter_strong_wind"), [])
     for controller in ("nmpc", "l1"):
         assert simulate(scn, controller, options=RunOptions(progress=False, duration_s=0.5)).completed

@@ -80,6 +80,9 @@ class Guidance(ABC):
     """
 
     name: str = "guidance"
+    diagnostics: bool = True
+    """Whether :meth:`step` fills the diagnostics the run loop does not read (see
+    :meth:`set_diagnostics`)."""
 
     @property
     def implementation(self) -> str:
@@ -90,12 +93,14 @@ class Guidance(ABC):
     def __init__(self, bank_limit_rad: float) -> None:
         self.bank_limit_rad = float(bank_limit_rad)
 
-    def set_diagnostics(self, on: bool) -> None:  # noqa: B027 - optional hook
+    def set_diagnostics(self, on: bool) -> None:
         """Whether :meth:`step` computes the diagnostics the run loop does not read
-        (``GuidanceOutput.cost`` and ``extras``) where they cost time; on by default. Laws
-        that compute them for free ignore this; the NMPC skips its cost and predicted
-        cross-track errors when off (:meth:`RtiSolver.diagnostics
-        <controllers.guidance.nmpc.solver.RtiSolver.diagnostics>`)."""
+        (``GuidanceOutput.cost`` and ``extras``) where they cost time; on by default, off in
+        ``harness run``. Laws that have them for free keep them; off, L1 leaves out its
+        ``extras`` and the NMPC its cost, predicted cross-track errors and plan arrays
+        (:meth:`RtiSolver.diagnostics <controllers.guidance.nmpc.solver.RtiSolver.diagnostics>`).
+        The bank and airspeed references are the same either way."""
+        self.diagnostics = bool(on)
 
     def reset(self, inp: GuidanceInput) -> None:  # noqa: B027 - optional hook
         """Called once before the first :meth:`step` with the initial situation."""

@@ -166,6 +166,8 @@ class L1Guidance(Guidance):
             accel, mode = 0.0, "level"
         bank = self.clamp_bank(math.atan(accel / G_MPS2))
         solve_ms = (time.perf_counter() - t0) * 1e3
+        if not self.diagnostics:
+            return GuidanceOutput(bank_ref_rad=bank, solve_ms=solve_ms, status="ok")
         extras = {"lateral_accel_mps2": accel, "l1_distance_m": self.l1_distance_m(float(np.hypot(v_ne[0], v_ne[1]))),
                   "mode": mode}
         return GuidanceOutput(bank_ref_rad=bank, solve_ms=solve_ms, status="ok", extras=extras)

@@ -116,16 +116,25 @@ class Line:
         """Along-track distance of the projection of ``p_ne`` from the start, m."""
         return float(np.dot(np.subtract(p_ne, self.start_ne), self.tangent_ne))
 
-    def errors(self, p_ne: np.ndarray, course_rad: float) -> PathErrors:
-        """Path errors of position ``p_ne`` flying ground course ``course_rad``."""
-        t = self.tangent_ne
+    def _errors(self, p_ne: np.ndarray, course_rad: float) -> tuple[float, ...]:
+        """``(d_n, d_e, t_n, t_e, e_t, e_chi, along)`` of :meth:`errors`, on plain floats
+        (the same operations without numpy's cost per scalar)."""
         s = self.along_m(p_ne)
-        # the scalar arithmetic on plain floats: the same operations without numpy's cost per scalar
-        (t_n, t_e), p_n, p_e = t.tolist(), float(p_ne[0]), float(p_ne[1])
+        (t_n, t_e), p_n, p_e = self.tangent_ne.tolist(), float(p_ne[0]), float(p_ne[1])
         d_n, d_e = float(self.start_ne[0]) + s * t_n, float(self.start_ne[1]) + s * t_e
         e_t = cross2(d_n - p_n, d_e - p_e, t_n, t_e)
-        chi_d = math.atan2(t_e, t_n)
-        return PathErrors(np.array([d_n, d_e]), t, e_t, wrap_pi(chi_d - course_rad), s)
+        return d_n, d_e, t_n, t_e, e_t, wrap_pi(math.atan2(t_e, t_n) - course_rad), s
+
+    def errors(self, p_ne: np.ndarray, course_rad: float) -> PathErrors:
+        """Path errors of position ``p_ne`` flying ground course ``course_rad``."""
+        d_n, d_e, _, _, e_t, e_chi, s = self._errors(p_ne, course_rad)
+        return PathErrors(np.array([d_n, d_e]), self.tangent_ne, e_t, e_chi, s)
+
+    def track_errors(self, p_ne: np.ndarray, course_rad: float) -> tuple[float, float]:
+        """``(xtrack_m, course_err_rad)`` of :meth:`errors`, the same bits, without building
+        the result object (the run loop's per-step call)."""
+        r = self._errors(p_ne, course_rad)
+        return r[4], r[5]
 
     def xtrack_m(self, north_m: float, east_m: float) -> float:
         """Cross-track error ``e_t`` of a position alone, m (the ``errors(...).xtrack_m`` of it,
@@ -225,25 +234,34 @@ class Arc:
         c_n, c_e = self.center_ne
         return self.direction * (self.radius_m - math.hypot(north_m - c_n, east_m - c_e))
 
+    def _errors(self, p_ne: np.ndarray, course_rad: float) -> tuple[float, ...]:
+        """``(d_n, d_e, t_n, t_e, e_t, e_chi, along)`` of :meth:`errors`, on plain floats
+        (the operations of :meth:`_point` and :meth:`_tangent` without numpy's cost per scalar)."""
+        c_n, c_e = float(self.center_ne[0]), float(self.center_ne[1])
+        p_n, p_e = float(p_ne[0]), float(p_ne[1])
+        r_n, r_e = p_n - c_n, p_e - c_e
+        b = math.atan2(r_e, r_n) if math.hypot(r_n, r_e) > 1e-9 else self.start_rad
+        cos_b, sin_b, d = math.cos(b), math.sin(b), self.direction
+        d_n, d_e = c_n + self.radius_m * cos_b, c_e + self.radius_m * sin_b
+        t_n, t_e = d * -sin_b, d * cos_b
+        e_t = cross2(d_n - p_n, d_e - p_e, t_n, t_e)
+        along = self.radius_m * ((d * (b - self.start_rad)) % (2.0 * math.pi))
+        return d_n, d_e, t_n, t_e, e_t, wrap_pi(math.atan2(t_e, t_n) - course_rad), along
+
     def errors(self, p_ne: np.ndarray, course_rad: float) -> PathErrors:
         """Path errors of position ``p_ne`` flying ground course ``course_rad``.
 
-        At the centre itself the closest point is undefined; the start bearing is used.
+        At the centre itself (within 1e-9 m) the closest point is undefined; the start
+        bearing is used.
         """
-        # the scalar arithmetic on plain floats: the same operations without numpy's cost
-        # per scalar (np.hypot stays: math.hypot may differ from it in the last bit)
-        c_n, c_e = self.center_ne
-        p_n, p_e = float(p_ne[0]), float(p_ne[1])
-        r_n, r_e = p_n - float(c_n), p_e - float(c_e)
-        dist = float(np.hypot(r_n, r_e))
-        b = math.atan2(r_e, r_n) if dist > 1e-9 else self.start_rad
-        d = self._point(b)
-        t = self._tangent(b)
-        (d_n, d_e), (t_n, t_e) = d.tolist(), t.tolist()
-        e_t = cross2(d_n - p_n, d_e - p_e, t_n, t_e)
-        chi_d = math.atan2(t_e, t_n)
-        along = self.radius_m * ((self.direction * (b - self.start_rad)) % (2.0 * math.pi))
-        return PathErrors(d, t, e_t, wrap_pi(chi_d - course_rad), along)
+        d_n, d_e, t_n, t_e, e_t, e_chi, along = self._errors(p_ne, course_rad)
+        return PathErrors(np.array([d_n, d_e]), np.array([t_n, t_e]), e_t, e_chi, along)
+
+    def track_errors(self, p_ne: np.ndarray, course_rad: float) -> tuple[float, float]:
+        """``(xtrack_m, course_err_rad)`` of :meth:`errors`, the same bits, without building
+        the result object (the run loop's per-step call)."""
+        r = self._errors(p_ne, course_rad)
+        return r[4], r[5]
 
 
 Segment = Union[Line, Arc]

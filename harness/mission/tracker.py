@@ -111,6 +111,10 @@ class MissionTracker:
         """Path errors of ``p_ne`` / ground course ``course_rad`` against the active segment."""
         return self.active.errors(np.asarray(p_ne, dtype=float), course_rad)
 
+    def track_errors(self, p_ne: np.ndarray, course_rad: float) -> tuple[float, float]:
+        """``(xtrack_m, course_err_rad)`` of :meth:`errors` (the same bits), cheaper."""
+        return self._segments[self._index].track_errors(p_ne, course_rad)
+
     # ------------------------------------------------------------------ helpers
     @staticmethod
     def _is_endless(seg: Segment) -> bool:

@@ -70,9 +70,9 @@ class NmpcGuidance(Guidance):
     -----
     ``GuidanceOutput.solve_ms`` is the wall time of the whole :meth:`step`;
     ``extras`` holds ``solver_ms`` (solver call only), ``qp_iterations``,
-    ``predicted_e_t`` (N+1,) and ``plan_bank_ref_rad`` (N,). ``cost`` and ``predicted_e_t``
-    are NaN after :meth:`set_diagnostics` ``(False)`` on the native path (the run loop's
-    setting: it reads neither).
+    ``predicted_e_t`` (N+1,), ``plan_bank_ref_rad`` (N,) and ``disturbance_ne_mps`` (2,);
+    after :meth:`set_diagnostics` ``(False)`` (the run loop's setting: it reads none of
+    them) only the first two, and ``cost`` is NaN on the native path.
     """
 
     name = "nmpc"
@@ -116,10 +116,12 @@ class NmpcGuidance(Guidance):
         self._dist_n = self._dist_e = 0.0  # ground-velocity disturbance estimate d, NE, m/s
 
     def set_diagnostics(self, on: bool) -> None:
-        """Compute ``cost`` and ``extras["predicted_e_t"]`` (default on); off, the compiled
-        native step leaves them NaN and is about a sixth cheaper (:attr:`RtiSolver.diagnostics
+        """Compute ``cost`` and the array ``extras`` (default on). Off (the run loop's
+        setting), ``extras`` holds ``solver_ms`` and ``qp_iterations`` only and the compiled
+        native step leaves the cost NaN, about a sixth cheaper (:attr:`RtiSolver.diagnostics
         <controllers.guidance.nmpc.solver.RtiSolver.diagnostics>`). The plan, and so the
-        bank reference, is the same bit for bit. The run loop turns them off."""
+        bank reference, is the same bit for bit."""
+        super().set_diagnostics(on)
         self.solver.diagnostics = on
 
     @classmethod
@@ -250,6 +252,11 @@ class NmpcGuidance(Guidance):
             ok, cost, e_t = False, math.nan, np.full(self.ocp.horizon + 1, math.nan)
             log.debug("NMPC fallback at t=%.2f s: %s", inp.t_s, status)
         self._t_plan = inp.t_s
+        extras = {"solver_ms": result.solve_ms if result is not None else math.nan,
+                  "qp_iterations": result.iterations if result is not None else 0}
+        if self.diagnostics:
+            extras.update(predicted_e_t=e_t, plan_bank_ref_rad=self._U.copy(),
+                          disturbance_ne_mps=np.array((self._dist_n, self._dist_e)))
         return GuidanceOutput(
             bank_ref_rad=self.clamp_bank(float(self._U[0])),
             solve_ms=(time.perf_counter() - t_start) * 1e3,
@@ -257,13 +264,7 @@ class NmpcGuidance(Guidance):
             failed=not ok,
             cost=cost,
             predicted_ne=self._ne.copy(),
-            extras={
-                "solver_ms": result.solve_ms if result is not None else math.nan,
-                "qp_iterations": result.iterations if result is not None else 0,
-                "predicted_e_t": e_t,
-                "plan_bank_ref_rad": self._U.copy(),
-                "disturbance_ne_mps": np.array((self._dist_n, self._dist_e)),
-            },
+            extras=extras,
         )
 
 
