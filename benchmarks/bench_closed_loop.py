@@ -5,8 +5,9 @@ same path as ``harness run``: :func:`harness.runner.simulate` on the JSBSim plan
 the in-loop logging into the run log), then the run directory's writers into a temporary
 directory, timed in two parts: the rerun ``.rrd`` (:func:`harness.recording.record_run`),
 then the rest of the run directory (:func:`harness.outputs.write_run_dir` without the
-``.rrd``: resolved scenario, CSV, metrics JSON and the matplotlib PNG, which is nearly
-all of that part's time). Each set-up is repeated, round-robin with the others,
+``.rrd``: resolved scenario, CSV, metrics JSON and the PNG). The two parts run one after
+the other here, so ``outputs`` is more than ``harness run`` takes: it writes the PNG beside
+the recording (``benchmarks/bench_outputs.py`` times that). Each set-up is repeated, round-robin with the others,
 ``--repeats`` times; the table gives median and worst real-time factors of
 
 - ``loop``: the closed loop alone, plant + autopilot + estimation + guidance + the in-loop
