@@ -112,6 +112,22 @@ _YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 aircraft's autopilot, envelope, roll model and guidance files), else the Python one."""
 
 
+def _python_loader_error(path: Path, error: yaml.YAMLError) -> yaml.YAMLError:
+    """The error PyYAML's Python loader gives for the file libyaml refused with ``error``:
+    its messages name what libyaml's leave out (the tab or the alias it found, the token
+    it got) and quote the line. Only on the error path; ``error`` if it reads the file."""
+    if _YAML_LOADER is yaml.SafeLoader:
+        return error
+    try:
+        with open(path, encoding="utf-8") as f:  # a stream: its marks name the file
+            yaml.load(f, Loader=yaml.SafeLoader)  # noqa: S506 - the safe loader
+    except yaml.YAMLError as e:
+        return e
+    except (OSError, UnicodeDecodeError):
+        pass
+    return error
+
+
 def read_aircraft_yaml(path: Path) -> dict:
     """The mapping of a YAML file of an aircraft folder (safe loader; an empty file is ``{}``).
 
@@ -126,7 +142,7 @@ def read_aircraft_yaml(path: Path) -> dict:
     except (OSError, UnicodeDecodeError) as e:
         raise AircraftFileError(f"{path}: cannot be read: {e}") from None
     except yaml.YAMLError as e:
-        raise AircraftFileError(f"{path}: not valid YAML: {e}") from None
+        raise AircraftFileError(f"{path}: not valid YAML: {_python_loader_error(path, e)}") from None
     if doc is None:
         return {}
     if not isinstance(doc, dict):

@@ -178,3 +178,21 @@ def test_aircraft_yaml_reads_as_the_python_safe_loader_does():
     for path in files:
         assert resources.read_aircraft_yaml(path) == yaml.safe_load(path.read_text(encoding="utf-8")), path
     assert resources._YAML_LOADER is getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+@pytest.mark.parametrize("text, said", [
+    ("roll:\n\tp: 1\n", "found character '\\t' that cannot start any token"),
+    ("trim_airspeed_mps: 14\nroll: *gains\n", "found undefined alias 'gains'"),
+    ("roll: [1, 2\npitch: 3\n", "expected ',' or ']', but got ':'"),
+])
+def test_a_yaml_error_in_an_aircraft_file_says_what_was_found_and_where(tmp_path, text, said):
+    """libyaml's messages leave out the character, alias or token it found: the message is
+    PyYAML's own, as before the switch to libyaml, with the file's name and line."""
+    from harness import resources
+
+    path = tmp_path / "autopilot.yaml"
+    path.write_text(text)
+    with pytest.raises(resources.AircraftFileError) as e:
+        resources.read_aircraft_yaml(path)
+    msg = str(e.value)
+    assert msg.startswith(f"{path}: not valid YAML") and said in msg and f'in "{path}", line 2' in msg, msg
