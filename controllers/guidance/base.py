@@ -97,7 +97,8 @@ class Guidance(ABC):
         """Whether :meth:`step` computes the diagnostics the run loop does not read
         (``GuidanceOutput.cost`` and ``extras``) where they cost time; on by default, off in
         ``harness run``. Laws that have them for free keep them; off, L1 leaves out its
-        ``extras`` and the NMPC its cost, predicted cross-track errors and plan arrays
+        ``extras`` and the NMPC its predicted cross-track errors and plan arrays and, on the
+        compiled path, its cost
         (:meth:`RtiSolver.diagnostics <controllers.guidance.nmpc.solver.RtiSolver.diagnostics>`).
         The bank and airspeed references are the same either way."""
         self.diagnostics = bool(on)

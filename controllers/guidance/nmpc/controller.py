@@ -120,7 +120,8 @@ class NmpcGuidance(Guidance):
         setting), ``extras`` holds ``solver_ms`` and ``qp_iterations`` only and the compiled
         native step leaves the cost NaN, about a sixth cheaper (:attr:`RtiSolver.diagnostics
         <controllers.guidance.nmpc.solver.RtiSolver.diagnostics>`). The plan, and so the
-        bank reference, is the same bit for bit."""
+        bank reference, is the same bit for bit, except where the cost overflows with the
+        plan finite (``docs/guidance.md``, Diagnostics)."""
         super().set_diagnostics(on)
         self.solver.diagnostics = on
 
