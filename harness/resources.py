@@ -18,6 +18,7 @@ from __future__ import annotations
 import re
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -107,20 +108,53 @@ class AircraftFileError(ValueError):
     and what is wrong."""
 
 
-_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+class _UniqueKeys:
+    """Mixin of a PyYAML loader refusing a mapping that repeats a key.
+
+    YAML requires the keys of a mapping to be unique; PyYAML's loaders keep the last value
+    silently, so a second ``wind:`` block would replace the first without a word. Keys
+    brought in by a merge (``<<: *anchor``) may still be overridden, as YAML defines."""
+
+    def construct_mapping(self, node: yaml.Node, deep: bool = False) -> dict[Any, Any]:
+        if isinstance(node, yaml.MappingNode):
+            seen: set[Any] = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    duplicate = key in seen
+                except TypeError:  # an unhashable key: the base loader reports it
+                    continue
+                if duplicate:
+                    raise yaml.constructor.ConstructorError(
+                        "while constructing a mapping", node.start_mark,
+                        f"found duplicate key {key!r}", key_node.start_mark)
+                seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+class UniqueKeySafeLoader(_UniqueKeys, yaml.SafeLoader):
+    """PyYAML's (Python) safe loader, refusing a repeated mapping key: scenario and campaign
+    files, and the messages of a bad aircraft file."""
+
+
+_YAML_LOADER = (type("UniqueKeyCSafeLoader", (_UniqueKeys, yaml.CSafeLoader), {})
+                if hasattr(yaml, "CSafeLoader") else UniqueKeySafeLoader)
 """libyaml's safe loader where PyYAML has it (several times faster: every run reads the
-aircraft's autopilot, envelope, roll model and guidance files), else the Python one."""
+aircraft's autopilot, envelope, roll model and guidance files), else the Python one; either
+refuses a repeated mapping key."""
 
 
 def _python_loader_error(path: Path, error: yaml.YAMLError) -> yaml.YAMLError:
     """The error PyYAML's Python loader gives for the file libyaml refused with ``error``:
     its messages name what libyaml's leave out (the tab or the alias it found, the token
     it got) and quote the line. Only on the error path; ``error`` if it reads the file."""
-    if _YAML_LOADER is yaml.SafeLoader:
+    if _YAML_LOADER is UniqueKeySafeLoader:
         return error
     try:
         with open(path, encoding="utf-8") as f:  # a stream: its marks name the file
-            yaml.load(f, Loader=yaml.SafeLoader)  # noqa: S506 - the safe loader
+            yaml.load(f, Loader=UniqueKeySafeLoader)  # noqa: S506 - a safe loader
     except yaml.YAMLError as e:
         return e
     except (OSError, UnicodeDecodeError):
@@ -129,7 +163,8 @@ def _python_loader_error(path: Path, error: yaml.YAMLError) -> yaml.YAMLError:
 
 
 def read_aircraft_yaml(path: Path) -> dict:
-    """The mapping of a YAML file of an aircraft folder (safe loader; an empty file is ``{}``).
+    """The mapping of a YAML file of an aircraft folder (safe loader, keys unique; an empty
+    file is ``{}``).
 
     Raises
     ------

@@ -27,6 +27,7 @@ from harness.frames import min_turn_radius_m, wind_from_speed_dir
 from harness.guidance_gains import FILLED_KEY, TUNABLE, GainsFileError, gains_source, resolve_gains, tunable_settings
 from harness.resources import (
     AircraftFileError,
+    UniqueKeySafeLoader,
     aircraft_dir,
     aircraft_problem,
     anchor_aircraft_path,
@@ -1173,36 +1174,10 @@ def check_document_size(doc: Any, source: str, what: str = "scenario") -> None:
                 stack.append((v, path + (str(k),)))
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """The safe loader, refusing a mapping that repeats a key.
-
-    YAML requires the keys of a mapping to be unique; PyYAML's loaders keep the last value
-    silently, so a second ``wind:`` block would replace the first without a word. Keys
-    brought in by a merge (``<<: *anchor``) may still be overridden, as YAML defines."""
-
-    def construct_mapping(self, node: yaml.Node, deep: bool = False) -> dict[Any, Any]:
-        if isinstance(node, yaml.MappingNode):
-            seen: set[Any] = set()
-            for key_node, _ in node.value:
-                if key_node.tag == "tag:yaml.org,2002:merge":
-                    continue
-                key = self.construct_object(key_node, deep=True)
-                try:
-                    duplicate = key in seen
-                except TypeError:  # an unhashable key: the base loader reports it
-                    continue
-                if duplicate:
-                    raise yaml.constructor.ConstructorError(
-                        "while constructing a mapping", node.start_mark,
-                        f"found duplicate key {key!r}", key_node.start_mark)
-                seen.add(key)
-        return super().construct_mapping(node, deep=deep)
-
-
 def parse_yaml(text: str) -> Any:
     """``text`` parsed as YAML with the safe loader, a repeated mapping key refused
-    (:class:`_UniqueKeyLoader`); raises ``yaml.YAMLError``."""
-    return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    (:class:`~harness.resources.UniqueKeySafeLoader`); raises ``yaml.YAMLError``."""
+    return yaml.load(text, Loader=UniqueKeySafeLoader)  # noqa: S506 - a SafeLoader subclass
 
 
 def read_yaml_file(path: str | Path, what: str = "scenario") -> tuple[Any, str]:

@@ -177,7 +177,7 @@ def test_aircraft_yaml_reads_as_the_python_safe_loader_does():
     assert len(files) >= 4
     for path in files:
         assert resources.read_aircraft_yaml(path) == yaml.safe_load(path.read_text(encoding="utf-8")), path
-    assert resources._YAML_LOADER is getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    assert issubclass(resources._YAML_LOADER, getattr(yaml, "CSafeLoader", yaml.SafeLoader))
 
 
 @pytest.mark.parametrize("text, said", [
@@ -196,3 +196,34 @@ def test_a_yaml_error_in_an_aircraft_file_says_what_was_found_and_where(tmp_path
         resources.read_aircraft_yaml(path)
     msg = str(e.value)
     assert msg.startswith(f"{path}: not valid YAML") and said in msg and f'in "{path}", line 2' in msg, msg
+
+
+@pytest.mark.parametrize("name, line", [
+    ("autopilot.yaml", "trim_airspeed_mps: 16.0"),
+    ("envelope.yaml", "stall_airspeed_mps: 30.0"),
+    ("roll_model.yaml", "b0: 1.0"),
+    ("guidance.yaml", "l1: {period_s: 3.0, damping: 0.5}"),
+])
+def test_a_repeated_key_in_an_aircraft_file_is_bad_input(tmp_path, capsys, name, line):
+    """A second value for a key was kept silently (the last one won, e.g. a stall speed of
+    30 m/s that then refused the scenario's airspeed without naming the file): refused as in
+    a scenario file, naming the file, the key and its line."""
+    plane = _own_aircraft(tmp_path)
+    path = plane / name
+    path.write_text(path.read_text() + "\n" + line + "\n")
+    scn_file = tmp_path / "own.yaml"
+    scn_file.write_text(SCENARIO.format(aircraft="./my_plane"))
+    out = tmp_path / "run"
+    assert main(["run", str(scn_file), "--out", str(out), "--no-rrd", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    key = line.split(":")[0]
+    assert str(path) in err and f"found duplicate key '{key}'" in err and f'in "{path}", line' in err, err
+    assert not out.exists()
+
+
+def test_a_merge_key_may_still_override_in_an_aircraft_file(tmp_path):
+    from harness import resources
+
+    path = tmp_path / "autopilot.yaml"
+    path.write_text("base: &b {p: 1, i: 2}\nroll:\n  <<: *b\n  p: 3\n")
+    assert resources.read_aircraft_yaml(path)["roll"] == {"p": 3, "i": 2}
