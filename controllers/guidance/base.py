@@ -100,7 +100,8 @@ class Guidance(ABC):
         ``extras`` and the NMPC its predicted cross-track errors and plan arrays and, on the
         compiled path, its cost
         (:meth:`RtiSolver.diagnostics <controllers.guidance.nmpc.solver.RtiSolver.diagnostics>`).
-        The bank and airspeed references are the same either way."""
+        The bank and airspeed references are the same either way (one NMPC exception, a
+        cost that overflows: ``docs/guidance.md``, Diagnostics)."""
         self.diagnostics = bool(on)
 
     def reset(self, inp: GuidanceInput) -> None:  # noqa: B027 - optional hook
