@@ -211,18 +211,15 @@ def estimator_cost(est: dict, truth: dict, key: str = "loop_rrd") -> dict:
     back to back (round-robin), so their ratio is a paired sample that a slow spell of this
     VM hits on both sides; the median of those ratios with its bootstrap 95 % interval is the
     figure to quote, beside the ratio of the medians and of the fastest runs."""
-    from harness.campaign.stats import bootstrap_median_ci
-
-    ratios = np.array([a / b for a, b in zip(est[f"{key}_s"], truth[f"{key}_s"])])
-    lo, hi = bootstrap_median_ci(ratios)
-    med = float(np.median(ratios))
+    r = paired_ratio(est, truth, key)
+    med, (lo, hi) = r["median"], r["ci95"]
     # lost speed, 1 - RTF_est / RTF_truth = 1 - 1 / ratio: monotone in the ratio, so the
     # median and the interval's ends carry over
-    return {"pairs": int(ratios.size), "paired_median_pct": 100.0 * (med - 1.0),
+    return {"pairs": r["pairs"], "paired_median_pct": 100.0 * (med - 1.0),
             "ci95_pct": (100.0 * (lo - 1.0), 100.0 * (hi - 1.0)),
             "speed_loss_pct": 100.0 * (1.0 - 1.0 / med),
             "speed_loss_ci95_pct": (100.0 * (1.0 - 1.0 / lo), 100.0 * (1.0 - 1.0 / hi)),
-            "of_medians_pct": 100.0 * (est[f"{key}_median_s"] / truth[f"{key}_median_s"] - 1.0),
+            "of_medians_pct": 100.0 * (r["of_medians"] - 1.0),
             "of_fastest_pct": 100.0 * (est[f"{key}_min_s"] / truth[f"{key}_min_s"] - 1.0)}
 
 
