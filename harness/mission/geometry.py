@@ -58,8 +58,19 @@ class PathErrors:
     along_m: float
 
 
+class _TrackErrors:
+    """:meth:`track_errors` of a segment whose ``_errors`` gives ``(d_n, d_e, t_n, t_e, e_t,
+    e_chi, along)`` on plain floats (the numbers of its ``errors``)."""
+
+    def track_errors(self, p_ne: np.ndarray, course_rad: float) -> tuple[float, float]:
+        """``(xtrack_m, course_err_rad)`` of :meth:`errors`, the same bits, without building
+        the result object (the run loop's per-step call)."""
+        r = self._errors(p_ne, course_rad)  # type: ignore[attr-defined]
+        return r[4], r[5]
+
+
 @dataclass(frozen=True)
-class Line:
+class Line(_TrackErrors):
     """Straight segment from ``start_ne`` to ``end_ne`` (both ``[n, e]`` in metres).
 
     Closest point and tangent refer to the infinite line through both points, so the
@@ -130,12 +141,6 @@ class Line:
         d_n, d_e, _, _, e_t, e_chi, s = self._errors(p_ne, course_rad)
         return PathErrors(np.array([d_n, d_e]), self.tangent_ne, e_t, e_chi, s)
 
-    def track_errors(self, p_ne: np.ndarray, course_rad: float) -> tuple[float, float]:
-        """``(xtrack_m, course_err_rad)`` of :meth:`errors`, the same bits, without building
-        the result object (the run loop's per-step call)."""
-        r = self._errors(p_ne, course_rad)
-        return r[4], r[5]
-
     def xtrack_m(self, north_m: float, east_m: float) -> float:
         """Cross-track error ``e_t`` of a position alone, m (the ``errors(...).xtrack_m`` of it,
         on plain floats: the run loop asks it every step of what guidance was given)."""
@@ -149,7 +154,7 @@ class Line:
 
 
 @dataclass(frozen=True)
-class Arc:
+class Arc(_TrackErrors):
     """Circular arc.
 
     Parameters
@@ -256,12 +261,6 @@ class Arc:
         """
         d_n, d_e, t_n, t_e, e_t, e_chi, along = self._errors(p_ne, course_rad)
         return PathErrors(np.array([d_n, d_e]), np.array([t_n, t_e]), e_t, e_chi, along)
-
-    def track_errors(self, p_ne: np.ndarray, course_rad: float) -> tuple[float, float]:
-        """``(xtrack_m, course_err_rad)`` of :meth:`errors`, the same bits, without building
-        the result object (the run loop's per-step call)."""
-        r = self._errors(p_ne, course_rad)
-        return r[4], r[5]
 
 
 Segment = Union[Line, Arc]
