@@ -58,10 +58,6 @@ class Knowledge:
     native : run the sensors and estimators as compiled C
         (:class:`~harness.estimation.native.NativePipeline`, the same numbers bit for bit)
         when a C compiler is available; False: the Python classes
-
-    Attributes
-    ----------
-    native : the compiled pipeline runs the estimation (``estimated`` only)
     """
 
     _native = None
@@ -84,7 +80,11 @@ class Knowledge:
 
                 # continues the objects just built; they are not used (nor updated) after this
                 self._native = NativePipeline.build(self._sensors, self._nav, self._wind)
-        self.native: bool = self._native is not None
+
+    @property
+    def native(self) -> bool:
+        """The compiled pipeline runs the estimation (``estimated`` only)."""
+        return self._native is not None
 
     def observe(self, state: AircraftState) -> Observation:
         """The state and wind guidance is given for the true ``state`` (call once per guidance step)."""
