@@ -72,6 +72,18 @@ def compiler() -> str | None:
     return command[0] if command else None
 
 
+def no_compiler(what: str, fallback: str) -> bool:
+    """True, after the warning (once per process for ``what`` and ``$CC``), when there is no
+    C compiler: a caller can skip preparing source it cannot compile."""
+    cc_name, cc = _compiler_command()
+    if cc is not None:
+        return False
+    if (what, cc_name) not in _WARNED_NO_COMPILER:  # a campaign builds many solvers
+        _WARNED_NO_COMPILER.add((what, cc_name))
+        log.warning("%s: no C compiler found (CC=%s); %s", what, cc_name, fallback)
+    return True
+
+
 def compile_library(source: bytes, name: str, *, what: str, fallback: str,
                     flags: Sequence[str] = (), salt: str = "",
                     directory: Path | None = None) -> Path | None:
@@ -92,12 +104,9 @@ def compile_library(source: bytes, name: str, *, what: str, fallback: str,
     Path of the shared library, or None (with a logged warning: once per process when no
     compiler is found) when there is no compiler or the compilation fails.
     """
-    cc_name, cc = _compiler_command()
-    if cc is None:
-        if (what, cc_name) not in _WARNED_NO_COMPILER:  # a campaign builds many solvers
-            _WARNED_NO_COMPILER.add((what, cc_name))
-            log.warning("%s: no C compiler found (CC=%s); %s", what, cc_name, fallback)
+    if no_compiler(what, fallback):
         return None
+    cc = _compiler_command()[1]
     all_flags = (*CFLAGS, *flags)
     key = hashlib.sha256(source + (" ".join(all_flags) + salt).encode()).hexdigest()[:16]
     directory = Path(directory) if directory is not None else cache_dir()

@@ -265,8 +265,8 @@ def build_library(functions: list[ca.Function], name: str, directory: Path | Non
     available or compilation fails.
     """
     fallback = "using interpreted CasADi functions"
-    if native_build.compiler() is None:  # the warning, before generating code for nothing
-        return native_build.compile_library(b"", name, what="NMPC codegen", fallback=fallback)
+    if native_build.no_compiler("NMPC codegen", fallback):  # no code generated for nothing
+        return None
     with tempfile.TemporaryDirectory(prefix="fw_nmpc_gen_") as tmp:
         cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         for f in functions:
