@@ -168,9 +168,11 @@ def assert_same_run_without_library(monkeypatch, module, scn, controller: str, d
 
 
 def without_compiler(monkeypatch, tmp_path: Path) -> None:
-    """No C compiler on the PATH, an empty library cache, nothing loaded in this process."""
+    """No C compiler on the PATH, an empty library cache, nothing loaded in this process and
+    no missing-compiler warning given yet (so a test sees its own, whatever ran before)."""
     from harness import native_build
 
     monkeypatch.setenv("CC", "no-such-compiler-fw-harness")
     monkeypatch.setenv(native_build.CACHE_ENV, str(tmp_path))
     monkeypatch.setattr(native_build, "_loaded", {})
+    monkeypatch.setattr(native_build, "_WARNED_NO_COMPILER", set())
