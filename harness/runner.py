@@ -256,7 +256,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                     break
                 seen = knowledge.observe(state)
                 est = seen.state
-                active = nxt = None
+                active = nxt = remaining = None
                 upcoming: tuple = ()
                 seg_idx, e_t, e_chi, est_e_t = math.nan, math.nan, math.nan, math.nan
                 if tracker is not None:
@@ -266,12 +266,13 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                     tracker.update(est_p_ne, est.ground_velocity_ne)
                     active, upcoming = tracker.active, tracker.upcoming(UPCOMING_SEGMENTS)
                     nxt = upcoming[0] if upcoming else None
+                    remaining = tracker.remaining_m(est_p_ne)
                     # given the truth, guidance's state is the plant's own: its position as well
                     e_t, e_chi = tracker.track_errors(est_p_ne if est is state else state.position_ne,
                                                       state.course_rad)
                     seg_idx = tracker.index
                     est_e_t = active.xtrack_m(est.north_m, est.east_m)
-                inp = GuidanceInput(t_s, est, seen.wind_ned_mps, active, nxt, upcoming)
+                inp = GuidanceInput(t_s, est, seen.wind_ned_mps, active, nxt, upcoming, remaining)
                 if first:
                     guid.reset(inp)
                     first = False

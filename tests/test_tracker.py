@@ -197,3 +197,25 @@ def test_flying_back_undoes_arc_progress() -> None:
         tracker.update(np.array([50 * math.cos(b), 50 * math.sin(b)]))
     assert tracker.arc_progress_rad == pytest.approx(1.0)
     assert tracker.index == 0
+
+
+def test_remaining_length_tells_a_full_circles_start_from_its_end() -> None:
+    """On a 720 deg arc the start and the end are one point: the remaining length, from the
+    tracker's continuous progress, is 4 pi R at the start and falls to 0 at the end."""
+    arc = Arc((0.0, 0.0), 50.0, CW, start_rad=0.0, sweep_rad=4.0 * math.pi)
+    line = Line((0.0, 50.0), (0.0, 250.0))  # the tangent at the arc's end (north point, cw: east)
+    tracker = MissionTracker(MissionPath((arc, line)))
+    start = np.array([50.0, 0.0])
+    tracker.update(start)
+    assert tracker.remaining_m(start) == pytest.approx(4.0 * math.pi * 50.0)
+    seen = []
+    for b in np.linspace(0.0, 4.0 * math.pi - 0.01, 400):
+        p = np.array([50.0 * math.cos(b), 50.0 * math.sin(b)])
+        tracker.update(p)
+        seen.append(tracker.remaining_m(p))
+    assert tracker.index == 0
+    assert np.all(np.diff(seen) < 0) and seen[-1] == pytest.approx(0.5, abs=1e-6)
+    tracker.update(np.array([50.0, 1.0]))  # past the end: the line is active
+    assert tracker.index == 1
+    assert tracker.remaining_m(np.array([0.0, 60.0])) == pytest.approx(190.0)
+    assert MissionTracker(MissionPath((Arc((0.0, 0.0), 60.0, CW),))).remaining_m(start) == math.inf

@@ -31,6 +31,10 @@ class GuidanceInput:
     upcoming : the segments after the active one in flying order (``upcoming[0]`` is
         ``next``), as many as the harness hands out; may be empty even when ``next`` is
         set (callers that only know the next segment)
+    active_remaining_m : path length left on ``active`` before the tracker switches, m
+        (the mission tracker's ``remaining_m``: ``inf`` for a loiter); None when the caller
+        does not know it. Geometry alone cannot tell where on an arc that sweeps a full
+        circle or more the aircraft is (its start and end are one point); the tracker can
     """
 
     t_s: float
@@ -39,6 +43,7 @@ class GuidanceInput:
     active: Segment | None
     next: Segment | None
     upcoming: tuple[Segment, ...] = ()
+    active_remaining_m: float | None = None
 
 
 @dataclass

@@ -86,6 +86,24 @@ class MissionTracker:
         """Angle swept on the active finite arc, rad (None for lines and loiters)."""
         return self._arc_progress_rad
 
+    def remaining_m(self, p_ne: np.ndarray) -> float:
+        """Path length left on the active segment from ``p_ne``'s closest point, m.
+
+        A line: its length minus the along-track position; a finite arc: the sweep not yet
+        flown (the tracker's continuous progress of the last :meth:`update`) times the
+        radius, so the start and the end of an arc that sweeps a full circle or more, one
+        point on the map, are told apart; a loiter: ``inf``. Never negative.
+        """
+        seg = self.active
+        if isinstance(seg, Line):
+            return max(seg.length_m - seg.along_m(np.asarray(p_ne, dtype=float)), 0.0)
+        if self._is_endless(seg):
+            return math.inf
+        progress = self._arc_progress_rad
+        if progress is None:
+            progress = self._entry_progress(seg, np.asarray(p_ne, dtype=float))
+        return max(seg.sweep_rad - progress, 0.0) * seg.radius_m
+
     # ------------------------------------------------------------------ update
     def update(self, p_ne: np.ndarray, groundvel_ne: np.ndarray | None = None) -> None:  # noqa: ARG002
         """Advance past every segment the aircraft at ``p_ne`` has finished.

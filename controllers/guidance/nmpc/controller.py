@@ -50,7 +50,7 @@ from controllers.guidance.base import Guidance, GuidanceInput, GuidanceOutput
 from controllers.guidance.nmpc.model import IP_V, IP_WE, IP_WN, NP, NX, model_params, update_model_params
 from controllers.guidance.nmpc.ocp import PlanAligner, align_plan, plan_change_weights, shared_ocp
 from controllers.guidance.nmpc.solver import SolveResult, make_solver
-from harness.mission.geometry import Segment
+from harness.mission.geometry import Arc, Segment
 from harness.plant.kinematic import KinematicPlant
 from harness.scenario import NmpcSettings, RollModel, Scenario
 
@@ -169,12 +169,15 @@ class NmpcGuidance(Guidance):
             w_e += self._dist_e
         st = inp.state
         spacing_m = max(st.groundspeed_mps, st.airspeed_mps) * s.dt_s
-        segs = (inp.active, resolvable_next_segment(inp, spacing_m))
+        reach_m = s.horizon * s.dt_s * (st.airspeed_mps + math.hypot(w_n, w_e))
+        end_seen, switch_m = active_switch_view(inp, reach_m, s.switch_distance_m, spacing_m)
+        segs = (inp.active, resolvable_next_segment(inp, spacing_m), end_seen, switch_m)
         if segs != self._segments:
             rm = self.roll_model
             model_params(st.airspeed_mps, np.array((w_n, w_e)), rm.b0, rm.a1, rm.a0,
-                         s.course_field_gain, s.switch_distance_m, segs[0], segs[1],
-                         out=p, excess_wind_bound_m=s.excess_wind_bound_m if s.excess_wind else 0.0)
+                         s.course_field_gain, switch_m, segs[0], segs[1],
+                         out=p, excess_wind_bound_m=s.excess_wind_bound_m if s.excess_wind else 0.0,
+                         active_endless=not end_seen)
             self._segments = segs
             fixed = np.ones(p.size, dtype=bool)
             fixed[[IP_V, IP_WN, IP_WE]] = False
@@ -182,6 +185,13 @@ class NmpcGuidance(Guidance):
         else:  # only airspeed and wind change between calls
             update_model_params(p, st.airspeed_mps, (w_n, w_e))
         return self._p_fixed_finite and isfinite(p[IP_V]) and isfinite(p[IP_WN]) and isfinite(p[IP_WE])
+
+    def model_parameters(self, inp: GuidanceInput) -> np.ndarray | None:
+        """The model parameter vector (``NP``,) this law would predict with at ``inp``
+        (airspeed, wind plus disturbance, roll model, and the path as the prediction sees
+        it: the active and next segments and the switch between them), or None when the
+        input gives no usable path. A copy; the controller's own state moves as in a step."""
+        return self._p_model.copy() if self._fill_model_params(inp) else None
 
     def _initial_plan(self, u_traj: np.ndarray) -> None:
         """Plan and guess from a rollout of ``u_traj`` from the current ``x0``."""
@@ -267,6 +277,38 @@ class NmpcGuidance(Guidance):
             predicted_ne=self._ne.copy(),
             extras=extras,
         )
+
+
+def active_switch_view(inp: GuidanceInput, reach_m: float, switch_distance_m: float,
+                       node_spacing_m: float) -> tuple[bool, float]:
+    """Whether the prediction may switch off the active segment, and within what distance.
+
+    The model's switch condition is geometric (module docstring of
+    :mod:`~controllers.guidance.nmpc.model`): past the end point along the end tangent and
+    within the switch distance of it. On an arc that sweeps a full circle or more the end
+    point is also the start point (and every lap's), so geometry alone would switch the
+    prediction to the next segment as soon as the arc became active. The tracker knows
+    the path length left (``inp.active_remaining_m``); while the end lies beyond what any
+    node of the horizon can reach (``reach_m``, horizon time x (airspeed + wind), plus the
+    switch distance), the active arc is handed over as endless: the prediction cannot
+    switch, as it could not legitimately. Once the end is within reach, the nodes lie on
+    the last ``reach_m`` of the arc, and a false switch near the geometric end one lap
+    early could only happen where the circumference is shorter than ``reach_m`` plus twice
+    the switch distance: there the switch distance is reduced to half of what the
+    circumference leaves over ``reach_m`` (at least two node spacings).
+
+    Returns
+    -------
+    (end_seen, switch_m) : False while the active segment is to be treated as endless;
+        the switch distance to use, m
+    """
+    seg, remaining = inp.active, inp.active_remaining_m
+    if not isinstance(seg, Arc) or not math.isfinite(seg.sweep_rad):
+        return True, switch_distance_m
+    if remaining is not None and remaining > reach_m + switch_distance_m:
+        return False, switch_distance_m
+    spare_m = 0.5 * (2.0 * math.pi * seg.radius_m - reach_m)
+    return True, min(switch_distance_m, max(spare_m, 2.0 * node_spacing_m))
 
 
 def resolvable_next_segment(inp: GuidanceInput, node_spacing_m: float) -> Segment | None:

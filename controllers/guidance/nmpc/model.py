@@ -65,8 +65,10 @@ seg_next(9)]``.
 Switch conditions (against the current segment, as in the original): line: past the
 end point ``b`` along the tangent and within ``d_sw`` of it; arc: past the end point
 along the end tangent, ``T_end . v_g / |v_g| > 0.8`` and within ``d_sw`` of the end.
-Known limitation (shared with the original): on an arc sweeping more than about
-``2 pi - d_sw / R`` the end condition can already hold near the arc's start.
+On an arc sweeping more than about ``2 pi - d_sw / R`` the end condition alone would
+already hold near the arc's start (its end point is the start point); the controller
+therefore hands an arc whose end is out of the horizon's reach over as a loiter
+(:func:`~controllers.guidance.nmpc.controller.active_switch_view`).
 """
 
 from __future__ import annotations
@@ -159,7 +161,8 @@ class LateralModel:
 
 
 # --------------------------------------------------------------------------- numeric helpers
-def segment_params(seg: Optional[Segment], current: Optional[Segment] = None) -> np.ndarray:
+def segment_params(seg: Optional[Segment], current: Optional[Segment] = None,
+                   endless: bool = False) -> np.ndarray:
     """Parameter vector (``SEG_LEN``,) of a path segment for the model.
 
     Parameters
@@ -167,6 +170,7 @@ def segment_params(seg: Optional[Segment], current: Optional[Segment] = None) ->
     seg : Line or Arc (geometry.py), or None
     current : used instead when ``seg`` is None (a missing next segment repeats the
         current one)
+    endless : write an arc as a loiter (type 2: its end never triggers a switch)
 
     Returns
     -------
@@ -183,7 +187,7 @@ def segment_params(seg: Optional[Segment], current: Optional[Segment] = None) ->
         out[:] = (SEG_LINE, seg.start_ne[0], seg.start_ne[1], seg.end_ne[0], seg.end_ne[1],
                   t[0], t[1], 0.0, 0.0)
     elif isinstance(seg, Arc):
-        if math.isinf(seg.sweep_rad):
+        if endless or math.isinf(seg.sweep_rad):
             out[:5] = (SEG_LOITER, seg.center_ne[0], seg.center_ne[1], seg.radius_m, seg.direction)
         else:
             p_n, p_e, chi_end = seg.end_pose()
@@ -197,7 +201,7 @@ def segment_params(seg: Optional[Segment], current: Optional[Segment] = None) ->
 def model_params(airspeed_mps: float, wind_ne_mps: np.ndarray, roll_b0: float, roll_a1: float,
                  roll_a0: float, course_field_gain: float, switch_distance_m: float,
                  active: Segment, next_seg: Optional[Segment], out: Optional[np.ndarray] = None,
-                 excess_wind_bound_m: float = 0.0) -> np.ndarray:
+                 excess_wind_bound_m: float = 0.0, active_endless: bool = False) -> np.ndarray:
     """Fill the model parameter vector (``NP``,).
 
     Parameters
@@ -211,6 +215,8 @@ def model_params(airspeed_mps: float, wind_ne_mps: np.ndarray, roll_b0: float, r
     out : optional preallocated array to fill
     excess_wind_bound_m : track-error bound of the excess-wind terms, m (module
         docstring; 0 turns them off: the paper's formulation in every wind)
+    active_endless : hand an active arc over as a loiter, whose end never switches
+        (the controller's choice while the arc's end is out of the horizon's reach)
     """
     p = np.empty(NP) if out is None else out
     update_model_params(p, airspeed_mps, wind_ne_mps)
@@ -218,7 +224,7 @@ def model_params(airspeed_mps: float, wind_ne_mps: np.ndarray, roll_b0: float, r
     p[IP_KCHI] = course_field_gain
     p[IP_DSW] = switch_distance_m
     p[IP_XS_BOUND] = max(float(excess_wind_bound_m), 0.0)
-    p[IP_SEG_CUR:IP_SEG_CUR + SEG_LEN] = segment_params(active)
+    p[IP_SEG_CUR:IP_SEG_CUR + SEG_LEN] = segment_params(active, endless=active_endless)
     p[IP_SEG_NEXT:IP_SEG_NEXT + SEG_LEN] = segment_params(next_seg, active)
     return p
 
