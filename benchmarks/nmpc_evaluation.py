@@ -390,6 +390,11 @@ def _med(xs: list[float | None]) -> float | None:
     return float(statistics.median(xs)) if xs else None
 
 
+def _get(per: dict[str, Any], controller: str, key: str) -> Any:
+    """``per[controller][key]``, None when either is missing."""
+    return (per.get(controller) or {}).get(key)
+
+
 def _ratio(a: float | None, b: float | None) -> float | None:
     if a is None or b is None or b == 0:
         return None
@@ -411,6 +416,8 @@ def summarise(runs: list[dict[str, Any]], missions: dict[str, dict[str, Any]]) -
                           "rms": _med([r.get("rms_settled_m") for r in rs]),
                           "max": _med([r.get("max_settled_m") for r in rs]),
                           "bank_step": _med([r.get("bank_step_deg") for r in rs]),
+                          "bank_step_settled": _med([r.get("bank_step_settled_deg") for r in rs]),
+                          "path_dist_rms": _med([r.get("path_dist_rms_settled_m") for r in rs]),
                           "post": _med([r.get("post_change_max_m") for r in rs]),
                           "xtrack_diff_max": max((r.get("xtrack_diff_max_m") or 0.0) for r in rs)}
             if per:
@@ -423,7 +430,7 @@ def acceptance(summary: dict[str, Any]) -> dict[str, Any]:
     for name, s in summary.items():
         info, est, tru = s["info"], s["by_knowledge"].get("estimated", {}), s["by_knowledge"].get("truth", {})
         crit: dict[str, Any] = {}
-        g = lambda d, c, key: (d.get(c) or {}).get(key)  # noqa: E731
+        g = _get
         n, l1, pf = g(est, "nmpc", "rms"), g(est, "l1", "rms"), g(est, "npfg", "rms")
         bases = [x for x in (l1, pf) if x is not None]
         if n is not None and bases:
@@ -466,18 +473,20 @@ def render(summary: dict[str, Any], acc: dict[str, Any], config: dict[str, Any])
              f"{config['n_runs']} runs ({config['n_cached']} from the cache), {config['wall_s']:.0f} s wall.", "",
              "Settled RMS / max of the cross-track error recomputed from the true positions (m), medians over "
              "seeds; ratios are ratios of medians; bank step = mean |change of the bank reference| per guidance "
-             "call over the whole run (deg); post = max |e_t| in the 15 s after each wind change >= 5 m/s. "
-             "`!` marks a mission with a run that did not complete.", ""]
+             "call over the whole run (deg; *settled*: over t >= settle_s only); post = max |e_t| in the 15 s "
+             "after each wind change >= 5 m/s. `!` marks a mission with a run that did not complete.", ""]
     for k in KNOWLEDGE:
         rows = [(name, s["by_knowledge"][k]) for name, s in summary.items() if k in s["by_knowledge"]]
         if not rows:
             continue
         lines += [f"## {k} knowledge", "",
                   "| mission | NMPC | L1 | NPFG | NMPC / best | NMPC max | L1 max | NPFG max | bank step N / L / P "
-                  "| N / P step | post N / L / P | N / P post | max e_t diff vs log |",
-                  "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | --- | ---: | ---: |"]
+                  "| N / P step | N / P step, settled | post N / L / P | N / P post | max e_t diff vs log |",
+                  "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: | --- | ---: | ---: |"]
         for name, per in rows:
-            g = lambda c, key: (per.get(c) or {}).get(key)  # noqa: E731
+            def g(c: str, key: str, per=per) -> Any:
+                return _get(per, c, key)
+
             best = min([x for x in (g("l1", "rms"), g("npfg", "rms")) if x is not None], default=None)
             bad = "" if all(v["completed"] for v in per.values()) else " !"
             post = " / ".join(_f(g(c, "post")) for c in CONTROLLERS) if g("nmpc", "post") is not None else "-"
@@ -486,7 +495,8 @@ def render(summary: dict[str, Any], acc: dict[str, Any], config: dict[str, Any])
                 f"| `{name}`{bad} | {_f(g('nmpc', 'rms'))} | {_f(g('l1', 'rms'))} | {_f(g('npfg', 'rms'))} | "
                 f"{_f(_ratio(g('nmpc', 'rms'), best))} | {_f(g('nmpc', 'max'))} | {_f(g('l1', 'max'))} | "
                 f"{_f(g('npfg', 'max'))} | {' / '.join(_f(g(c, 'bank_step')) for c in CONTROLLERS)} | "
-                f"{_f(_ratio(g('nmpc', 'bank_step'), g('npfg', 'bank_step')))} | {post} | "
+                f"{_f(_ratio(g('nmpc', 'bank_step'), g('npfg', 'bank_step')))} | "
+                f"{_f(_ratio(g('nmpc', 'bank_step_settled'), g('npfg', 'bank_step_settled')))} | {post} | "
                 f"{_f(_ratio(g('nmpc', 'post'), g('npfg', 'post'))) if post != '-' else '-'} | "
                 f"{diff:.1e} |")
         lines.append("")
@@ -555,8 +565,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--list", action="store_true", help="list the missions and exit")
     args = ap.parse_args(argv)
 
-    from harness.scenario import ScenarioError, load_scenario
     from harness.mission.builder import path_for_scenario
+    from harness.scenario import ScenarioError, load_scenario
 
     logging.basicConfig(level=logging.ERROR)
     patterns = [p for m in args.missions for p in m.split(",") if p]
@@ -639,16 +649,14 @@ def main(argv: list[str] | None = None) -> int:
                              CONTROLLERS.index(r["controller"]) if r["controller"] in CONTROLLERS else 9, r["seed"]))
     summary = summarise(runs, missions)
     acc = acceptance(summary)
-    config = {"utc": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "commit": _git(root, "rev-parse", "--short", "HEAD"),
+    config = {"utc": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+              "commit": _git(root, "rev-parse", "--short", "HEAD"),
               "dirty": bool(_git(root, "status", "--porcelain", "--", "harness", "controllers", "aircraft")),
               "repo": str(root), "controllers": controllers, "seeds": seeds, "knowledge": knowledge,
               "sets": args.sets, "n_runs": len(runs), "n_cached": sum(bool(r.get("cached")) for r in runs),
               "wall_s": wall, "skipped": skipped, "eval_version": EVAL_VERSION,
               "floor_rms_m": FLOOR_RMS_M}
     text = render(summary, acc, config)
-    print(text)
-    worst = max((r.get("xtrack_diff_max_m") or 0.0 for r in runs), default=0.0)
-    print(f"largest |recomputed - logged| cross-track over all runs: {worst:.2e} m; wall {wall:.0f} s")
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "results.json").write_text(json.dumps(
@@ -664,6 +672,10 @@ def main(argv: list[str] | None = None) -> int:
                 row["overrides"] = " ".join(r.get("overrides") or [])
                 w.writerow(row)
         (args.out / "table.md").write_text(text)
+    print(text)
+    worst = max((r.get("xtrack_diff_max_m") or 0.0 for r in runs), default=0.0)
+    print(f"largest |recomputed - logged| cross-track over all runs: {worst:.2e} m; wall {wall:.0f} s")
+    if args.out is not None:
         print(f"wrote {args.out}/results.json, results.csv, table.md")
     return 0 if all(r.get("completed") for r in runs) else 1
 
