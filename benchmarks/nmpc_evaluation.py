@@ -414,6 +414,7 @@ def summarise(runs: list[dict[str, Any]], missions: dict[str, dict[str, Any]]) -
                     continue
                 per[c] = {"n": len(rs), "completed": all(r.get("completed") for r in rs),
                           "rms": _med([r.get("rms_settled_m") for r in rs]),
+                          "rms_by_seed": {str(r["seed"]): r.get("rms_settled_m") for r in rs},
                           "max": _med([r.get("max_settled_m") for r in rs]),
                           "bank_step": _med([r.get("bank_step_deg") for r in rs]),
                           "bank_step_settled": _med([r.get("bank_step_settled_deg") for r in rs]),
@@ -512,12 +513,12 @@ def render(summary: dict[str, Any], acc: dict[str, Any], config: dict[str, Any])
         c = a["criteria"]
         cell = {}
         if "i" in c:
-            cell["i"] = f"{'PASS' if c['i']['pass'] else 'FAIL'} {c['i']['ratio']:.2f}x (<= {c['i']['limit']:.1f}" \
+            cell["i"] = f"{'PASS' if c['i']['pass'] else 'FAIL'} {c['i']['ratio']:.3f}x (<= {c['i']['limit']:.1f}" \
                         f"{', floor' if c['i']['floor'] else ''})"
         for key in ("ii", "iii"):
             if key in c:
-                cell[key] = f"{'PASS' if c[key]['pass'] else 'FAIL'} {_f(c[key]['ratio'])}x ({_f(c[key]['nmpc'])} vs " \
-                            f"{_f(c[key]['npfg'])})"
+                verdict = "PASS" if c[key]["pass"] else "FAIL"
+                cell[key] = f"{verdict} {_f(c[key]['ratio'], 3)}x ({_f(c[key]['nmpc'])} vs {_f(c[key]['npfg'])})"
         if "iv" in c:
             cell["iv"] = f"{'PASS' if c['iv']['pass'] else 'FAIL'} {c['iv']['nmpc_truth']:.3f} m"
         if "v" in c:
@@ -539,6 +540,22 @@ CSV_FIELDS = ["mission", "controller", "knowledge", "seed", "completed", "failur
               "harness_rms_settled_m", "xtrack_diff_max_m", "bank_step_deg", "bank_step_settled_deg",
               "harness_bank_step_deg", "post_change_max_m", "wind_changes", "est_pos_err_rms_m", "rows",
               "sim_duration_s", "settle_s", "wall_s", "overrides", "file"]
+
+
+def rerender(results_json: Path, out: Path | None) -> int:
+    """The summary, acceptance and table of an earlier run's ``results.json`` (current rules)."""
+    doc = json.loads(results_json.read_text())
+    missions = {n: {**m, "wind_changes": [tuple(c) for c in m["wind_changes"]]} for n, m in doc["missions"].items()}
+    summary = summarise(doc["runs"], missions)
+    acc = acceptance(summary)
+    text = render(summary, acc, doc["config"])
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "results.json").write_text(json.dumps({**doc, "summary": summary, "acceptance": acc}, indent=1,
+                                                     default=str))
+        (out / "table.md").write_text(text)
+    print(text)
+    return 0
 
 
 def _git(root: Path, *args: str) -> str:
@@ -563,7 +580,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-cache", action="store_true", help="neither read nor write the baseline cache")
     ap.add_argument("--cache-nmpc", action="store_true", help="also cache NMPC runs (keyed on the NMPC's code too)")
     ap.add_argument("--list", action="store_true", help="list the missions and exit")
+    ap.add_argument("--render", type=Path, metavar="RESULTS_JSON",
+                    help="re-make the summary, acceptance and table.md (into --out) from an earlier results.json; "
+                         "flies nothing")
     args = ap.parse_args(argv)
+    if args.render is not None:
+        return rerender(args.render, args.out)
 
     from harness.mission.builder import path_for_scenario
     from harness.scenario import ScenarioError, load_scenario
