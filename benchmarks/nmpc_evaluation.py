@@ -56,6 +56,11 @@ Reproduce
     .venv/bin/python benchmarks/nmpc_evaluation.py --set nmpc:guidance.nmpc.disturbance_tau_s=0.5 --out runs/tau05
     .venv/bin/python benchmarks/nmpc_evaluation.py --knowledge estimated --set sensors.preset=ideal
 
+The full default suite (28 missions x 3 laws x 2 knowledge x 3 seeds = 504 runs) takes about
+5 min on 2 busy cores from a cold cache, about 3.5 min with the baselines cached (the NMPC is
+~80 % of the work); ``--seeds 0 --knowledge estimated`` about 30-50 s. ``--render
+results.json --out DIR`` re-makes the summary and tables from an earlier run without flying.
+
 ``--out DIR`` gets ``results.json`` (configuration, every run, per-mission summary,
 acceptance), ``results.csv`` (one row per run) and ``table.md`` (the tables and the
 ACCEPTANCE section, also printed). ``--set KEY=VALUE`` applies to every controller,
@@ -677,7 +682,7 @@ def main(argv: list[str] | None = None) -> int:
               "repo": str(root), "controllers": controllers, "seeds": seeds, "knowledge": knowledge,
               "sets": args.sets, "n_runs": len(runs), "n_cached": sum(bool(r.get("cached")) for r in runs),
               "wall_s": wall, "skipped": skipped, "eval_version": EVAL_VERSION,
-              "floor_rms_m": FLOOR_RMS_M}
+              "floor_rms_m": FLOOR_RMS_M, "source_hash_baselines": src[False], "source_hash_all": src[True]}
     text = render(summary, acc, config)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
