@@ -686,6 +686,14 @@ class NmpcWeights(_Model):
     q_mu_terminal: NonNegFloat = _DEFAULT_WEIGHTS["q_mu_terminal"]
     """Terminal weight on the bank rate."""
 
+    def scaled_tracking(self, scale: float) -> NmpcWeights:
+        """These weights with the cross-track and course weights (stage and terminal) times
+        ``scale`` (the others as they are); ``self`` when ``scale`` is 1."""
+        if scale == 1.0:
+            return self
+        return self.model_copy(update={k: getattr(self, k) * scale
+                                       for k in ("e_t", "e_chi", "e_t_terminal", "e_chi_terminal")})
+
 
 WeightsPreset = Literal["acado_sim", "paper_table", "paper_flight"]
 
@@ -724,6 +732,10 @@ class NmpcSettings(_Model):
     """Run the RTI step as generated C, one compiled call per solve (cached on disk; without a C compiler a
     warning is logged and the interpreted CasADi functions with HPIPM are used: the same QP solution to
     HPIPM's tolerance)."""
+    tracking_weight_scale: PosFloat = 1.0
+    """Factor on the cross-track and course weights (stage and terminal) against the bank weights: above 1 the
+    NMPC trades a busier bank reference for a tighter track (the tuned value comes from the aircraft's
+    `guidance.yaml`, docs/tuning.md)."""
     switch_distance_m: PosFloat = 35.0
     """Distance to a segment's end within which the in-horizon switch to the next segment may happen, m."""
     integrator_substeps: Annotated[int, Field(ge=1, le=20)] = 1

@@ -95,7 +95,7 @@ class NmpcGuidance(Guidance):
         n, nw = self.ocp.horizon, self.ocp.nw
         # the solver's own input arrays, filled in place every call (no copies into the solver)
         self._w_guess, self._x0, self._P = self.solver.w_guess, self.solver.x_init, self.solver.P
-        self.ocp.pack_params(np.zeros(NP), s.weights, np.zeros(n),
+        self.ocp.pack_params(np.zeros(NP), s.weights.scaled_tracking(s.tracking_weight_scale), np.zeros(n),
                              plan_change_weights(n, s.weights.plan_change, s.deviation_penalty),
                              self.bank_limit_rad, out=self._P)
         self._p_model = self._P[self.ocp.layout.model]  # view: filled in place
