@@ -746,6 +746,18 @@ class NmpcSettings(_Model):
     study uses false)."""
     disturbance_tau_s: PosFloat = 1.0
     """Time constant of the offset-free disturbance estimate's low-pass, s."""
+    airspeed_tau_s: NonNegFloat = 0.0
+    """Time constant of a low-pass of the measured airspeed the offset-free prediction uses, s (0: the
+    measurement of each call). The airspeed sensor's noise is what makes the NMPC's bank reference busy under
+    estimated knowledge (docs/guidance.md, NMPC options); 1 s removes most of it."""
+    roll_bias_tau_s: NonNegFloat = 0.0
+    """Time constant of an offset-free estimate of the roll model's input disturbance, s (0: off): what the
+    aircraft's closed roll loop holds differently from the identified model in steady state (its DC gain, a
+    bank offset)."""
+    bank_targets: bool = False
+    """Weigh the bank and its reference against the bank that flies the active arc's curvature over ground
+    (ramped out over the last second before the arc's end) instead of against zero: no standing error on
+    circles from the bank weights (docs/guidance.md, NMPC options)."""
     excess_wind: bool = True
     """Excess-wind formulation (README, NMPC in wind stronger than the airspeed): below 3 m/s of predicted
     ground speed, and from a wind of 0.9x the airspeed on (fully at 1x), the course error hands over to the

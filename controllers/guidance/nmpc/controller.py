@@ -114,6 +114,11 @@ class NmpcGuidance(Guidance):
         self._segments: tuple[Segment | None, Segment | None] | None = None
         self._p_fixed_finite = False     # the model parameters other than airspeed and wind
         self._dist_n = self._dist_e = 0.0  # ground-velocity disturbance estimate d, NE, m/s
+        self._airspeed = math.nan  # low-passed airspeed the model predicts with, m/s
+        self._roll_bias = 0.0      # roll model input disturbance estimate delta, rad
+        self._roll_lp_y = 0.0      # low-passes of the roll residual and of the bank rate
+        self._roll_lp_q = math.nan
+        self._bank_ref_out = math.nan  # the bank reference returned by the last call, rad
 
     def set_diagnostics(self, on: bool) -> None:
         """Compute ``cost`` and the array ``extras`` (default on). Off (the run loop's
@@ -147,10 +152,17 @@ class NmpcGuidance(Guidance):
         self._x0[:5] = (n, e, mu, xi, q_mu)
         return isfinite(n) and isfinite(e) and isfinite(mu) and isfinite(xi) and isfinite(q_mu)
 
+    def _prediction_airspeed(self, st) -> float:
+        """The airspeed the model predicts with, m/s: the low-passed measurement when offset-free
+        (:meth:`step`), the measurement itself in the paper's formulation."""
+        if self.settings.offset_free and isfinite(self._airspeed):
+            return self._airspeed
+        return float(st.airspeed_mps)
+
     def _update_disturbance(self, inp: GuidanceInput, gain: float) -> None:
         """Move the disturbance ``d`` by ``gain`` (0..1) toward measured minus modelled ground velocity."""
         st = inp.state
-        v = max(float(st.airspeed_mps), 1.0)
+        v = max(self._prediction_airspeed(st), 1.0)
         xi, wind = st.heading_air_rad, inp.wind_ned_mps
         r_n = st.vn_mps - (v * math.cos(xi) + float(wind[0]))
         r_e = st.ve_mps - (v * math.sin(xi) + float(wind[1]))
@@ -158,6 +170,30 @@ class NmpcGuidance(Guidance):
             return
         self._dist_n += float(gain * (r_n - self._dist_n))
         self._dist_e += float(gain * (r_e - self._dist_e))
+
+    def _update_roll_bias(self, inp: GuidanceInput, dt_s: float) -> None:
+        """Update the roll model's input disturbance ``delta`` over ``dt_s`` since the last call.
+
+        The model is ``mu_ddot = b0 (mu_r + delta) - a1 mu_dot - a0 mu``, so
+        ``delta = (mu_ddot + a1 mu_dot + a0 mu) / b0 - mu_r``. Its first-order low-pass
+        (time constant ``roll_bias_tau_s``) needs no differentiated bank rate: the low-pass of
+        ``mu_ddot`` is ``(mu_dot - LP(mu_dot)) / T``. So ``delta = LP(y) + (q - LP(q)) / (b0 T)``
+        with ``y = (a1 q + a0 mu) / b0 - mu_r`` and ``mu_r`` the reference this law returned at
+        the last call (held since). In steady state ``delta`` is what the aircraft's closed
+        roll loop does differently from the identified model (its DC gain, a bank offset),
+        so the prediction holds the bank the aircraft really holds.
+        """
+        st, rm, tau = inp.state, self.roll_model, self.settings.roll_bias_tau_s
+        mu, q, mu_r = float(st.bank_rad), float(st.bank_rate_rps), self._bank_ref_out
+        y = (rm.a1 * q + rm.a0 * mu) / rm.b0 - mu_r
+        if not (isfinite(y) and dt_s > 0.0):
+            return
+        gain = dt_s / (tau + dt_s)
+        self._roll_lp_y += gain * (y - self._roll_lp_y)
+        self._roll_lp_q += gain * (q - self._roll_lp_q)
+        bias = self._roll_lp_y + (q - self._roll_lp_q) / (rm.b0 * tau)
+        limit = self.bank_limit_rad
+        self._roll_bias = min(max(bias, -limit), limit)
 
     def _fill_model_params(self, inp: GuidanceInput) -> bool:
         if inp.active is None:
@@ -169,21 +205,23 @@ class NmpcGuidance(Guidance):
             w_e += self._dist_e
         st = inp.state
         spacing_m = max(st.groundspeed_mps, st.airspeed_mps) * s.dt_s
-        reach_m = s.horizon * s.dt_s * (st.airspeed_mps + math.hypot(w_n, w_e))
+        v = self._prediction_airspeed(st)
+        reach_m = s.horizon * s.dt_s * (v + math.hypot(w_n, w_e))
         end_seen, switch_m = active_switch_view(inp, reach_m, s.switch_distance_m, spacing_m)
         segs = (inp.active, resolvable_next_segment(inp, spacing_m), end_seen, switch_m)
         if segs != self._segments:
             rm = self.roll_model
-            model_params(st.airspeed_mps, np.array((w_n, w_e)), rm.b0, rm.a1, rm.a0,
+            model_params(v, np.array((w_n, w_e)), rm.b0, rm.a1, rm.a0,
                          s.course_field_gain, switch_m, segs[0], segs[1],
                          out=p, excess_wind_bound_m=s.excess_wind_bound_m if s.excess_wind else 0.0,
-                         active_endless=not end_seen)
+                         active_endless=not end_seen, bank_targets=s.offset_free and s.bank_targets,
+                         roll_bias_rad=self._roll_bias)
             self._segments = segs
             fixed = np.ones(p.size, dtype=bool)
             fixed[[IP_V, IP_WN, IP_WE]] = False
             self._p_fixed_finite = bool(np.all(np.isfinite(p[fixed])))
         else:  # only airspeed and wind change between calls
-            update_model_params(p, st.airspeed_mps, (w_n, w_e))
+            update_model_params(p, v, (w_n, w_e), self._roll_bias)
         return self._p_fixed_finite and isfinite(p[IP_V]) and isfinite(p[IP_WN]) and isfinite(p[IP_WE])
 
     def model_parameters(self, inp: GuidanceInput) -> np.ndarray | None:
@@ -205,6 +243,10 @@ class NmpcGuidance(Guidance):
         self._segments = None
         self._t_plan = inp.t_s
         self._dist_n = self._dist_e = 0.0
+        self._airspeed = float(inp.state.airspeed_mps)
+        self._roll_bias = self._roll_lp_y = 0.0
+        self._roll_lp_q = float(inp.state.bank_rate_rps)
+        self._bank_ref_out = float(inp.state.bank_rad)  # what the aircraft held before guidance
         if self.settings.offset_free:  # start from the first measurement
             self._update_disturbance(inp, 1.0)
         if self._fill_x0(inp) and self._fill_model_params(inp):
@@ -225,9 +267,15 @@ class NmpcGuidance(Guidance):
         if not isfinite(shift):
             shift = 0.0
         s = self.settings
-        if s.offset_free:  # first-order low-pass over the time since the last call
+        if s.offset_free:  # first-order low-passes over the time since the last call
             dt_s = shift * node_s
+            v_meas = float(inp.state.airspeed_mps)
+            if isfinite(v_meas):
+                v_gain = dt_s / (s.airspeed_tau_s + dt_s) if s.airspeed_tau_s > 0.0 else 1.0
+                self._airspeed += v_gain * (v_meas - self._airspeed)
             self._update_disturbance(inp, dt_s / (s.disturbance_tau_s + dt_s))
+            if s.roll_bias_tau_s > 0.0:
+                self._update_roll_bias(inp, dt_s)
         # previous plan, time-aligned to now: warm start (states extrapolated, controls
         # held) and, its controls, the plan-change reference
         w_guess, u_ref = self._w_guess, self._u_ref
@@ -268,8 +316,9 @@ class NmpcGuidance(Guidance):
         if self.diagnostics:
             extras.update(predicted_e_t=e_t, plan_bank_ref_rad=self._U.copy(),
                           disturbance_ne_mps=np.array((self._dist_n, self._dist_e)))
+        self._bank_ref_out = self.clamp_bank(float(self._U[0]))
         return GuidanceOutput(
-            bank_ref_rad=self.clamp_bank(float(self._U[0])),
+            bank_ref_rad=self._bank_ref_out,
             solve_ms=(time.perf_counter() - t_start) * 1e3,
             status=status,
             failed=not ok,

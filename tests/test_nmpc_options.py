@@ -1,0 +1,84 @@
+"""The NMPC's offset-free options (``docs/guidance.md``, NMPC options): the airspeed low-pass,
+the roll model's input disturbance and the bank targets. Off by default: the default model
+parameters and outputs are the formulation without them."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from controllers.guidance.base import GuidanceInput
+from controllers.guidance.nmpc.controller import NmpcGuidance, fly_kinematic
+from controllers.guidance.nmpc.model import IP_FF, IP_ROLL_BIAS, IP_V
+from harness.mission.geometry import Arc, Line
+from harness.plant.kinematic import KinematicPlant
+from harness.scenario import NmpcSettings, RollModel
+
+BANK_LIMIT = math.radians(35.0)
+MODEL = RollModel(b0=18.25, a1=8.02, a0=17.24)      # DC gain 1.06, as identified in JSBSim
+PLANT = RollModel(b0=17.24, a1=8.02, a0=17.24)      # the closed roll loop holds its reference: DC gain 1
+CIRCLE = Arc((0.0, 0.0), 50.0, 1)
+
+
+def _guidance(**kw) -> NmpcGuidance:
+    return NmpcGuidance(BANK_LIMIT, NmpcSettings(**kw), MODEL)
+
+
+def _circle(g: NmpcGuidance, plant: RollModel = PLANT, duration_s: float = 50.0):
+    return fly_kinematic(g, KinematicPlant.from_roll_model(plant), CIRCLE, None, (0.0, 0.0, 0.0), duration_s,
+                         north_m=50.0, east_m=0.0, heading_rad=math.pi / 2)
+
+
+def _input(t_s: float, airspeed: float) -> GuidanceInput:
+    plant = KinematicPlant.from_roll_model(PLANT)
+    st = plant.reset(0.0, -2.0, 100.0, airspeed, 0.0, 0.0, np.zeros(3))
+    st = dataclasses.replace(st, t_s=t_s, airspeed_mps=airspeed)
+    return GuidanceInput(t_s, st, np.zeros(3), Line((0.0, 0.0), (500.0, 0.0)), None)
+
+
+def test_defaults_leave_the_new_parameters_out() -> None:
+    g = _guidance()
+    p = g.model_parameters(_input(0.0, 14.0))
+    assert p[IP_FF] == 0.0 and p[IP_ROLL_BIAS] == 0.0
+    on = _guidance(bank_targets=True, roll_bias_tau_s=2.0).model_parameters(_input(0.0, 14.0))
+    assert on[IP_FF] == 1.0
+    paper = _guidance(bank_targets=True, offset_free=False).model_parameters(_input(0.0, 14.0))
+    assert paper[IP_FF] == 0.0  # offset_free: false is the paper's formulation, options or not
+
+
+def test_airspeed_low_pass_takes_the_noise_out_of_the_prediction() -> None:
+    """A measurement alternating +-0.3 m/s call to call: raw it moves the model's airspeed by
+    0.6 m/s a call; with a 1 s low-pass by under 0.05 m/s."""
+    spread = {}
+    for tau in (0.0, 1.0):
+        g = _guidance(airspeed_tau_s=tau)
+        seen = []
+        for k in range(120):
+            inp = _input(0.05 * k, 14.0 + (0.3 if k % 2 else -0.3))
+            if k == 0:
+                g.reset(inp)
+            g.step(inp)
+            seen.append(g.model_parameters(inp)[IP_V])
+        spread[tau] = float(np.ptp(seen[-20:]))  # after 5 time constants
+    assert spread[0.0] > 0.59
+    assert spread[1.0] < 0.05
+
+
+def test_roll_bias_converges_to_the_plants_steady_state_difference() -> None:
+    """Model DC gain 1.06, plant 1: in the steady turn the estimate is (a0/b0) mu - mu_r, so the
+    model's steady bank for the applied reference is the bank flown."""
+    g = _guidance(roll_bias_tau_s=2.0)
+    r = _circle(g)
+    mu_r = r.bank_ref_rad[-1]
+    expected = MODEL.a0 / MODEL.b0 * mu_r - mu_r   # the plant holds mu = mu_r
+    assert abs(g._roll_bias - expected) < 0.05 * abs(expected)
+    assert abs(expected) > math.radians(0.5)
+
+
+def test_roll_bias_and_bank_targets_remove_the_standing_error_on_a_circle() -> None:
+    base = _circle(_guidance()).settled_rms_xtrack_m(30.0)
+    both = _circle(_guidance(roll_bias_tau_s=2.0, bank_targets=True)).settled_rms_xtrack_m(30.0)
+    assert base > 0.1
+    assert both < 0.2 * base and both < 0.03
