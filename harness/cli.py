@@ -121,10 +121,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     from harness.campaign.cli import add_tune_arguments
 
-    p = sub.add_parser("tune", help="tune a baseline guidance law's period and damping on the training scenarios",
-                       description="Search the period x damping of a baseline guidance law (l1, npfg) on the "
+    p = sub.add_parser("tune", help="tune a guidance law's two tuned keys on the training scenarios",
+                       description="Search the period x damping of a baseline guidance law (l1, npfg), or the "
+                                   "NMPC's tracking_weight_scale x disturbance_tau_s (nmpc), on the "
                                    "training scenarios of scenarios/tuning/ as a campaign (local processes or a "
-                                   "Dask cluster), score every candidate against PX4's defaults and write "
+                                   "Dask cluster), score every candidate against the reference defaults (PX4's; "
+                                   "the NmpcSettings defaults for nmpc) and write "
                                    "tuning.csv/json/md and objective.png; --write installs the choice as the "
                                    "aircraft's guidance.yaml (docs/tuning.md).",
                        epilog="Exit status: 0 a choice was made, 1 no choice possible (failed runs), 2 bad input "

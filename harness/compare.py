@@ -157,13 +157,25 @@ def knowledge_text(metrics: Mapping[str, Any]) -> str:
                               metrics.get("latency_setting_ms", 0.0))
 
 
+#: How :func:`gains_text` writes each tuned key, in this order.
+GAINS_FORMATS: dict[str, str] = {"period_s": "period {:g} s", "damping": "damping {:g}",
+                                 "tracking_weight_scale": "tracking weights x{:g}",
+                                 "disturbance_tau_s": "disturbance tau {:g} s"}
+
+
 def gains_text(metrics: Mapping[str, Any]) -> str:
-    """The period and damping a baseline law flew with and their source (``metrics["guidance_gains"]``,
-    docs/tuning.md), e.g. ``period 14 s, damping 0.8 (tuned)``; ``-`` for the other laws."""
+    """The tuned keys a law flew with and their source (``metrics["guidance_gains"]``, docs/tuning.md),
+    e.g. ``period 14 s, damping 0.8 (tuned)`` or ``tracking weights x2, disturbance tau 0.5 s (tuned)``;
+    ``-`` for the laws without tuned keys. The NMPC's reference defaults (source ``px4``) read
+    ``defaults``: they are the untuned ``NmpcSettings`` values, not PX4's."""
     g = metrics.get("guidance_gains") or {}
-    if g.get("period_s") is None:
+    parts = [fmt.format(g[k]) for k, fmt in GAINS_FORMATS.items() if g.get(k) is not None]
+    if not parts:
         return "-"
-    return f"period {g['period_s']:g} s, damping {g['damping']:g} ({g.get('source', '?')})"
+    source = str(g.get("source", "?"))
+    if g.get("tracking_weight_scale") is not None:
+        source = source.replace("px4", "defaults")
+    return f"{', '.join(parts)} ({source})"
 
 
 def format_summary(metrics: Mapping[str, Any]) -> str:

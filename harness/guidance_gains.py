@@ -1,15 +1,17 @@
-"""Baseline guidance gains: PX4's parameter defaults or the aircraft's tuned values (docs/tuning.md).
+"""Tuned guidance gains: the reference defaults or the aircraft's tuned values (docs/tuning.md).
 
-The period and damping of the baseline guidance laws (L1, NPFG) come, for each key a
-scenario does not set itself, from one of two sources chosen by
+The tunable keys of a guidance law (:data:`TUNABLE`: the period and damping of the baseline
+laws L1 and NPFG; the NMPC's ``tracking_weight_scale`` and ``disturbance_tau_s``) come, for
+each key a scenario does not set itself, from one of two sources chosen by
 ``guidance.baseline_gains``:
 
 - ``tuned`` (default): ``<aircraft folder>/guidance.yaml``, written by ``harness tune``;
-  an aircraft without tuned values for a controller falls back to PX4's defaults and
-  says so (source ``px4``);
-- ``px4``: PX4's parameter defaults, the defaults of the settings models
-  (``FW_L1_PERIOD`` 20 s, ``FW_L1_DAMPING`` 0.75; ``NPFG_PERIOD`` 10 s,
-  ``NPFG_DAMPING`` 0.7).
+  an aircraft without tuned values for a controller falls back to the reference defaults
+  and says so (source ``px4``);
+- ``px4``: the reference defaults, the defaults of the settings models: PX4's parameter
+  defaults for the baselines (``FW_L1_PERIOD`` 20 s, ``FW_L1_DAMPING`` 0.75;
+  ``NPFG_PERIOD`` 10 s, ``NPFG_DAMPING`` 0.7), the untuned ``NmpcSettings`` defaults for
+  the NMPC.
 
 A key the scenario gives explicitly always wins. The source of the values a run flew is
 one of ``tuned``, ``px4``, ``scenario`` (both keys given), ``scenario+tuned`` or
@@ -43,8 +45,12 @@ from pydantic import BaseModel, ValidationError
 
 from harness.resources import AircraftFileError, aircraft_dir, read_aircraft_yaml
 
-#: Controllers whose gains ``harness tune`` searches, and the keys it tunes.
-TUNABLE: dict[str, tuple[str, ...]] = {"l1": ("period_s", "damping"), "npfg": ("period_s", "damping")}
+#: Controllers whose gains ``harness tune`` searches, and the keys it tunes (exactly two each).
+TUNABLE: dict[str, tuple[str, ...]] = {"l1": ("period_s", "damping"), "npfg": ("period_s", "damping"),
+                                       "nmpc": ("tracking_weight_scale", "disturbance_tau_s")}
+#: What the reference defaults (``baseline_gains: px4``, the values a tuning is measured against) are, per
+#: controller, in words.
+REFERENCE_NAME: dict[str, str] = {"l1": "PX4's defaults", "npfg": "PX4's defaults", "nmpc": "the NmpcSettings defaults"}
 #: The tuned-values file of an aircraft folder.
 GUIDANCE_FILE = "guidance.yaml"
 #: ``guidance.baseline_gains`` values.
@@ -77,7 +83,8 @@ def tunable_settings(guidance: Any) -> dict[str, BaseModel]:
 
 
 def px4_defaults(settings_type: type[BaseModel], ctrl: str) -> dict[str, float]:
-    """PX4's parameter defaults of a controller: the defaults of its settings model."""
+    """The reference defaults of a controller (``baseline_gains: px4``): the field defaults of its
+    settings model (PX4's parameter defaults for L1/NPFG, the untuned ``NmpcSettings`` defaults)."""
     return {k: float(settings_type.model_fields[k].default) for k in TUNABLE[ctrl]}
 
 

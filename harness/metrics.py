@@ -182,11 +182,17 @@ def code_paths(paths: Any) -> dict[str, str]:
 
 
 def guidance_gains(gains: Any) -> dict[str, Any]:
-    """``{period_s, damping, source}`` of a tunable guidance law's gains; nulls and source
-    ``none`` for the other laws (docs/tuning.md)."""
+    """Every tuned key of every tunable law (``period_s``, ``damping``, ``tracking_weight_scale``,
+    ``disturbance_tau_s``) and the source: the keys of the law that flew (L1/NPFG: period and
+    damping; the NMPC: tracking weight scale and disturbance time constant) with their values, the
+    others null; every key null and source ``none`` for a law without tuned keys (docs/tuning.md).
+    The same keys in every run, so a campaign table has a column for each."""
+    from harness.guidance_gains import TUNABLE
+
+    out: dict[str, Any] = {k: None for keys in TUNABLE.values() for k in keys}
     if not gains:
-        return {"period_s": None, "damping": None, "source": "none"}
-    return {"period_s": float(gains["period_s"]), "damping": float(gains["damping"]), "source": str(gains["source"])}
+        return {**out, "source": "none"}
+    return {**out, **{k: float(v) for k, v in gains.items() if k != "source"}, "source": str(gains["source"])}
 
 
 def _scale(v: float | None, f: Any) -> float | None:

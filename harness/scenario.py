@@ -574,6 +574,25 @@ class FilledGains(_Model):
         return self
 
 
+class FilledNmpcGains(_Model):
+    """What `guidance.baseline_gains` filled in for the NMPC: the source and the value of each key it filled."""
+
+    source: Literal["tuned", "px4"]
+    """Where the values came from: `tuned` (the aircraft's `guidance.yaml`) or `px4` (the untuned `NmpcSettings`
+    defaults, the reference of `harness tune nmpc`)."""
+    tracking_weight_scale: Optional[float] = None
+    """The `tracking_weight_scale` filled in (not set: the scenario gave it)."""
+    disturbance_tau_s: Optional[float] = None
+    """The `disturbance_tau_s` filled in, s (not set: the scenario gave it)."""
+
+    @model_validator(mode="after")
+    def _some_value(self) -> FilledNmpcGains:
+        if self.tracking_weight_scale is None and self.disturbance_tau_s is None:
+            raise ValueError("records no value: give tracking_weight_scale and/or disturbance_tau_s, or leave "
+                             "filled out")
+        return self
+
+
 class _TunableSettings(_Model):
     """Settings of a baseline law whose period and damping `guidance.baseline_gains` fills in."""
 
@@ -765,6 +784,21 @@ class NmpcSettings(_Model):
         return fill_from_preset(data, "weights_preset", presets, DEFAULT_WEIGHTS_PRESET)
 
 
+class TunedNmpcSettings(NmpcSettings):
+    """Lateral NMPC settings (`NmpcSettings`) with the record of the tuned keys filled in. `tracking_weight_scale`
+    and `disturbance_tau_s`, when not set here, come from `guidance.baseline_gains`: the aircraft's tuned
+    `guidance.yaml` (default) or the defaults shown (docs/tuning.md)."""
+
+    filled: Optional[FilledNmpcGains] = None
+    """Written in a resolved `scenario.yaml` (a run directory's): which of `tracking_weight_scale`/
+    `disturbance_tau_s` were filled in from `guidance.baseline_gains`, from where, and their values (as for
+    `guidance.l1.filled`). Leave it out of your own files (docs/tuning.md)."""
+
+
+#: The record type of what ``baseline_gains`` filled in, per tunable controller.
+FILLED_TYPES: dict[str, type[_Model]] = {"l1": FilledGains, "npfg": FilledGains, "nmpc": FilledNmpcGains}
+
+
 class ScriptStep(_Model):
     """Bank reference held from ``at_s`` on."""
 
@@ -808,14 +842,15 @@ class GuidanceSettings(_Model):
     bank_limit_deg: Annotated[float, Field(gt=0, lt=80)] = 35.0
     """Bound on the bank reference, deg (a hard constraint of the NMPC, a clamp for the others)."""
     baseline_gains: Literal["tuned", "px4"] = "tuned"
-    """Where the period and damping of the baseline laws (`l1`, `npfg`) come from when their keys are not
-    set: `tuned`, the aircraft's `guidance.yaml` written by `harness tune` (PX4's defaults if it has none);
-    `px4`, PX4's parameter defaults. A key set under `guidance.l1`/`guidance.npfg` always wins
-    (docs/tuning.md)."""
+    """Where the tuned keys come from when a scenario does not set them (the period and damping of `l1` and
+    `npfg`, the NMPC's `tracking_weight_scale` and `disturbance_tau_s`): `tuned`, the aircraft's `guidance.yaml`
+    written by `harness tune` (the reference defaults if it has none); `px4`, the reference defaults: PX4's
+    parameter defaults for `l1`/`npfg`, the untuned `NmpcSettings` defaults for `nmpc`. A key set under
+    `guidance.<controller>` always wins (docs/tuning.md)."""
     latency_ms: Union[Annotated[float, Field(ge=0, le=1000)], Literal["measured"]] = 0.0
     """Delay from the state a bank reference was computed from to the autopilot receiving it, ms (rounded up to
     plant steps), or `measured`: the guidance call's own solve time."""
-    nmpc: NmpcSettings = Field(default_factory=NmpcSettings)
+    nmpc: TunedNmpcSettings = Field(default_factory=TunedNmpcSettings)
     """Settings of the `nmpc` controller."""
     l1: L1Settings = Field(default_factory=L1Settings)
     """Settings of the `l1` controller."""
@@ -842,7 +877,8 @@ class GuidanceSettings(_Model):
                 f"{FILLED_KEY} to take them from '{self.baseline_gains}'"]
 
     def gains_of(self, controller: str) -> dict[str, float | str] | None:
-        """``{period_s, damping, source}`` a tunable controller flies with (None for the others);
+        """``{<tuned key>: value, ..., source}`` a tunable controller flies with (``period_s``, ``damping`` for
+        the baselines, ``tracking_weight_scale``, ``disturbance_tau_s`` for the NMPC; None for the others);
         ``source`` read off the record of what was filled in (``filled``,
         :func:`harness.guidance_gains.gains_source`)."""
         settings = getattr(self, controller, None) if controller in TUNABLE else None
@@ -934,7 +970,8 @@ class Scenario(_Model):
         except GainsFileError as e:
             raise _FieldError("guidance.baseline_gains", str(e)) from None
         for ctrl, record in filled.items():
-            setattr(getattr(self.guidance, ctrl), FILLED_KEY, FilledGains.model_validate(record) if record else None)
+            setattr(getattr(self.guidance, ctrl), FILLED_KEY,
+                    FILLED_TYPES[ctrl].model_validate(record) if record else None)
         if self.mission is None and self.guidance.controller != "scripted":
             raise _FieldError("mission", "a mission is required unless guidance.controller is scripted")
         self._check_envelope()

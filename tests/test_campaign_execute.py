@@ -81,6 +81,9 @@ def test_rows_carry_the_gains_each_run_flew(jobs1: Path) -> None:
         if r["controller"] == "l1":
             assert (float(r["guidance_gains.period_s"]), float(r["guidance_gains.damping"]),
                     r["guidance_gains.source"]) == (tuned["period_s"], tuned["damping"], "tuned")
+        elif r["controller"] == "nmpc":  # no nmpc section in the Techpod's guidance.yaml: the defaults
+            assert (r["guidance_gains.period_s"], r["guidance_gains.source"]) == ("", "px4")
+            assert r["guidance_gains.tracking_weight_scale"] != "" and r["guidance_gains.disturbance_tau_s"] != ""
         else:
             assert (r["guidance_gains.period_s"], r["guidance_gains.source"]) == ("", "none")
 

@@ -126,9 +126,14 @@ def test_run_comparison_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture
     from harness.scenario import L1Settings
 
     tuned = tuned_gains("techpod", {"l1": L1Settings})["l1"]
-    assert doc["metrics"]["l1"]["guidance_gains"] == {**tuned, "source": "tuned"}
-    assert doc["metrics"]["nmpc"]["guidance_gains"]["source"] == "none"
-    assert (f"| guidance gains | - | period {tuned['period_s']:g} s, damping {tuned['damping']:g} (tuned) |"
+    assert doc["metrics"]["l1"]["guidance_gains"] == {**tuned, "tracking_weight_scale": None, "disturbance_tau_s": None,
+                                                      "source": "tuned"}
+    assert doc["metrics"]["nmpc"]["guidance_gains"]["source"] == "px4"  # no tuned nmpc section: the defaults
+    from harness.scenario import NmpcSettings
+
+    tau = NmpcSettings.model_fields["disturbance_tau_s"].default
+    assert (f"| guidance gains | tracking weights x1, disturbance tau {tau:g} s (defaults) | "
+            f"period {tuned['period_s']:g} s, damping {tuned['damping']:g} (tuned) |"
             in (out / "compare.md").read_text())
     with pytest.raises(OutputExistsError):
         run_comparison(scn, ["l1"], out)

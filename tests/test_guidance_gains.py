@@ -18,6 +18,8 @@ from harness.scenario import L1Settings, ScenarioError, load_scenario, validate_
 
 ROOT = Path(__file__).resolve().parent.parent
 PX4_L1 = {"period_s": 20.0, "damping": 0.75}
+#: The NMPC's tuned keys in a baseline run's metrics.json guidance_gains (null: not that law's)
+NO_NMPC = {"tracking_weight_scale": None, "disturbance_tau_s": None}
 #: metrics.json keys that measure the machine, not the run (docs/campaigns.md)
 WALL_TIME_KEYS = ("wall_time_s", "realtime_factor", "solve_ms")
 
@@ -124,8 +126,9 @@ def test_a_reflown_run_directory_flies_the_same_gains_and_reports_their_source(a
     assert main(["run", str(first / "scenario.yaml"), *flags, "--set", "guidance.l1.period_s=15",
                  "--out", str(changed)]) == 0
     m1, m2, m3 = (json.loads((d / "metrics.json").read_text()) for d in (first, again, changed))
-    assert m1["guidance_gains"] == m2["guidance_gains"] == {"period_s": 13.5, "damping": 0.82, "source": "tuned"}
-    assert m3["guidance_gains"] == {"period_s": 15.0, "damping": 0.82, "source": "scenario+tuned"}
+    assert m1["guidance_gains"] == m2["guidance_gains"] == {"period_s": 13.5, "damping": 0.82, **NO_NMPC,
+                                                             "source": "tuned"}
+    assert m3["guidance_gains"] == {"period_s": 15.0, "damping": 0.82, **NO_NMPC, "source": "scenario+tuned"}
     assert _cells_but_solve_ms(again / "timeseries.csv") == _cells_but_solve_ms(first / "timeseries.csv")
     assert (again / "scenario.yaml").read_text() == (first / "scenario.yaml").read_text()
     assert {k: v for k, v in m2.items() if k not in WALL_TIME_KEYS} == \
@@ -154,14 +157,16 @@ def test_a_bad_guidance_file_is_bad_input_naming_file_and_field(aircraft, tmp_pa
 
 def test_a_bad_guidance_file_is_not_read_when_every_key_is_given(aircraft):
     (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: -1, damping: 0.7}\n")
-    doc = _scn(aircraft, l1=dict(PX4_L1), npfg={"period_s": 10.0, "damping": 0.7})
+    doc = _scn(aircraft, l1=dict(PX4_L1), npfg={"period_s": 10.0, "damping": 0.7},
+               nmpc={"tracking_weight_scale": 1.0, "disturbance_tau_s": 1.0})
     g = validate_scenario(doc).guidance
     assert g.gains_of("l1")["source"] == "scenario" and g.gains_of("npfg")["source"] == "scenario"
 
 
 def test_laws_without_tunable_gains_report_none(aircraft):
     g = validate_scenario(_scn(aircraft)).guidance
-    assert g.gains_of("nmpc") is None and g.gains_of("scripted") is None
+    assert g.gains_of("scripted") is None and g.gains_of("pid") is None
+    assert g.gains_of("nmpc")["source"] == "px4"  # tunable too (tests/test_tune_nmpc.py)
 
 
 def test_the_shipped_techpod_has_tuned_l1_values_that_shipped_scenarios_fly():

@@ -226,7 +226,8 @@ def test_quick_suite_reports_c7_with_tuned_and_px4_default_l1(quick_report: Path
         tuned = json.loads((quick_report / "cases" / f"{d['mission']}-l1" / "metrics.json").read_text())
         px4 = json.loads((quick_report / "cases" / f"{d['mission']}-l1-px4" / "metrics.json").read_text())
         assert tuned["guidance_gains"]["source"] == "tuned" and d["l1_gains"] == tuned["guidance_gains"]
-        assert px4["guidance_gains"] == {"period_s": 20.0, "damping": 0.75, "source": "px4"}
+        assert px4["guidance_gains"] == {"period_s": 20.0, "damping": 0.75, "tracking_weight_scale": None,
+                                         "disturbance_tau_s": None, "source": "px4"}
         assert d["l1_rms_settled_m"] == tuned["xtrack_rms_settled_m"]
         assert d["l1_px4_rms_settled_m"] == px4["xtrack_rms_settled_m"]
     assert "with PX4's defaults similar on" in c7["evidence"]

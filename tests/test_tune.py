@@ -24,6 +24,8 @@ from harness.scenario import L1Settings
 from support import local_dask_cluster
 
 PERIODS, DAMPINGS = [12, 20], [0.75, 0.9]
+#: The NMPC's tuned keys in a baseline run's metrics.json guidance_gains (null: not that law's)
+NO_NMPC = {"tracking_weight_scale": None, "disturbance_tau_s": None}
 LINE = """name: tiny_line
 duration_s: 30
 aircraft: {aircraft}
@@ -143,7 +145,7 @@ def test_a_scenario_then_flies_the_tuned_values_and_px4_is_one_set_away(tuned, t
     base = ["run", str(scn), "--no-rrd", "--no-progress", "--duration", "4"]
     assert main([*base, "--out", str(tmp_path / "tuned")]) == 0
     gains = json.loads((tmp_path / "tuned" / "metrics.json").read_text())["guidance_gains"]
-    assert gains == {"period_s": chosen["period_s"], "damping": chosen["damping"], "source": "tuned"}
+    assert gains == {"period_s": chosen["period_s"], "damping": chosen["damping"], **NO_NMPC, "source": "tuned"}
     resolved = yaml.safe_load((tmp_path / "tuned" / "scenario.yaml").read_text())
     values = {"period_s": chosen["period_s"], "damping": chosen["damping"]}
     assert resolved["guidance"]["l1"] == {"filled": {"source": "tuned", **values}, **values}
@@ -154,7 +156,7 @@ def test_a_scenario_then_flies_the_tuned_values_and_px4_is_one_set_away(tuned, t
     assert again == gains
     assert main([*base, "--out", str(tmp_path / "px4"), "--set", "guidance.baseline_gains=px4"]) == 0
     px4 = json.loads((tmp_path / "px4" / "metrics.json").read_text())["guidance_gains"]
-    assert px4 == {"period_s": 20.0, "damping": 0.75, "source": "px4"}
+    assert px4 == {"period_s": 20.0, "damping": 0.75, **NO_NMPC, "source": "px4"}
 
 
 def test_running_the_same_tuning_again_resumes_without_flying(tuned, capsys):
@@ -187,7 +189,7 @@ def _refused(tmp_path: Path, capsys, argv: list[str], *needles: str) -> None:
     assert {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*")} == before  # nothing written anywhere
 
 
-@pytest.mark.parametrize("ctrl", ["nmpc", "scripted", "pid"])
+@pytest.mark.parametrize("ctrl", ["scripted", "pid"])
 def test_a_controller_that_cannot_be_tuned_exits_2(tmp_path, capsys, ctrl):
     _refused(tmp_path, capsys, [ctrl], repr(ctrl), "tunable: l1")
 

@@ -1,5 +1,5 @@
 """``harness sweep CAMPAIGN [--jobs K] [--scheduler ADDR] [--out DIR] [--resume]`` and
-``harness tune l1|npfg [--campaign FILE] [--write] [--jobs N] [--scheduler ADDR] [--out DIR]``
+``harness tune l1|npfg|nmpc [--campaign FILE] [--write] [--jobs N] [--scheduler ADDR] [--out DIR]``
 (the tuning itself is :mod:`harness.campaign.tune`).
 
 Order of work, so that bad input writes nothing: load and validate the campaign (every
@@ -126,7 +126,7 @@ def add_tune_arguments(p: argparse.ArgumentParser) -> None:
     """The arguments of ``harness tune``."""
     from harness.guidance_gains import GUIDANCE_FILE, TUNABLE
 
-    p.add_argument("controller", help=f"baseline guidance law to tune ({', '.join(TUNABLE)})")
+    p.add_argument("controller", help=f"guidance law to tune ({', '.join(TUNABLE)})")
     p.add_argument("--campaign", metavar="FILE",
                    help="tuning campaign file (default: the shipped scenarios/campaigns/tune_<controller>.yaml)")
     p.add_argument("--write", action="store_true",
@@ -145,17 +145,17 @@ def run_tune(args) -> int:
     """``harness tune``. Bad input raises :class:`~harness.errors.BadInput` or
     :class:`~harness.scenario.ScenarioError` before anything is written (the CLI exits 2).
     Exit status 0 when a choice was made (failed candidates are only not eligible), 1 when
-    no choice could be made (PX4's defaults or every candidate failed), 128 + signal when
+    no choice could be made (the reference defaults or every candidate failed), 128 + signal when
     stopped (the tables of the finished runs are written; running again resumes)."""
     from harness.campaign.backends import BackendError
     from harness.campaign.execute import CampaignDirError, check_campaign_dir, finalize, run_campaign, run_table
     from harness.campaign.spec import load_campaign, resolve_campaign_path
     from harness.campaign.tune import (
-        CHOICE_TEXT,
         OBJECTIVE_TEXT,
         TUNE_PREFIX,
         check_controller,
         check_tuning_campaign,
+        choice_text,
         existing_gains,
         write_tuning,
     )
@@ -183,7 +183,7 @@ def run_tune(args) -> int:
     print(f"tuning {ctrl} for aircraft {aircraft}: {len(campaign.runs)} runs of campaign {campaign.name} "
           f"on {where} into {out}")
     print(f"objective: {OBJECTIVE_TEXT}")
-    print(f"choice: {CHOICE_TEXT}")
+    print(f"choice: {choice_text(ctrl)}")
     cr = run_campaign(campaign, out, backend, progress=False if args.no_progress else None)
     runs = run_table(cr)
     summary = finalize(cr, runs)
@@ -205,12 +205,15 @@ def run_tune(args) -> int:
 
 def _print_tuning(doc) -> None:
     from harness.campaign.stats import number_text
+    from harness.campaign.tune import reference_label, values_text
+    from harness.guidance_gains import TUNABLE
 
-    ch, px4 = doc["chosen"], doc["px4_default"]
+    ctrl, ch, px4 = doc["controller"], doc["chosen"], doc["px4_default"]
+    keys = TUNABLE[ctrl]
     best = sorted((c for c in doc["candidates"] if c["objective"] is not None), key=lambda c: c["objective"])[:5]
-    print("best candidates (period s, damping: J):")
+    print(f"best candidates ({', '.join(keys)}: J):")
     for rec in best:
-        print(f"  {rec['period_s']:g}, {rec['damping']:g}: {rec['objective']:.3f}")
-    print(f"chosen: period {ch['period_s']:g} s, damping {ch['damping']:g}, J = {number_text(ch['objective'])}; "
-          f"PX4 defaults {px4['period_s']:g} s / {px4['damping']:g}: J = {number_text(px4['objective'])} "
+        print(f"  {', '.join(f'{rec[k]:g}' for k in keys)}: {rec['objective']:.3f}")
+    print(f"chosen: {values_text(ch, ctrl)}, J = {number_text(ch['objective'])}; "
+          f"{reference_label(ctrl)} {values_text(px4, ctrl)}: J = {number_text(px4['objective'])} "
           f"({doc['runs']} runs, {doc['failed_runs']} failed, {doc['wall_time_s']:.0f} s)")

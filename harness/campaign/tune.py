@@ -1,23 +1,28 @@
-"""``harness tune l1|npfg``: the baseline tuning of period and damping (docs/tuning.md).
+"""``harness tune l1|npfg|nmpc``: the tuning of a guidance law's two tuned keys (docs/tuning.md).
 
-A tuning is a campaign (:mod:`harness.campaign.spec`) whose grid is
-``guidance.<controller>.period_s`` x ``guidance.<controller>.damping`` over training
-scenarios (shipped: ``scenarios/tuning/``, flown by ``scenarios/campaigns/tune_<controller>.yaml``)
-and seeds, flown by the campaign driver on local processes or a Dask cluster. The grid
-must hold PX4's defaults, because the objective is measured against them:
+A tuning is a campaign (:mod:`harness.campaign.spec`) whose grid is the two keys of
+:data:`~harness.guidance_gains.TUNABLE` (``guidance.<controller>.period_s`` x ``.damping``
+for L1/NPFG, ``guidance.nmpc.tracking_weight_scale`` x ``.disturbance_tau_s`` for the NMPC)
+over training scenarios (shipped: ``scenarios/tuning/``, flown by
+``scenarios/campaigns/tune_<controller>.yaml``) and seeds, flown by the campaign driver on
+local processes or a Dask cluster. The grid must hold the reference defaults (PX4's for
+L1/NPFG, the ``NmpcSettings`` defaults for the NMPC: the settings model's field defaults),
+because the objective is measured against them:
 
 - per run, the score ``s = xtrack_rms_settled_m + 0.25 xtrack_max_settled_m +
   1 m/deg x bank_ref_step_mean_deg`` (metres: the settled tracking error, its worst
   excursion, and a charge for a bank reference that jumps between guidance calls);
 - per candidate, the objective ``J = mean over training (scenario, seed) of
-  s(candidate) / s(PX4 defaults)``: every training scenario weighs the same whatever its
-  error scale, and PX4's defaults score exactly 1. A candidate with a failed run is not
+  s(candidate) / s(reference defaults)``: every training scenario weighs the same whatever
+  its error scale, and the reference defaults score exactly 1. A candidate with a failed run is not
   eligible (``J`` is null in the tables).
 
 The candidates within 1 % of the least ``J`` count as equally good (a different
-sensor-noise seed moves ``J`` about that much); PX4's defaults stay when they are among
-them (a tuning moves off them only beyond the noise), otherwise the longest period is chosen
-(the gentlest law that does as well), then the least ``J``. The tuning directory holds the campaign files
+sensor-noise seed moves ``J`` about that much); the reference defaults stay when they are
+among them (a tuning moves off them only beyond the noise), otherwise the gentlest law that
+does as well (:data:`CHOICE_ORDER`: the longest period for L1/NPFG; the smallest tracking
+weight scale, then the longest disturbance time constant for the NMPC), then the least ``J``.
+The tuning directory holds the campaign files
 (``plan.json``, ``runs.csv``, ``runs.parquet``, ``summary.*``, ``figures/``) and
 ``tuning.csv`` (one row per candidate), ``tuning.json``, ``tuning.md`` and
 ``objective.png``; ``--write`` also writes ``<aircraft folder>/guidance.yaml`` with the
@@ -39,7 +44,14 @@ import yaml
 
 from harness.campaign.spec import Campaign
 from harness.campaign.stats import number_text
-from harness.guidance_gains import PROVENANCE_KEY, TUNABLE, GainsFileError, px4_defaults, read_gains_file
+from harness.guidance_gains import (
+    PROVENANCE_KEY,
+    REFERENCE_NAME,
+    TUNABLE,
+    GainsFileError,
+    px4_defaults,
+    read_gains_file,
+)
 from harness.scenario import ScenarioError
 
 log = logging.getLogger(__name__)
@@ -53,21 +65,42 @@ SCORE_METRICS: tuple[str, ...] = ("xtrack_rms_settled_m", "xtrack_max_settled_m"
 OBJECTIVE_TEXT: str = (
     f"J = mean over the training runs (scenario, seed) of s / s_px4, where s = xtrack_rms_settled_m + "
     f"{MAX_WEIGHT:g} * xtrack_max_settled_m + {BANK_STEP_WEIGHT_M_PER_DEG:g} m/deg * bank_ref_step_mean_deg "
-    "(metres, from each run's metrics.json) and s_px4 is the score of PX4's default gains on the same "
-    "scenario and seed; PX4's defaults score 1, lower is better; a candidate with a failed run is not eligible")
+    "(metres, from each run's metrics.json) and s_px4 is the score of the reference defaults (PX4's for l1/npfg, "
+    "the NmpcSettings defaults for nmpc) on the same scenario and seed; they score 1, lower is better; a "
+    "candidate with a failed run is not eligible")
 #: Candidates within this relative margin of the least objective count as equally good: one
 #: sensor-noise seed moves J of a candidate by about this much (docs/tuning.md).
 TIE_RTOL: float = 0.01
-CHOICE_TEXT: str = (
-    f"the candidates within {100 * TIE_RTOL:g} % of the least J count as equally good (one sensor-noise seed moves J "
-    "about that much); PX4's defaults stay when they are among them, otherwise the longest period is chosen, then "
-    "the least J")
+#: The choice among the equally good candidates when the reference defaults are not among them, per
+#: controller: (column of the candidate table, ascending), the gentlest law first, then the least J.
+CHOICE_ORDER: dict[str, tuple[tuple[str, bool], ...]] = {
+    "l1": (("period_s", False), ("objective", True), ("damping", False)),
+    "npfg": (("period_s", False), ("objective", True), ("damping", False)),
+    "nmpc": (("tracking_weight_scale", True), ("disturbance_tau_s", False), ("objective", True)),
+}
+#: The gentlest-law order of :data:`CHOICE_ORDER` in words.
+GENTLEST_TEXT: dict[str, str] = {
+    "l1": "the longest period is chosen, then the least J",
+    "npfg": "the longest period is chosen, then the least J",
+    "nmpc": "the smallest tracking_weight_scale is chosen, then the largest disturbance_tau_s, then the least J",
+}
+
+
+def choice_text(ctrl: str) -> str:
+    """The choice rule of a tuning of ``ctrl`` in words."""
+    return (f"the candidates within {100 * TIE_RTOL:g} % of the least J count as equally good (one sensor-noise "
+            f"seed moves J about that much); {REFERENCE_NAME[ctrl]} stay when they are among them, otherwise "
+            f"{GENTLEST_TEXT[ctrl]}")
+
+
+#: The choice rule of the baseline tunings (l1, npfg) in words (:func:`choice_text`).
+CHOICE_TEXT: str = choice_text("l1")
 TUNE_PREFIX = "tune"
 TUNING_CSV = "tuning.csv"
 TUNING_JSON = "tuning.json"
 TUNING_MD = "tuning.md"
 OBJECTIVE_PNG = "objective.png"
-#: Grid values closer than this to PX4's default count as the default.
+#: Grid values closer than this to a reference default count as the default.
 DEFAULT_MATCH_TOL: float = 1e-9
 
 
@@ -101,7 +134,7 @@ def check_tuning_campaign(campaign: Campaign, ctrl: str, settings_type: type) ->
     ------
     ScenarioError
         naming the campaign file and the field: other controllers, grid keys other than
-        the tuned ones (or one missing), random draws, a grid without PX4's defaults,
+        the tuned ones (or one missing), random draws, a grid without the reference defaults,
         training scenarios of different aircraft
     """
     spec, source = campaign.spec, str(campaign.source)
@@ -122,8 +155,8 @@ def check_tuning_campaign(campaign: Campaign, ctrl: str, settings_type: type) ->
                                                    for v in values):
             raise ScenarioError(source, f"grid.{dotted}", "expected a list of numbers")
         if not any(abs(float(v) - defaults[k]) <= DEFAULT_MATCH_TOL for v in values):
-            raise ScenarioError(source, f"grid.{dotted}", f"must hold PX4's default {defaults[k]:g}: the "
-                                "objective is measured against PX4's defaults")
+            raise ScenarioError(source, f"grid.{dotted}", f"must hold the default {defaults[k]:g} "
+                                f"({REFERENCE_NAME[ctrl]}): the objective is measured against them")
     aircraft = {r.resolved.aircraft for r in campaign.runs}
     if len(aircraft) != 1:
         raise ScenarioError(source, "scenarios", f"the training scenarios fly different aircraft "
@@ -139,34 +172,34 @@ def run_score(metrics: Mapping[str, Any]) -> float:
 
 
 def objective_table(runs: pd.DataFrame, ctrl: str, settings_type: type) -> pd.DataFrame:
-    """One row per candidate (``period_s``, ``damping``): ``objective`` (null when not
-    eligible), ``runs``, ``failed``, ``mean_score_m`` and ``ratio.<scenario>`` (the mean
-    of s / s_px4 over that scenario's seeds), computed from the campaign's run table.
+    """One row per candidate (its two tuned keys, e.g. ``period_s``, ``damping``): ``objective``
+    (null when not eligible), ``runs``, ``failed``, ``mean_score_m`` and ``ratio.<scenario>``
+    (the mean of s / s_px4 over that scenario's seeds), computed from the campaign's run table.
 
     Raises
     ------
     ValueError
-        a run of PX4's defaults failed (there is nothing to measure against)
+        a run of the reference defaults failed (there is nothing to measure against)
     """
     keys = grid_keys(ctrl)
+    names = list(TUNABLE[ctrl])
     df = pd.DataFrame({
-        "period_s": runs[keys["period_s"]].astype(float), "damping": runs[keys["damping"]].astype(float),
+        **{k: runs[keys[k]].astype(float) for k in names},
         "scenario": runs["scenario"].astype(str), "seed": runs["seed"].astype(int),
         "ok": runs["status"].astype(str) == "completed"})
     df["score_m"] = [run_score(r) if ok else math.nan
                      for r, ok in zip(runs[list(SCORE_METRICS)].to_dict("records"), df["ok"])]
     defaults = px4_defaults(settings_type, ctrl)
-    is_px4 = ((df["period_s"] - defaults["period_s"]).abs() <= DEFAULT_MATCH_TOL) & \
-             ((df["damping"] - defaults["damping"]).abs() <= DEFAULT_MATCH_TOL)
-    base = df[is_px4].set_index(["scenario", "seed"])["score_m"]
+    base = df[_matches(df, defaults)].set_index(["scenario", "seed"])["score_m"]
     if base.isna().any() or base.empty:
         bad = ", ".join(f"{s} seed {k}" for s, k in base[base.isna()].index) or "all"
-        raise ValueError(f"PX4's default gains failed on {bad}: no reference to measure the candidates against")
+        raise ValueError(f"the reference defaults ({REFERENCE_NAME[ctrl]}) failed on {bad}: no reference to "
+                         "measure the candidates against")
     df["ratio"] = df["score_m"].to_numpy() / base.loc[list(zip(df["scenario"], df["seed"]))].to_numpy()
     rows = []
-    for (p, d), g in df.groupby(["period_s", "damping"], sort=True):
+    for values, g in df.groupby(names, sort=True):
         failed = int((~g["ok"]).sum())
-        row: dict[str, Any] = {"period_s": float(p), "damping": float(d),
+        row: dict[str, Any] = {**{k: float(v) for k, v in zip(names, values)},
                                "objective": float(g["ratio"].mean()) if failed == 0 else None,
                                "runs": int(len(g)), "failed": failed,
                                "mean_score_m": float(g["score_m"].mean()) if failed == 0 else None}
@@ -174,6 +207,14 @@ def objective_table(runs: pd.DataFrame, ctrl: str, settings_type: type) -> pd.Da
             row[f"ratio.{scn}"] = float(gs["ratio"].mean()) if gs["ok"].all() else None
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def _matches(df: pd.DataFrame, values: Mapping[str, float]) -> pd.Series:
+    """Rows of ``df`` whose columns equal ``values`` (within :data:`DEFAULT_MATCH_TOL`)."""
+    hit = pd.Series(True, index=df.index)
+    for k, v in values.items():
+        hit &= (df[k] - float(v)).abs() <= DEFAULT_MATCH_TOL
+    return hit
 
 
 def near_best(table: pd.DataFrame) -> pd.DataFrame:
@@ -184,50 +225,68 @@ def near_best(table: pd.DataFrame) -> pd.DataFrame:
     return ok[ok["objective"] <= ok["objective"].min() * (1.0 + TIE_RTOL)]
 
 
-def choose(table: pd.DataFrame, px4: Mapping[str, float] | None = None) -> dict[str, Any]:
+def choose(table: pd.DataFrame, px4: Mapping[str, float] | None = None, ctrl: str = "l1") -> dict[str, Any]:
     """The chosen candidate among :func:`near_best`.
 
-    PX4's defaults (``px4``: ``period_s``, ``damping``) stay when they are among the equally
-    good: a tuning moves off them only when a candidate beats them by more than the noise.
-    Otherwise the longest period (the gentlest law that is as good), then the least
-    objective, then the higher damping.
+    The reference defaults (``px4``: the tuned keys' values) stay when they are among the
+    equally good: a tuning moves off them only when a candidate beats them by more than the
+    noise. Otherwise the gentlest law that is as good, in the order :data:`CHOICE_ORDER` of
+    ``ctrl`` gives (L1/NPFG: the longest period, then the least objective, then the higher
+    damping; NMPC: the smallest tracking weight scale, then the longest disturbance time
+    constant, then the least objective).
     """
     near = near_best(table)
     if px4 is not None:
-        hit = near[((near["period_s"] - px4["period_s"]).abs() <= DEFAULT_MATCH_TOL)
-                   & ((near["damping"] - px4["damping"]).abs() <= DEFAULT_MATCH_TOL)]
+        hit = near[_matches(near, px4)]
         if not hit.empty:
             near = hit
-    best = near.sort_values(["period_s", "objective", "damping"], ascending=[False, True, False]).iloc[0]
+    order = CHOICE_ORDER[ctrl]
+    best = near.sort_values([c for c, _ in order], ascending=[a for _, a in order]).iloc[0]
     return {k: (None if v is None or (isinstance(v, float) and math.isnan(v)) else v) for k, v in best.items()}
 
 
-def candidate(table: pd.DataFrame, period_s: float, damping: float) -> dict[str, Any]:
-    hit = table[((table["period_s"] - period_s).abs() <= DEFAULT_MATCH_TOL)
-                & ((table["damping"] - damping).abs() <= DEFAULT_MATCH_TOL)]
+def candidate(table: pd.DataFrame, values: Mapping[str, float]) -> dict[str, Any]:
+    """The row of ``table`` with the tuned keys' ``values``."""
+    hit = table[_matches(table, values)]
     return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in hit.iloc[0].items()}
 
 
 # --------------------------------------------------------------------------- outputs
+#: Axis and legend names of the tuned keys.
+KEY_LABELS: dict[str, str] = {"period_s": "period [s]", "damping": "damping",
+                              "tracking_weight_scale": "tracking weight scale",
+                              "disturbance_tau_s": "disturbance tau [s]"}
+
+
+def reference_label(ctrl: str) -> str:
+    """How the tables and the figure name the reference candidate."""
+    return "PX4 defaults" if ctrl in ("l1", "npfg") else "NmpcSettings defaults"
+
+
 def plot_objective(table: pd.DataFrame, chosen: Mapping[str, Any], px4: Mapping[str, Any], ctrl: str,
                    path: Path) -> Path:
-    """``objective.png``: the objective against the period, one line per damping; the
-    chosen candidate and PX4's defaults marked."""
+    """``objective.png``: the objective against the first tuned key (the period; the tracking
+    weight scale, on a log axis), one line per value of the second; the chosen candidate and
+    the reference defaults marked."""
     from matplotlib.figure import Figure
 
     from harness.plots import _save as save_figure
 
+    kx, kl = TUNABLE[ctrl]
+    ref = reference_label(ctrl)
     fig = Figure(figsize=(8, 5))
     ax = fig.add_subplot(1, 1, 1)
-    for d, g in table.groupby("damping", sort=True):
-        g = g.sort_values("period_s")
+    for d, g in table.groupby(kl, sort=True):
+        g = g.sort_values(kx)
         y = pd.to_numeric(g["objective"], errors="coerce")
-        ax.plot(g["period_s"], y, marker="o", ms=3, label=f"damping {d:g}")
-    ax.plot([px4["period_s"]], [px4["objective"]], "ks", ms=9, mfc="none", label="PX4 defaults")
-    ax.plot([chosen["period_s"]], [chosen["objective"]], "r*", ms=14, label="chosen")
+        ax.plot(g[kx], y, marker="o", ms=3, label=f"{KEY_LABELS.get(kl, kl)} {d:g}")
+    ax.plot([px4[kx]], [px4["objective"]], "ks", ms=9, mfc="none", label=ref)
+    ax.plot([chosen[kx]], [chosen["objective"]], "r*", ms=14, label="chosen")
     ax.axhline(1.0, color="0.6", lw=0.8, ls="--")
-    ax.set_xlabel("period [s]")
-    ax.set_ylabel("objective J (PX4 defaults = 1)")
+    if kx == "tracking_weight_scale":
+        ax.set_xscale("log")
+    ax.set_xlabel(KEY_LABELS.get(kx, kx))
+    ax.set_ylabel(f"objective J ({ref} = 1)")
     ax.set_title(f"harness tune {ctrl}: J = mean s / s_px4 over the training runs")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
@@ -245,34 +304,44 @@ def table_csv(table: pd.DataFrame) -> str:
 
 
 def tuning_markdown(doc: Mapping[str, Any], table: pd.DataFrame) -> str:
-    """``tuning.md``: objective, training set, the objective matrix, chosen vs PX4 per scenario."""
+    """``tuning.md``: objective, training set, the objective matrix, chosen vs the reference
+    defaults per scenario."""
     ctrl, ch, px4 = doc["controller"], doc["chosen"], doc["px4_default"]
-    periods = sorted(table["period_s"].unique())
-    damps = sorted(table["damping"].unique())
+    kr, kc = TUNABLE[ctrl]
+    ref = reference_label(ctrl)
+    rows_v = sorted(table[kr].unique())
+    cols_v = sorted(table[kc].unique())
     lines = [f"# harness tune {ctrl}", "",
              f"Aircraft `{doc['aircraft']}`, {doc['runs']} runs ({doc['failed_runs']} failed), "
              f"{doc['wall_time_s']:.0f} s wall; campaign `{doc['campaign']}`.", "",
-             f"**Chosen: period {ch['period_s']:g} s, damping {ch['damping']:g}, J = {number_text(ch['objective'])}** "
-             f"(PX4 defaults {px4['period_s']:g} s / {px4['damping']:g}: J = {number_text(px4['objective'])}).", "",
+             f"**Chosen: {values_text(ch, ctrl)}, J = {number_text(ch['objective'])}** "
+             f"({ref} {values_text(px4, ctrl)}: J = {number_text(px4['objective'])}).", "",
              f"Objective: {doc['objective']}.", "", f"Choice: {doc['choice_rule']}.", "",
              f"Training scenarios: {', '.join(f'`{s}`' for s in doc['training'])}; seeds {doc['seeds']}.", "",
-             "## J per candidate (rows: period [s], columns: damping)", "",
-             "| period | " + " | ".join(f"{d:g}" for d in damps) + " |",
-             "| ---: | " + " | ".join("---:" for _ in damps) + " |"]
-    for p in periods:
+             f"## J per candidate (rows: {KEY_LABELS.get(kr, kr)}, columns: {KEY_LABELS.get(kc, kc)})", "",
+             f"| {kr} | " + " | ".join(f"{d:g}" for d in cols_v) + " |",
+             "| ---: | " + " | ".join("---:" for _ in cols_v) + " |"]
+    for p in rows_v:
         cells = []
-        for d in damps:
-            hit = table[(table["period_s"] == p) & (table["damping"] == d)]
+        for d in cols_v:
+            hit = table[(table[kr] == p) & (table[kc] == d)]
             v = number_text(hit["objective"].iloc[0]) if len(hit) else ""
-            if p == ch["period_s"] and d == ch["damping"]:
+            if p == ch[kr] and d == ch[kc]:
                 v = f"**{v}**"
             cells.append(v)
         lines.append(f"| {p:g} | " + " | ".join(cells) + " |")
     lines += ["", "## s / s_px4 per training scenario", "",
-              "| scenario | chosen | PX4 defaults |", "| --- | ---: | ---: |"]
+              f"| scenario | chosen | {ref} |", "| --- | ---: | ---: |"]
     for s in doc["training"]:
         lines.append(f"| {s} | {number_text(ch.get(f'ratio.{s}'))} | {number_text(px4.get(f'ratio.{s}'))} |")
     return "\n".join(lines) + "\n"
+
+
+def values_text(rec: Mapping[str, Any], ctrl: str) -> str:
+    """A candidate's tuned keys in words: ``period 14 s, damping 0.8``."""
+    from harness.compare import GAINS_FORMATS
+
+    return ", ".join(GAINS_FORMATS[k].format(float(rec[k])) for k in TUNABLE[ctrl])
 
 
 def guidance_yaml_text(existing: Mapping[str, Any], ctrl: str, chosen: Mapping[str, Any],
@@ -282,9 +351,10 @@ def guidance_yaml_text(existing: Mapping[str, Any], ctrl: str, chosen: Mapping[s
     doc[ctrl] = {k: float(chosen[k]) for k in TUNABLE[ctrl]}
     doc[ctrl][PROVENANCE_KEY] = dict(provenance)
     doc = {k: doc[k] for k in [c for c in TUNABLE if c in doc] + [c for c in doc if c not in TUNABLE]}
-    header = ("# Tuned baseline guidance gains of this aircraft, written by `harness tune` (docs/tuning.md).\n"
-              "# Scenarios that do not set guidance.<controller>.period_s/damping fly these values unless\n"
-              "# guidance.baseline_gains is px4. Each section's `tuning` entry records how they were found.\n")
+    header = ("# Tuned guidance gains of this aircraft, written by `harness tune` (docs/tuning.md).\n"
+              "# Scenarios that do not set guidance.<controller>.period_s/damping (nmpc: tracking_weight_scale/\n"
+              "# disturbance_tau_s) fly these values unless guidance.baseline_gains is px4. Each section's\n"
+              "# `tuning` entry records how they were found.\n")
     return header + yaml.safe_dump(doc, sort_keys=False, width=100)
 
 
@@ -311,8 +381,8 @@ def write_tuning(out: Path, campaign: Campaign, runs: pd.DataFrame, ctrl: str, s
     Raises
     ------
     ValueError
-        no choice can be made (a run of PX4's defaults failed, or every candidate has a
-        failed run); nothing is written then
+        no choice can be made (a run of the reference defaults failed, or every candidate
+        has a failed run); nothing is written then
     """
     from datetime import UTC, datetime
 
@@ -322,8 +392,8 @@ def write_tuning(out: Path, campaign: Campaign, runs: pd.DataFrame, ctrl: str, s
 
     table = objective_table(runs, ctrl, settings_type)
     defaults = px4_defaults(settings_type, ctrl)
-    chosen = choose(table, defaults)
-    px4 = candidate(table, defaults["period_s"], defaults["damping"])
+    chosen = choose(table, defaults, ctrl)
+    px4 = candidate(table, defaults)
     grid = {k: [float(v) for v in campaign.spec.grid[d]] for k, d in grid_keys(ctrl).items()}
     training = list(dict.fromkeys(r.scenario for r in campaign.runs))
     seeds = sorted({r.seed for r in campaign.runs})
@@ -333,8 +403,8 @@ def write_tuning(out: Path, campaign: Campaign, runs: pd.DataFrame, ctrl: str, s
         "weights": {"xtrack_max_settled_m": MAX_WEIGHT, "bank_ref_step_mean_deg_m_per_deg": BANK_STEP_WEIGHT_M_PER_DEG},
         "grid": grid, "training": training, "seeds": seeds, "runs": len(campaign.runs), "failed_runs": failed_runs,
         "wall_time_s": wall_time_s, "date_utc": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
-        "commit": git_commit(), "choice_rule": CHOICE_TEXT, "chosen": chosen, "px4_default": px4,
-        "near_best": near_best(table)[["period_s", "damping", "objective"]].to_dict("records"),
+        "commit": git_commit(), "choice_rule": choice_text(ctrl), "chosen": chosen, "px4_default": px4,
+        "near_best": near_best(table)[[*TUNABLE[ctrl], "objective"]].to_dict("records"),
         "candidates": table.to_dict("records"),
         "written": str(write_to) if write_to is not None else None})
     write_json(doc, out / TUNING_JSON)
@@ -346,7 +416,7 @@ def write_tuning(out: Path, campaign: Campaign, runs: pd.DataFrame, ctrl: str, s
                       "objective_value": doc["chosen"]["objective"],
                       "px4_default": {**defaults, "objective_value": doc["px4_default"]["objective"]},
                       "grid": grid, "training": training, "seeds": seeds, "campaign": campaign.name,
-                      "choice_rule": CHOICE_TEXT, "runs": len(campaign.runs), "failed_runs": failed_runs,
+                      "choice_rule": choice_text(ctrl), "runs": len(campaign.runs), "failed_runs": failed_runs,
                       "wall_time_s": round(wall_time_s, 1)}
         write_text_atomic(write_to, guidance_yaml_text(existing or {}, ctrl, doc["chosen"], json_ready(provenance)))
     return doc

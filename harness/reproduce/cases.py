@@ -14,7 +14,9 @@ Groups (see :func:`paper_cases`):
 The baseline laws (L1, and NPFG when this build has it: the list comes from the
 controller registry) fly with the aircraft's tuned gains (the harness default,
 docs/tuning.md); in the calm group each also flies with PX4's parameter defaults
-(``guidance.baseline_gains=px4``), so claim C7 can be judged with both.
+(``guidance.baseline_gains=px4``), so claim C7 can be judged with both. The NMPC always
+flies its untuned settings (:func:`load_overrides`), whatever the aircraft's ``guidance.yaml``
+holds for it.
 """
 
 from __future__ import annotations
@@ -38,6 +40,16 @@ HORIZONS: tuple[int, ...] = (40, 80)
 BASELINES: tuple[str, ...] = ("l1", "npfg")
 #: The override that flies a baseline with PX4's parameter defaults instead of the tuned gains.
 PX4_GAINS_OVERRIDE = "guidance.baseline_gains=px4"
+
+
+def load_overrides(case: Case) -> list[str]:
+    """The ``--set`` overrides a case is loaded with: its own, the controller and, for an NMPC case,
+    :data:`PX4_GAINS_OVERRIDE`, which for the NMPC means its untuned ``NmpcSettings`` defaults: the
+    reproduction flies the paper's formulation with its own numbers, never an aircraft's tuned NMPC
+    settings (``guidance.yaml`` ``nmpc:``, docs/tuning.md). The baselines' gains do not depend on it
+    (an NMPC case flies no baseline)."""
+    pin = [PX4_GAINS_OVERRIDE] if case.controller == "nmpc" and PX4_GAINS_OVERRIDE not in case.overrides else []
+    return [*case.overrides, *pin, f"guidance.controller={case.controller}"]
 
 
 def flies_px4_gains(case: Case) -> bool:

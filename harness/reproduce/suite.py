@@ -18,7 +18,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from harness.outputs import DEFAULT_RUNS_ROOT, prepare_out_dir, utc_stamp, write_run_dir
-from harness.reproduce.cases import Case, CaseOutcome, paper_cases
+from harness.reproduce.cases import Case, CaseOutcome, load_overrides, paper_cases
 from harness.reproduce.claims import NOT_EVALUATED, Claim, evaluate_claims
 from harness.reproduce.report import REPORT_ARTIFACTS, git_commit, versions, write_reproduction_report
 from harness.scenario import load_scenario, resolve_scenario_path
@@ -38,8 +38,7 @@ def fly_case(case: Case, out_dir: Path, *, force: bool = False, rrd: bool = True
     """Load, fly and write one case into ``out_dir/cases/<case_id>/``."""
     from harness.runner import RunOptions, simulate  # imports JSBSim: only when flying
 
-    scn = load_scenario(resolve_scenario_path(case.scenario),
-                        [*case.overrides, f"guidance.controller={case.controller}"])
+    scn = load_scenario(resolve_scenario_path(case.scenario), load_overrides(case))
     run_dir = prepare_out_dir(out_dir / CASES_DIR / case.case_id, force, marker=True)
     result = simulate(scn, options=RunOptions(progress=False))
     metrics = write_run_dir(result, scn, run_dir, rrd=rrd)
