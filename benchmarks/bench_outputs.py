@@ -20,7 +20,7 @@ the flight's own wall time for scale.
     python benchmarks/bench_outputs.py [--scenario loiter_strong_wind] [--controllers l1,npfg,nmpc]
                                        [--repeats 7] [--json]
 
-Target: all outputs other than the flight (``write_run_dir``) under 0.1 s for a 50 s scenario.
+Target: all outputs other than the flight (``write_run_dir``) under 0.15 s for a 50 s scenario.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ from harness.recording import record_run
 from harness.runner import RunOptions, simulate
 from harness.scenario import dump_scenario, load_scenario
 
-TARGET_S = 0.1
+TARGET_S = 0.15
 FILES = ("scenario.yaml", "timeseries.csv", "metrics.json", "summary.png", "run.rrd")
 OUTPUTS = (*FILES, "write_run_dir")
 

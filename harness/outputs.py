@@ -30,8 +30,7 @@ import numpy as np
 
 from harness.atomic import atomic_path, is_partial, write_text_atomic
 from harness.metrics import compute_metrics
-from harness.plots import summary_chart
-from harness.png import write_png
+from harness.plots import DPI, summary_pixels, write_pixels
 from harness.recording import record_run
 from harness.runlog import COLUMNS, RunResult
 from harness.scenario import Scenario, dump_scenario
@@ -190,7 +189,7 @@ def _write_png_atomic(pixels: np.ndarray, dpi: float, path: Path) -> None:
     """``summary.png`` from finished pixels, written atomically (zlib and the file I/O
     release the GIL, so this overlaps the recording)."""
     with atomic_path(path) as tmp:
-        write_png(pixels, tmp, dpi=dpi)
+        write_pixels(pixels, tmp, dpi=dpi)
 
 
 def write_run_dir(result: RunResult, scenario: Scenario, out_dir: str | Path, *, rrd: bool = True,
@@ -222,12 +221,11 @@ def write_run_dir(result: RunResult, scenario: Scenario, out_dir: str | Path, *,
     # switch interval (5 ms) to get it back from a thread drawing in Python.
     png_error: BaseException | None = None
     try:
-        chart = summary_chart(result, metrics)
-        pixels = chart.pixels()
+        pixels = summary_pixels(result, metrics)
     except Exception as e:  # noqa: BLE001 - raised once the recording is written
         png_error, pixels = e, None
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="summary-png") as pool:
-        png = None if pixels is None else pool.submit(_write_png_atomic, pixels, chart.dpi, out / SUMMARY_FILE)
+        png = None if pixels is None else pool.submit(_write_png_atomic, pixels, DPI, out / SUMMARY_FILE)
         try:
             if rrd or spawn or connect_url:
                 record_run(result, out / RRD_FILE if rrd else None, spawn=spawn, connect_url=connect_url)

@@ -1,30 +1,49 @@
-"""Static figures of a run (``summary.png``) and of a comparison (``compare.png``).
+"""Every static figure of the harness, drawn by matplotlib: ``summary.png`` of a run,
+``compare.png`` of a comparison, the reproduction's figures, and the figure factory and
+PNG writer the campaign and tuning figures use (:func:`new_figure`, :func:`save_figure`).
 
-``summary.png``, written once per run, is drawn with :mod:`harness.chart` straight onto
-the Agg renderer (fixed layout, a fraction of a ``Figure``'s cost); the comparison and
-campaign figures use :class:`matplotlib.figure.Figure` with the Agg canvas. Neither uses
-pyplot, changes the global backend or needs a display; PNGs are encoded by
-:mod:`harness.png`. Maps are top-down with east on the
-x axis and north on the y axis, equal aspect, so the picture is the path as seen from above
-with north up.
+The run figures share their panels: :func:`draw_map` (top-down map of path, tracks,
+start markers, NMPC horizons and the mean wind) and :func:`draw_series` (one column
+against time per run), with :func:`draw_bank_limits` and :func:`draw_wind_arrow`.
+
+matplotlib's fast paths, measured on ``benchmarks/bench_outputs.py``:
+
+- a :class:`~matplotlib.figure.Figure` on the Agg canvas (no pyplot, no global backend,
+  no display), laid out by fixed grid fractions (no layout engine) and titles at a fixed
+  height (:data:`TITLE_Y`: automatic placement measures every tick label first);
+- at most :data:`NBINS` ticks per axis and no repeated time labels on stacked panels
+  (every tick is a set of artists built at draw time);
+- time series decimated to their minimum and maximum per pixel column
+  (:func:`decimate`) once a pixel holds several samples: the same picture, fewer vertices;
+- PNG through Pillow at zlib level :data:`PNG_COMPRESS_LEVEL` (the figures are flat
+  colour on white; level 6 makes them ~10 % smaller at ~3x the time), from pixels that
+  :func:`render` takes off the canvas, so the encoding can run in another thread.
+
+Maps are top-down with east on the x axis and north on the y axis, equal aspect, so the
+picture is the path as seen from above with north up. Angles in the CSV are radians and
+are drawn in degrees.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import matplotlib
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.axis import Axis
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+from PIL import Image
 
-from harness.chart import Chart, LegendEntry, data_limits
 from harness.estimation.knowledge import run_knowledge
 from harness.mission.geometry import Arc, Line, Segment
-from harness.png import write_png
 from harness.runlog import RunResult
 
 #: Colours per controller (others cycle through the tab10 palette).
@@ -33,13 +52,34 @@ CONTROLLER_COLORS: dict[str, str] = {
 }
 _CYCLE = ("#d62728", "#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#17becf")
 PATH_COLOR = "#444444"
+WIND_COLOR = "tab:red"
+ALT_COLOR = "tab:purple"  # not a controller colour (NPFG is green)
 DPI = 110
 TITLE_Y = 1.01
 """Axes titles at a fixed height (axes fraction): matplotlib's automatic title placement
 measures every tick label's box first, ~10 % of a figure's drawing time."""
-#: Size of ``summary.png``, inches (at :data:`DPI`: 1430 x 880 pixels).
+#: Size of ``summary.png`` and ``compare.png``, inches (at :data:`DPI`: 1430 x 880 pixels).
 SUMMARY_SIZE_IN = (13.0, 8.0)
-ALT_COLOR = "tab:purple"  # not a controller colour (NPFG is green)
+#: Most ticks per axis (:class:`~matplotlib.ticker.MaxNLocator`).
+NBINS = 5
+#: zlib level of the PNGs (1: fastest).
+PNG_COMPRESS_LEVEL = 1
+#: Samples per pixel column above which a time series is drawn as its min/max envelope.
+DECIMATE_PER_PX = 2
+#: NMPC horizons drawn on a summary map at most (every k-th of the run).
+MAX_HORIZONS = 40
+PNG_SOFTWARE = "fw-nmpc-harness"
+#: rcParams while drawing: matplotlib renders text glyph by glyph, and unhinted glyphs cost
+#: ~40 % less than hinted ones (text is the largest part of a run figure's drawing).
+#: Set for the drawing only, under :data:`_RC_LOCK` (drawing holds the GIL throughout, so
+#: threads lose nothing by drawing in turn).
+RC: dict[str, Any] = {"text.hinting": "no_hinting"}
+_RC_LOCK = threading.Lock()
+#: Advance widths of DejaVu Sans (em) of what tick labels hold (other characters: 0.6 em).
+_ADVANCE_EM = {**dict.fromkeys("0123456789", 0.636), "\u2212": 0.838, "-": 0.361, ".": 0.318, "e": 0.615,
+               "+": 0.838}
+#: Height of a line of tick labels (ascender to descender of DejaVu Sans), em.
+_LINE_HEIGHT_EM = 1.17
 _GRID = {"left": 0.06, "right": 0.94, "bottom": 0.07, "top": 0.92, "wspace": 0.22, "hspace": 0.28}
 
 
@@ -48,6 +88,7 @@ def controller_color(name: str, index: int = 0) -> str:
     return CONTROLLER_COLORS.get(name, _CYCLE[index % len(_CYCLE)])
 
 
+# --------------------------------------------------------------------------- data
 def sample_segment(seg: Segment, max_step_rad: float = math.radians(3.0)) -> np.ndarray:
     """Points along one segment, shape (K, 2) as ``[north_m, east_m]``.
 
@@ -78,150 +119,326 @@ def mean_wind_ne(result: RunResult) -> tuple[float, float]:
     return (float(np.mean(n[ok])), float(np.mean(e[ok]))) if ok.any() else (0.0, 0.0)
 
 
+def decimate(x: np.ndarray, y: np.ndarray, width_px: float) -> tuple[np.ndarray, np.ndarray]:
+    """A time series reduced to what ``width_px`` pixel columns show.
+
+    Parameters
+    ----------
+    x, y : array, shape (N,)
+        Samples, ``x`` increasing (time, s); NaN in ``y`` is kept as a gap.
+    width_px : float
+        Width of the panel, pixels.
+
+    Returns
+    -------
+    x, y : array
+        Unchanged when there are at most :data:`DECIMATE_PER_PX` samples per pixel column;
+        otherwise, per column, its first sample, its minimum and maximum (in time order)
+        and its last, so every extreme and every step between columns is drawn as
+        before, with at most four vertices per column. Columns holding a NaN are kept
+        whole (the gap stays where it was).
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    cols = max(1, int(width_px))
+    if x.size <= DECIMATE_PER_PX * cols or x.size < 2 or not (np.isfinite(x[0]) and np.isfinite(x[-1])):
+        return x, y
+    span = x[-1] - x[0]
+    if not span > 0.0:
+        return x, y
+    col = np.minimum(((x - x[0]) * (cols / span)).astype(np.int64), cols - 1)
+    starts = np.flatnonzero(np.r_[True, col[1:] != col[:-1]])
+    ends = np.r_[starts[1:], x.size]
+    keep = np.zeros(x.size, dtype=bool)
+    keep[starts] = True
+    keep[ends - 1] = True
+    gap = ~np.isfinite(y)
+    yy = np.where(gap, 0.0, y)
+    for extreme in (np.minimum, np.maximum):
+        keep[_first_extreme(yy, starts, ends, extreme)] = True
+    if gap.any():
+        keep |= np.isin(col, np.unique(col[gap]))
+    return x[keep], y[keep]
+
+
+def _first_extreme(y: np.ndarray, starts: np.ndarray, ends: np.ndarray, extreme: np.ufunc) -> np.ndarray:
+    """Index of the first minimum (``np.minimum``) or maximum (``np.maximum``) of every run
+    ``y[starts[i]:ends[i]]`` (runs contiguous and covering ``y``)."""
+    per_sample = np.repeat(extreme.reduceat(y, starts), ends - starts)
+    hit = np.flatnonzero(y == per_sample)
+    first = np.searchsorted(hit, starts)  # the first sample of each run equal to its extreme
+    return hit[first]
+
+
+# --------------------------------------------------------------------------- figures and PNG
+def new_figure(width_in: float, height_in: float) -> Figure:
+    """A :class:`~matplotlib.figure.Figure` of ``width_in`` x ``height_in`` inches at
+    :data:`DPI` on its own Agg canvas (no pyplot state, no layout engine)."""
+    fig = Figure(figsize=(width_in, height_in), dpi=DPI)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def render(fig: Figure) -> np.ndarray:
+    """Draw ``fig`` (with :data:`RC`) and return its pixels, shape (H, W, 3) uint8, rows
+    from the top (a copy: the figure may be drawn again or dropped while the pixels are
+    encoded)."""
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    with _RC_LOCK, matplotlib.rc_context(RC):  # rcParams are global: one thread draws at a time
+        canvas.draw()
+    return np.array(np.asarray(canvas.buffer_rgba())[:, :, :3])
+
+
+def write_pixels(pixels: np.ndarray, path: str | Path, *, dpi: float = DPI) -> Path:
+    """Write pixels (H, W, 3) uint8 as PNG (Pillow, zlib level :data:`PNG_COMPRESS_LEVEL`,
+    the resolution in ``pHYs``, ``Software`` in a text chunk). Pillow's encoder gives up
+    the GIL, so this may run in a worker thread beside other work. Not atomic (see
+    :func:`harness.atomic.atomic_path`)."""
+    from PIL.PngImagePlugin import PngInfo
+
+    path = Path(path)
+    info = PngInfo()
+    info.add_text("Software", PNG_SOFTWARE)
+    Image.fromarray(pixels, "RGB").save(path, format="PNG", compress_level=PNG_COMPRESS_LEVEL, dpi=(dpi, dpi),
+                                        pnginfo=info)
+    return path
+
+
+def save_figure(fig: Figure, path: str | Path) -> Path:
+    """Draw ``fig`` (:func:`render`) and write it as PNG (:func:`write_pixels`). Returns the path."""
+    return write_pixels(render(fig), path, dpi=fig.dpi)
+
+
+def _locate(*axes: Axes) -> None:
+    for ax in axes:
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=NBINS))
+        ax.yaxis.set_major_locator(MaxNLocator(nbins=NBINS))
+
+
+def _width_px(ax: Axes) -> float:
+    fig = ax.get_figure()
+    return ax.get_position().width * fig.get_figwidth() * fig.dpi
+
+
+def _tick_labels_width_pt(axis: Axis) -> float:
+    """Width of the widest major tick label ``axis`` will draw at its view limits, points
+    (from DejaVu Sans's advance widths, :data:`_ADVANCE_EM`)."""
+    lo, hi = sorted(axis.get_view_interval())
+    locs = [v for v in axis.get_major_locator().tick_values(lo, hi) if lo <= v <= hi]
+    size = axis.get_ticklabels()[0].get_size() if axis.get_ticklabels() else 10.0
+    labels = axis.get_major_formatter().format_ticks(locs)
+    return max((sum(_ADVANCE_EM.get(ch, 0.6) for ch in s) * size for s in labels), default=0.0)
+
+
+def _place_axis_labels(ax: Axes) -> None:
+    """Put the axis labels beside the tick labels as matplotlib would (tick length, pad,
+    the widest tick label, ``axes.labelpad``), but from the tick labels' advance widths:
+    matplotlib's own placement lays out every tick label again at draw time (~15 % of a
+    run figure). Call after the data and the limits are final."""
+    fig = ax.get_figure()
+    ax.apply_aspect()
+    w_pt = ax.get_position().width * fig.get_figwidth() * 72.0
+    h_pt = ax.get_position().height * fig.get_figheight() * 72.0
+    y = ax.yaxis
+    if y.get_visible():
+        off = (matplotlib.rcParams["ytick.major.size"] + matplotlib.rcParams["ytick.major.pad"]
+               + _tick_labels_width_pt(y) + y.labelpad)
+        y.set_label_coords(1.0 + off / w_pt if y.get_label_position() == "right" else -off / w_pt, 0.5)
+    x = ax.xaxis
+    if x.get_visible():
+        size = x.get_ticklabels()[0].get_size() if x.get_ticklabels() else 10.0
+        off = (matplotlib.rcParams["xtick.major.size"] + matplotlib.rcParams["xtick.major.pad"]
+               + _LINE_HEIGHT_EM * size + x.labelpad)
+        x.set_label_coords(0.5, -off / h_pt)
+
+
 # --------------------------------------------------------------------------- panels
-def _draw_map(ax: Axes, runs: Mapping[str, RunResult]) -> None:
-    """Top-down map: path (from the first run), tracks, start markers, mean wind arrow."""
+def draw_wind_arrow(ax: Axes, wind_ne: tuple[float, float]) -> None:
+    """An arrow toward which the mean wind blows, upper left of a map, labelled with its speed
+    (``wind_ne``: north, east, m/s); nothing below 0.05 m/s."""
+    wn, we = wind_ne
+    speed = math.hypot(wn, we)
+    if speed <= 0.05:
+        return
+    ax.annotate("", xy=(0.12 + 0.08 * we / speed, 0.88 + 0.08 * wn / speed), xytext=(0.12, 0.88),
+                xycoords="axes fraction", arrowprops={"arrowstyle": "-|>", "color": WIND_COLOR, "lw": 2})
+    ax.text(0.12, 0.81, f"wind {speed:.1f} m/s", transform=ax.transAxes, ha="center", color=WIND_COLOR, fontsize=8)
+
+
+def draw_map(ax: Axes, runs: Mapping[str, RunResult], *, horizons: bool = False,
+             title: str = "top-down map (north up), o = start") -> None:
+    """Top-down map (east right, north up, equal aspect; the caller adds the grid): the path of the first run
+    (dashed), every run's track and start marker, the mean wind of the first run and,
+    with ``horizons``, every k-th NMPC predicted horizon (at most :data:`MAX_HORIZONS`)."""
     first = next(iter(runs.values()))
     for i, pts in enumerate(sample_path(first.path)):
-        ax.plot(pts[:, 1], pts[:, 0], color=PATH_COLOR, lw=1.2, ls="--",
-                label="path" if i == 0 else None)
+        ax.plot(pts[:, 1], pts[:, 0], color=PATH_COLOR, lw=1.2, ls="--", label="path" if i == 0 else None)
     for i, (name, r) in enumerate(runs.items()):
         col = controller_color(name, i)
+        hs = r.horizons_ne if horizons else []
+        if len(hs):
+            step = max(1, len(hs) // MAX_HORIZONS)
+            strips = list(hs[::step])
+            xy = np.full((sum(len(h) + 1 for h in strips), 2), np.nan)  # NaN rows split the strips
+            k = 0
+            for h in strips:
+                xy[k:k + len(h)] = np.asarray(h, dtype=float)[:, ::-1]
+                k += len(h) + 1
+            ax.plot(xy[:, 0], xy[:, 1], color=col, lw=0.6, alpha=0.35,
+                    label=f"{name} horizons (every {step}th)" if step > 1 else f"{name} horizons")
         n, e = r.columns["north_m"], r.columns["east_m"]
         ax.plot(e, n, color=col, lw=1.3, label=f"{name} track")
         if len(n):
             ax.plot(e[0], n[0], marker="o", color=col, ms=6, mec="k", ls="none")
     ax.set_aspect("equal", adjustable="datalim")
-    wn, we = mean_wind_ne(first)
-    speed = math.hypot(wn, we)
-    if speed > 0.05:
-        ax.annotate("", xy=(0.12 + 0.08 * we / speed, 0.88 + 0.08 * wn / speed), xytext=(0.12, 0.88),
-                    xycoords="axes fraction", arrowprops={"arrowstyle": "-|>", "color": "tab:red", "lw": 2})
-        ax.text(0.12, 0.81, f"wind {speed:.1f} m/s", transform=ax.transAxes, ha="center",
-                color="tab:red", fontsize=8)
+    draw_wind_arrow(ax, mean_wind_ne(first))
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
-    ax.set_title("top-down map (north up), o = start", y=TITLE_Y)
-    ax.grid(True, alpha=0.3)
+    ax.set_title(title, y=TITLE_Y)
     ax.legend(loc="lower right", fontsize=7)
 
 
-def _draw_series(ax: Axes, runs: Mapping[str, RunResult], column: str, *, scale: float = 1.0,
-                 ylabel: str, label_suffix: str = "", ls: str = "-") -> None:
+def draw_series(ax: Axes, runs: Mapping[str, RunResult], column: str, *, scale: float = 1.0, ylabel: str,
+                label_suffix: str = "", ls: str = "-", color: str | None = None) -> None:
+    """``column`` (times ``scale``) against ``t_s`` for every run (decimated to the panel's
+    pixel columns, :func:`decimate`), in the controllers' colours unless ``color`` (the
+    y label too)."""
+    width = _width_px(ax)
     for i, (name, r) in enumerate(runs.items()):
-        ax.plot(r.columns["t_s"], np.asarray(r.columns[column]) * scale, color=controller_color(name, i),
-                lw=1.0, ls=ls, label=f"{name}{label_suffix}")
-    ax.set_ylabel(ylabel)
-    ax.grid(True, alpha=0.3)
+        t, y = decimate(r.columns["t_s"], np.asarray(r.columns[column], dtype=float) * scale, width)
+        ax.plot(t, y, color=color or controller_color(name, i), lw=1.0, ls=ls, label=f"{name}{label_suffix}")
+    ax.set_ylabel(ylabel, color=color or "k")
 
 
-def _draw_bank_limits(ax: Axes, bank_limit_rad: float) -> None:
+def draw_bank_limits(ax: Axes, bank_limit_rad: float) -> None:
+    """Dotted lines at +-the bank limit (drawn in degrees)."""
     lim = math.degrees(bank_limit_rad)
     for s in (1.0, -1.0):
         ax.axhline(s * lim, color="k", lw=0.8, ls=":", label="bank limit" if s > 0 else None)
 
 
-def _save(fig: Figure, path: str | Path) -> Path:
-    """Draw ``fig`` on the Agg canvas at :data:`DPI` and write it as PNG
-    (:func:`harness.png.write_png`)."""
-    path = Path(path)
-    fig.set_dpi(DPI)
-    canvas = FigureCanvasAgg(fig)
-    canvas.draw()
-    return write_png(np.asarray(canvas.buffer_rgba()), path, dpi=DPI)
+@dataclass
+class _RunAxes:
+    """The layout of ``summary.png`` and ``compare.png``: a map (left, full height) and
+    three stacked time panels sharing their time axis (right); ``alt`` the altitude axis
+    over the lowest panel (``summary.png`` only).
+
+    Built once per thread (:func:`_run_axes`) and cleared of its data for every figure:
+    the axes, their spines and their tick artists (most of a new figure's cost) are kept,
+    everything drawn from a run is removed, so a figure's pixels do not depend on what
+    the axes showed before (tested)."""
+
+    fig: Figure
+    map: Axes
+    top: Axes
+    mid: Axes
+    low: Axes
+    alt: Axes | None
+
+    @property
+    def axes(self) -> tuple[Axes, ...]:
+        return tuple(a for a in (self.map, self.top, self.mid, self.low, self.alt) if a is not None)
+
+    def clear_data(self) -> None:
+        """Remove every line, patch, text, annotation and legend drawn from a run; empty
+        the titles; let the limits follow the next data again."""
+        for ax in self.axes:
+            for artist in (*ax.lines, *ax.patches, *ax.texts, *ax.collections, *ax.images):
+                artist.remove()
+            if ax.get_legend() is not None:
+                ax.get_legend().remove()
+            ax.set_title("", y=TITLE_Y)
+            ax.relim()
+            ax.autoscale(True)
+        self.fig.suptitle("")
+
+    def fit(self) -> None:
+        """Limits from the data drawn (after :meth:`clear_data` and drawing), and the axis
+        labels placed for them (:func:`_place_axis_labels`)."""
+        for ax in self.axes:
+            ax.relim()
+            ax.autoscale(True)
+        for ax in self.axes:
+            _place_axis_labels(ax)
 
 
-# --------------------------------------------------------------------------- figures
-def plot_summary(result: RunResult, metrics: Mapping[str, Any], path: str | Path) -> Path:
-    """Write ``summary.png`` (:func:`summary_chart`). Returns the path written."""
-    return summary_chart(result, metrics).save(path)
+def _build_run_axes(summary: bool) -> _RunAxes:
+    fig = new_figure(*SUMMARY_SIZE_IN)
+    gs = fig.add_gridspec(3, 2, width_ratios=(1.1, 1.0), **{**_GRID, "right": 0.925 if summary else _GRID["right"]})
+    ax_map = fig.add_subplot(gs[:, 0])
+    ax_top = fig.add_subplot(gs[0, 1])
+    ax_mid = fig.add_subplot(gs[1, 1], sharex=ax_top)
+    ax_low = fig.add_subplot(gs[2, 1], sharex=ax_top)
+    for ax in (ax_top, ax_mid):
+        ax.tick_params(labelbottom=False)
+    ax_low.set_xlabel("t [s]")
+    _locate(ax_map, ax_top, ax_mid, ax_low)
+    for ax in (ax_map, ax_top, ax_mid, ax_low):
+        ax.grid(True, alpha=0.3)
+    ax_alt = None
+    if summary:  # altitude on its own scale over the airspeed (room for its label: right = 0.925)
+        ax_alt = ax_low.twinx()
+        ax_alt.yaxis.set_major_locator(MaxNLocator(nbins=NBINS))
+        ax_alt.tick_params(axis="y", labelcolor=ALT_COLOR)
+    return _RunAxes(fig, ax_map, ax_top, ax_mid, ax_low, ax_alt)
 
 
-def summary_chart(result: RunResult, metrics: Mapping[str, Any]) -> Chart:
-    """The ``summary.png`` figure: map, cross-track, bank and bank reference (with limits),
-    airspeed and altitude against time; :meth:`Chart.save` writes it.
+_THREAD = threading.local()
 
-    Drawn with :mod:`harness.chart` (straight onto the Agg renderer, fixed layout): the
-    same figure through matplotlib's ``Figure`` took ~0.2 s, more than a short flight."""
-    c = result.columns
+
+def _run_axes(summary: bool) -> _RunAxes:
+    """This thread's :class:`_RunAxes` for ``summary.png`` (``summary``) or ``compare.png``,
+    cleared of the last figure's data (matplotlib artists must not be shared between threads)."""
+    key = "summary" if summary else "compare"
+    cache = _THREAD.__dict__
+    if key not in cache:
+        cache[key] = _build_run_axes(summary)
+    else:
+        cache[key].clear_data()
+    return cache[key]
+
+
+# --------------------------------------------------------------------------- run figures
+def summary_pixels(result: RunResult, metrics: Mapping[str, Any]) -> np.ndarray:
+    """The ``summary.png`` figure as pixels (H, W, 3) uint8 (:func:`render`): map (with the
+    NMPC's horizons), cross-track (with the settling time), bank and bank reference (with
+    the limits), airspeed (with what TECS was asked to hold) and altitude against time.
+    ``metrics`` is :func:`harness.metrics.compute_metrics` of ``result`` (the RMS in the title)."""
+    runs = {result.controller: result}
     name = result.controller
-    col = controller_color(name)
+    ra = _run_axes(summary=True)
+    draw_map(ra.map, runs, horizons=True)
+
+    draw_series(ra.top, runs, "xtrack_m", ylabel="cross-track [m]")
+    ra.top.axvline(result.settle_s, color="k", lw=0.6, ls=":")
+    ra.top.set_title(f"xtrack rms {metrics['xtrack_rms_m']:.2f} m, settled rms "
+                     f"{metrics['xtrack_rms_settled_m']:.2f} m (settle_s: dotted)", fontsize=9, y=TITLE_Y)
+
     deg = math.degrees(1.0)
-    chart = Chart(*SUMMARY_SIZE_IN, DPI)
-    cells = chart.grid(3, 2, width_ratios=(1.1, 1.0), **{**_GRID, "right": 0.925})  # room for altitude [m]
-    left, bottom, width, _ = cells[2][0]
-    map_rect = (left, bottom, width, cells[0][0][1] + cells[0][0][3] - bottom)
-
-    # map: path, horizons, track, start, wind
-    path_pts = sample_path(result.path)
-    n, e = np.asarray(c["north_m"], dtype=float), np.asarray(c["east_m"], dtype=float)
-    step = max(1, len(result.horizons_ne) // 40)
-    horizons = list(result.horizons_ne[::step]) if len(result.horizons_ne) else []
-    norths = [n, *(p[:, 0] for p in path_pts), *(h[:, 0] for h in horizons)]
-    easts = [e, *(p[:, 1] for p in path_pts), *(h[:, 1] for h in horizons)]
-    m = chart.panel(*map_rect, data_limits(*easts), data_limits(*norths), equal=True)
-    m.frame(xlabel="east [m]", ylabel="north [m]")
-    for pts in path_pts:
-        m.line(pts[:, 1], pts[:, 0], PATH_COLOR, lw=1.2, ls="--")
-    if horizons:
-        m.lines([(h[:, 1], h[:, 0]) for h in horizons], col, lw=0.6, alpha=0.35)
-    m.line(e, n, col, lw=1.3)
-    if len(n):
-        m.marker(e[0], n[0], col, 6.0)
-    wn, we = mean_wind_ne(result)
-    speed = math.hypot(wn, we)
-    if speed > 0.05:
-        arrow_px = 0.08 * m.w  # true direction on the map (the panel is not square)
-        m.arrow((0.12, 0.88), (0.12 + arrow_px * we / speed / m.w, 0.88 + arrow_px * wn / speed / m.h), "tab:red")
-        chart.text(*m.frac(0.12, 0.81), f"wind {speed:.1f} m/s", size=8, color="tab:red", ha="center")
-    m.box()
-    m.title("top-down map (north up), o = start")
-    m.legend([LegendEntry("path", PATH_COLOR, "--", 1.2), LegendEntry(f"{name} track", col, "-", 1.3)]
-             + ([LegendEntry(f"{name} horizons (every {step}th)" if step > 1 else f"{name} horizons", col, "-", 0.6)]
-                if horizons else []), loc="lower right")
-
-    # time series, sharing the time axis
-    t = np.asarray(c["t_s"], dtype=float)
-    tlim = data_limits(t)
-    x = chart.panel(*cells[0][1], tlim, data_limits(c["xtrack_m"]))
-    x.frame(x_labels=False, ylabel="cross-track [m]")
-    x.line(t, c["xtrack_m"], col)
-    x.vline(result.settle_s, lw=0.6, ls=":")
-    x.box()
-    x.title(f"xtrack rms {metrics['xtrack_rms_m']:.2f} m, settled rms "
-            f"{metrics['xtrack_rms_settled_m']:.2f} m (settle_s: dotted)", size=9)
-
-    lim = math.degrees(result.bank_limit_rad)
-    bank, bank_ref = np.asarray(c["bank_rad"]) * deg, np.asarray(c["bank_ref_rad"]) * deg
-    b = chart.panel(*cells[1][1], tlim, data_limits(bank, bank_ref, np.array([lim, -lim])))
-    b.frame(x_labels=False, ylabel="bank [deg]")
-    b.line(t, bank, col)
-    b.line(t, bank_ref, col, ls="--")
-    for sgn in (1.0, -1.0):
-        b.hline(sgn * lim, lw=0.8, ls=":")
-    b.box()
-    b.legend([LegendEntry(f"{name} bank", col), LegendEntry(f"{name} bank_ref", col, "--"),
-              LegendEntry("bank limit", "k", ":", 0.8)])
+    draw_series(ra.mid, runs, "bank_rad", scale=deg, ylabel="bank [deg]", label_suffix=" bank")
+    draw_series(ra.mid, runs, "bank_ref_rad", scale=deg, ylabel="bank [deg]", label_suffix=" bank_ref", ls="--")
+    draw_bank_limits(ra.mid, result.bank_limit_rad)
+    ra.mid.legend(loc="upper right", fontsize=7)
 
     # the airspeed TECS was asked to track: the setpoint, or a guidance law's reference (NPFG)
-    ref = np.asarray(c["airspeed_ref_mps"], dtype=float) if "airspeed_ref_mps" in c else None
-    sp = result.setpoints.get("airspeed_mps")
-    extra = ref[np.isfinite(ref)] if ref is not None else np.array([] if sp is None else [sp])
-    v = chart.panel(*cells[2][1], tlim, data_limits(c["airspeed_mps"], extra))
-    h = chart.panel(*cells[2][1], tlim, data_limits(c["alt_m"]))
-    v.frame(xlabel="t [s]", ylabel="airspeed [m/s]")
-    h.frame(y_side="right", grid=False, ticks_x=False, ylabel="altitude [m]", label_color=ALT_COLOR)
-    v.line(t, c["airspeed_mps"], col)
-    if ref is not None:
-        v.line(t, ref, "k", lw=0.6, ls=":")
-    elif sp is not None:
-        v.hline(float(sp), lw=0.6, ls=":")
-    h.line(t, c["alt_m"], ALT_COLOR)
-    v.box()
+    draw_series(ra.low, runs, "airspeed_mps", ylabel="airspeed [m/s]")
+    c = result.columns
+    if "airspeed_ref_mps" in c:
+        t, ref = decimate(c["t_s"], c["airspeed_ref_mps"], _width_px(ra.low))
+        ra.low.plot(t, ref, color="k", lw=0.6, ls=":")
+    elif "airspeed_mps" in result.setpoints:
+        ra.low.axhline(float(result.setpoints["airspeed_mps"]), color="k", lw=0.6, ls=":")
+    draw_series(ra.alt, runs, "alt_m", ylabel="altitude [m]", color=ALT_COLOR)
     status = "completed" if result.completed else f"FAILED: {result.failure}"
-    chart.text(chart.width / 2.0, chart.height * 0.98, f"{result.scenario_name} / {name} / {result.plant} "
-               f"({status}); guidance knew: {run_knowledge(result)}", size=11, ha="center", va="top")
-    return chart
+    ra.fig.suptitle(f"{result.scenario_name} / {name} / {result.plant} ({status}); "
+                    f"guidance knew: {run_knowledge(result)}", fontsize=11)
+    ra.fit()
+    return render(ra.fig)
+
+
+def plot_summary(result: RunResult, metrics: Mapping[str, Any], path: str | Path) -> Path:
+    """Write ``summary.png`` (:func:`summary_pixels`). Returns the path written."""
+    return write_pixels(summary_pixels(result, metrics), path)
 
 
 def plot_comparison(runs: Mapping[str, RunResult], path: str | Path) -> Path:
@@ -230,21 +447,17 @@ def plot_comparison(runs: Mapping[str, RunResult], path: str | Path) -> Path:
     if not runs:
         raise ValueError("plot_comparison needs at least one run")
     first = next(iter(runs.values()))
-    fig = Figure(figsize=(13, 8))
-    gs = fig.add_gridspec(3, 2, width_ratios=(1.1, 1.0), **_GRID)
-    _draw_map(fig.add_subplot(gs[:, 0]), runs)
-    ax_x = fig.add_subplot(gs[0, 1])
-    _draw_series(ax_x, runs, "xtrack_m", ylabel="cross-track [m]")
-    ax_x.legend(loc="upper right", fontsize=7)
-    ax_b = fig.add_subplot(gs[1, 1], sharex=ax_x)
-    _draw_series(ax_b, runs, "bank_ref_rad", scale=math.degrees(1.0), ylabel="bank_ref [deg]")
-    _draw_bank_limits(ax_b, first.bank_limit_rad)
-    ax_v = fig.add_subplot(gs[2, 1], sharex=ax_x)
-    _draw_series(ax_v, runs, "airspeed_mps", ylabel="airspeed [m/s]")
-    ax_v.set_xlabel("t [s]")
+    ra = _run_axes(summary=False)
+    draw_map(ra.map, runs)
+    draw_series(ra.top, runs, "xtrack_m", ylabel="cross-track [m]")
+    ra.top.legend(loc="upper right", fontsize=7)
+    draw_series(ra.mid, runs, "bank_ref_rad", scale=math.degrees(1.0), ylabel="bank_ref [deg]")
+    draw_bank_limits(ra.mid, first.bank_limit_rad)
+    draw_series(ra.low, runs, "airspeed_mps", ylabel="airspeed [m/s]")
     knew = "; ".join(dict.fromkeys(run_knowledge(r) for r in runs.values()))
-    fig.suptitle(f"{first.scenario_name}: " + " vs ".join(runs) + f" ({knew})", fontsize=11)
-    return _save(fig, path)
+    ra.fig.suptitle(f"{first.scenario_name}: " + " vs ".join(runs) + f" ({knew})", fontsize=11)
+    ra.fit()
+    return write_pixels(render(ra.fig), path)
 
 
 def plot_map_panels(panels: Mapping[str, Mapping[str, RunResult]], path: str | Path, *,
@@ -253,15 +466,17 @@ def plot_map_panels(panels: Mapping[str, Mapping[str, RunResult]], path: str | P
     runs drawn on it (name -> result, the path taken from the first run)."""
     if not panels:
         raise ValueError("plot_map_panels needs at least one panel")
-    fig = Figure(figsize=(5.2 * len(panels), 5.4))
+    fig = new_figure(5.2 * len(panels), 5.4)
+    fig.subplots_adjust(left=0.05, right=0.98, bottom=0.1, top=0.86, wspace=0.25)
     for k, (name, runs) in enumerate(panels.items()):
         ax = fig.add_subplot(1, len(panels), k + 1)
-        _draw_map(ax, runs)
-        ax.set_title(name, fontsize=10)
+        _locate(ax)
+        ax.grid(True, alpha=0.3)
+        draw_map(ax, runs, title=name)
+        ax.title.set_fontsize(10)
     if title:
         fig.suptitle(title, fontsize=11)
-    fig.subplots_adjust(left=0.05, right=0.98, bottom=0.1, top=0.86, wspace=0.25)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_series_panels(panels: Mapping[str, Mapping[str, RunResult]], column: str, path: str | Path, *,
@@ -270,19 +485,20 @@ def plot_series_panels(panels: Mapping[str, Mapping[str, RunResult]], column: st
     time axis); each panel overlays its runs (name -> result)."""
     if not panels:
         raise ValueError("plot_series_panels needs at least one panel")
-    fig = Figure(figsize=(12, 2.8 * len(panels) + 0.8))
+    fig = new_figure(12, 2.8 * len(panels) + 0.8)
+    fig.subplots_adjust(left=0.07, right=0.97, bottom=0.08, top=0.9, hspace=0.45)
     ax0 = None
     for k, (name, runs) in enumerate(panels.items()):
         ax = fig.add_subplot(len(panels), 1, k + 1, sharex=ax0)
         ax0 = ax0 or ax
-        _draw_series(ax, runs, column, scale=scale, ylabel=ylabel)
+        _locate(ax)
+        ax.grid(True, alpha=0.3)
+        draw_series(ax, runs, column, scale=scale, ylabel=ylabel)
         if bank_limits:
-            _draw_bank_limits(ax, next(iter(runs.values())).bank_limit_rad)
-        ax.set_title(name, fontsize=10)
+            draw_bank_limits(ax, next(iter(runs.values())).bank_limit_rad)
+        ax.set_title(name, fontsize=10, y=TITLE_Y)
         ax.legend(loc="upper right", fontsize=7)
-    if ax0 is not None:
-        fig.axes[-1].set_xlabel("t [s]")
+    fig.axes[-1].set_xlabel("t [s]")
     if title:
         fig.suptitle(title, fontsize=11)
-    fig.subplots_adjust(left=0.07, right=0.97, bottom=0.08, top=0.9, hspace=0.45)
-    return _save(fig, path)
+    return save_figure(fig, path)

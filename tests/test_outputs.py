@@ -179,7 +179,7 @@ def test_a_writer_failing_late_leaves_the_directory_marked_incomplete(tmp_path, 
     def broken_plot(*args, **kwargs):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(outputs, "summary_chart", broken_plot)
+    monkeypatch.setattr(outputs, "summary_pixels", broken_plot)
     out = prepare_out_dir(tmp_path / "run", marker=True)
     assert (out / INCOMPLETE_MARKER).is_file() and not run_dir_complete(out)
     with pytest.raises(OSError, match="No space left"):
@@ -199,7 +199,7 @@ def test_png_failure_beside_the_recording_keeps_the_recording_and_the_marker(tmp
     def broken_plot(*args, **kwargs):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(outputs, "summary_chart", broken_plot)
+    monkeypatch.setattr(outputs, "write_pixels", broken_plot)  # in the worker thread
     out = prepare_out_dir(tmp_path / "run", marker=True)
     with pytest.raises(OSError, match="No space left"):
         write_run_dir(circle_run(), circle_scenario(), out)

@@ -10,8 +10,9 @@
   clockwise from north, radius the speed, colour the median of the metric over seeds;
 - ``box_<metric>.png``: the metric's distribution per controller, one panel per scenario.
 
-Drawn like the run plots (:mod:`harness.plots`): :class:`matplotlib.figure.Figure` on the
-Agg canvas, no pyplot state.
+Drawn through :mod:`harness.plots` like the run figures (:func:`~harness.plots.new_figure`,
+:func:`~harness.plots.save_figure`: Agg canvas, fixed layout, no pyplot state), each
+controller in its colour there (:func:`~harness.plots.controller_color`).
 
 Only completed runs with data for the metric are drawn (:func:`harness.campaign.stats.metric_values`).
 """
@@ -24,10 +25,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
 
 from harness.campaign.stats import SUMMARY_METRICS, metric_values
-from harness.plots import _save as save_figure
+from harness.plots import controller_color, new_figure, save_figure
 
 log = logging.getLogger(__name__)
 
@@ -64,11 +64,12 @@ def plot_metric_vs_key(df: pd.DataFrame, metric: str, key: str, controllers: Seq
     scenarios = list(dict.fromkeys(df["scenario"]))
     vals = metric_values(df, metric)
     x_all = df[key].astype("float64").to_numpy(na_value=np.nan)
-    fig = Figure(figsize=(4.6 * len(scenarios), 3.6))
+    fig = new_figure(4.6 * len(scenarios), 3.6)
     axes = fig.subplots(1, len(scenarios), squeeze=False)
     fig.subplots_adjust(**_ROW_LAYOUT)
     for ax, scn in zip(axes[0], scenarios):
-        for c in controllers:
+        for i, c in enumerate(controllers):
+            col = controller_color(c, i)
             sel = ((df["scenario"] == scn) & (df["controller"] == c)).to_numpy(dtype=bool)
             x, y = x_all[sel], vals[sel]
             ok = np.isfinite(x) & np.isfinite(y)
@@ -77,11 +78,11 @@ def plot_metric_vs_key(df: pd.DataFrame, metric: str, key: str, controllers: Seq
                 continue
             levels = np.unique(x)
             if levels.size > MAX_LINE_LEVELS:
-                ax.scatter(x, y, s=10, alpha=0.6, label=c)
+                ax.scatter(x, y, s=10, alpha=0.6, color=col, label=c)
                 continue
             q = np.array([np.percentile(y[x == lv], [25, 50, 75]) for lv in levels])
-            line, = ax.plot(levels, q[:, 1], marker="o", label=c)
-            ax.fill_between(levels, q[:, 0], q[:, 2], color=line.get_color(), alpha=0.2, linewidth=0)
+            ax.plot(levels, q[:, 1], marker="o", color=col, label=c)
+            ax.fill_between(levels, q[:, 0], q[:, 2], color=col, alpha=0.2, linewidth=0)
         ax.set_title(scn)
         ax.set_xlabel(key)
         ax.set_ylabel(f"{metric} (median, IQR)")
@@ -100,7 +101,7 @@ def plot_polar(df: pd.DataFrame, metric: str, mag_col: str, dir_col: str, contro
                          "d": df[dir_col].astype("float64").to_numpy(na_value=np.nan), "v": vals})
     work = work[np.isfinite(work["v"]) & np.isfinite(work["r"]) & np.isfinite(work["d"])]
     med = work.groupby(["scenario", "controller", "r", "d"], sort=False)["v"].median().reset_index()
-    fig = Figure(figsize=(3.8 * len(controllers) + 1.2, 3.9 * len(scenarios)))
+    fig = new_figure(3.8 * len(controllers) + 1.2, 3.9 * len(scenarios))
     axes = fig.subplots(len(scenarios), len(controllers), subplot_kw={"projection": "polar"}, squeeze=False)
     fig.subplots_adjust(left=0.05, right=0.95, bottom=0.06, top=1.0 - 0.8 / (3.9 * len(scenarios)),
                         hspace=0.45, wspace=0.35)
@@ -125,7 +126,7 @@ def plot_polar(df: pd.DataFrame, metric: str, mag_col: str, dir_col: str, contro
 def plot_box(df: pd.DataFrame, metric: str, controllers: Sequence[str], path: Path) -> Path:
     scenarios = list(dict.fromkeys(df["scenario"]))
     vals = metric_values(df, metric)
-    fig = Figure(figsize=(1.6 * len(controllers) * len(scenarios) + 2.0, 3.6))
+    fig = new_figure(1.6 * len(controllers) * len(scenarios) + 2.0, 3.6)
     axes = fig.subplots(1, len(scenarios), squeeze=False)
     fig.subplots_adjust(**_ROW_LAYOUT)
     for ax, scn in zip(axes[0], scenarios):

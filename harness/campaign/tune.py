@@ -213,11 +213,9 @@ def plot_objective(table: pd.DataFrame, chosen: Mapping[str, Any], px4: Mapping[
                    path: Path) -> Path:
     """``objective.png``: the objective against the period, one line per damping; the
     chosen candidate and PX4's defaults marked."""
-    from matplotlib.figure import Figure
+    from harness.plots import new_figure, save_figure
 
-    from harness.plots import _save as save_figure
-
-    fig = Figure(figsize=(8, 5))
+    fig = new_figure(8, 5)
     ax = fig.add_subplot(1, 1, 1)
     for d, g in table.groupby("damping", sort=True):
         g = g.sort_values("period_s")

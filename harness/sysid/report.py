@@ -190,16 +190,14 @@ def markdown_report(result: SysidResult, identified_utc: str | None = None) -> s
 # --------------------------------------------------------------------------- plot
 def write_plot(result: SysidResult, path: Path | str) -> Path:
     """``sysid.png``: measured vs simulated bank (deg) for every held-out manoeuvre."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from harness.plots import new_figure, save_figure
 
     traces = result.validation_traces
     n = max(1, len(traces))
     ncols = 2 if n > 1 else 1
     nrows = math.ceil(n / ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(6.0 * ncols, 2.6 * nrows), squeeze=False)
+    fig = new_figure(6.0 * ncols, 2.6 * nrows)
+    axes = fig.subplots(nrows, ncols, squeeze=False)
     for ax, tr in zip(axes.flat, traces):
         ax.plot(tr.t_s, np.degrees(tr.bank_ref_rad), color="0.6", ls="--", lw=1.0, label="reference")
         ax.plot(tr.t_s, np.degrees(tr.bank_rad), color="k", lw=0.8, label="measured")
@@ -218,9 +216,7 @@ def write_plot(result: SysidResult, path: Path | str) -> Path:
     fig.suptitle(f"held-out 2-1-1 manoeuvres: b0={rm.b0:.3g}, a1={rm.a1:.3g}, a0={rm.a0:.3g}, "
                  f"fit {_fmt_fit(rm.fit_val_percent)} %", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    return save_figure(fig, path)
 
 
 # --------------------------------------------------------------------------- rerun
