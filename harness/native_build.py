@@ -1,12 +1,18 @@
-"""Compile C source into a shared library once, cached on disk by a hash of source and flags.
+"""Compile C sources into a shared library once, cached on disk by a hash of sources and
+flags, and load it: the one loader of the harness's C.
 
 The harness compiles three kinds of C at run time, all optional (each falls back to a
 Python or interpreted path, with one warning per process, when no compiler works):
 
-- the NMPC's generated RTI step (:mod:`controllers.guidance.nmpc.solver`, ``guidance.nmpc.codegen``);
-- the autopilot's plant step (:mod:`controllers.autopilot.native`) and the sensors and
-  estimators (:mod:`harness.estimation.native`), transcriptions of the Python classes that
-  give the same numbers bit for bit.
+- the NMPC's RTI step (:mod:`controllers.guidance.nmpc.solver`, ``guidance.nmpc.codegen``):
+  CasADi-generated C plus the hand-written driver ``controllers/guidance/nmpc/rti_driver.c``;
+- the autopilot's plant step (``controllers/autopilot/autopilot.c``, loaded by
+  :mod:`controllers.autopilot.native`) and the sensors and estimators
+  (``harness/estimation/pipeline.c``, :mod:`harness.estimation.native`), transcriptions of
+  the Python classes that give the same numbers bit for bit.
+
+Hand-written C lives in ``.c`` files shipped as package data (:func:`package_source`);
+``tests/test_c_sources.py`` compiles every one with ``-Wall -Wextra -Werror``.
 
 The compiler is ``$CC``, a command as ``make`` reads it (default ``gcc``; ``CC="ccache
 gcc"`` works). Libraries go to ``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harness``, named
@@ -14,6 +20,12 @@ gcc"`` works). Libraries go to ``$FW_NMPC_CACHE_DIR`` or ``~/.cache/fw-nmpc-harn
 thread) and renamed into place, so concurrent builders (campaign workers, a Dask worker's
 threads) never load a half-written file; a cached library cut
 short (shorter than its ELF headers say) is compiled again rather than loaded.
+
+Pruning: loading a cached library marks it used (its modification time); whenever a
+library is compiled, cached libraries no source has asked for in :data:`PRUNE_AFTER_S`
+(those of earlier sources, of other horizons or settings no longer flown) and temporary
+files left by killed builders are removed. A library in use is never older than that, so
+concurrent processes and checkouts sharing the cache keep what they load.
 """
 
 from __future__ import annotations
@@ -21,6 +33,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import hashlib
+import importlib.resources
 import logging
 import os
 import shlex
@@ -30,7 +43,7 @@ import subprocess
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 log = logging.getLogger(__name__)
@@ -41,6 +54,13 @@ DEFAULT_CACHE_DIR: Path = Path.home() / ".cache" / "fw-nmpc-harness"
 """Cache directory when :data:`CACHE_ENV` is unset."""
 CFLAGS: tuple[str, ...] = ("-O3", "-fPIC", "-shared")
 """Compiler flags of every library (before the caller's own)."""
+
+PRUNE_AFTER_S: float = 30 * 86400.0
+"""A cached library not loaded for this long (s) is removed when another is compiled."""
+
+Sources = str | bytes | Mapping[str, bytes]
+"""One C translation unit (text or bytes), or files by name (``.c`` files compiled and linked together,
+headers found beside them)."""
 
 _WARNED_NO_COMPILER: set[tuple[str, str]] = set()
 """(what, compiler) pairs already reported missing: the warning is logged once per process."""
@@ -84,14 +104,40 @@ def no_compiler(what: str, fallback: str) -> bool:
     return True
 
 
-def compile_library(source: bytes, name: str, *, what: str, fallback: str,
+def package_source(package: str, filename: str) -> bytes:
+    """A C source shipped as package data: ``filename`` beside the modules of ``package``
+    (e.g. ``package_source("harness.estimation", "pipeline.c")``), as bytes."""
+    return (importlib.resources.files(package) / filename).read_bytes()
+
+
+def _files(source: Sources, name: str) -> dict[str, bytes]:
+    if isinstance(source, str):
+        source = source.encode()
+    return {f"{name}.c": source} if isinstance(source, bytes) else dict(source)
+
+
+def library_path(source: Sources, name: str, *, flags: Sequence[str] = (), salt: str = "",
+                 directory: Path | None = None) -> Path:
+    """Where the library of ``source`` (see :func:`compile_library`) is cached: ``<name>_<hash>.so``,
+    the hash over every file's name and text, the flags and ``salt``."""
+    h = hashlib.sha256()
+    for fname, text in sorted(_files(source, name).items()):
+        h.update(fname.encode() + b"\0" + text + b"\0")
+    h.update((" ".join((*CFLAGS, *flags)) + salt).encode())
+    directory = Path(directory) if directory is not None else cache_dir()
+    return directory / f"{name}_{h.hexdigest()[:16]}.so"
+
+
+def compile_library(source: Sources, name: str, *, what: str, fallback: str,
                     flags: Sequence[str] = (), salt: str = "",
                     directory: Path | None = None) -> Path | None:
     """The shared library built from ``source``, compiled now unless already cached.
 
     Parameters
     ----------
-    source : the whole C translation unit
+    source : the whole C translation unit, or C files and headers by file name (every
+        ``.c`` file is compiled and linked into the one library; an include directive in quotes finds
+        the headers beside them)
     name : base name of the library file
     what : who asks, for the log (``"NMPC codegen"``, ``"estimation"``)
     fallback : what the caller does without the library, for the warning
@@ -107,22 +153,25 @@ def compile_library(source: bytes, name: str, *, what: str, fallback: str,
     if no_compiler(what, fallback):
         return None
     cc = _compiler_command()[1]
-    all_flags = (*CFLAGS, *flags)
-    key = hashlib.sha256(source + (" ".join(all_flags) + salt).encode()).hexdigest()[:16]
-    directory = Path(directory) if directory is not None else cache_dir()
-    lib = directory / f"{name}_{key}.so"
+    lib = library_path(source, name, flags=flags, salt=salt, directory=directory)
+    directory = lib.parent
     if lib.is_file():
         if _complete(lib):
+            with contextlib.suppress(OSError):  # marks it used (see Pruning); a read-only cache still serves
+                os.utime(lib)
             return lib
         # loading a library cut short kills the process (SIGBUS), so build it again
         log.warning("%s: the cached %s is truncated; compiling it again", what, lib)
     with tempfile.TemporaryDirectory(prefix="fw_build_") as tmp:
-        src_path = Path(tmp) / f"{name}.c"
-        src_path.write_bytes(source)
+        c_files = []
+        for fname, text in _files(source, name).items():
+            (Path(tmp) / fname).write_bytes(text)
+            if fname.endswith(".c"):
+                c_files.append(str(Path(tmp) / fname))
         tmp_lib = Path(tmp) / f"{name}.so"
         t0 = time.perf_counter()
-        # the flags come after the source so that libraries named there resolve its symbols
-        proc = subprocess.run([*cc, *CFLAGS, str(src_path), "-o", str(tmp_lib), *flags, "-lm"],
+        # the flags come after the sources so that libraries named there resolve their symbols
+        proc = subprocess.run([*cc, *CFLAGS, f"-I{tmp}", *c_files, "-o", str(tmp_lib), *flags, "-lm"],
                               capture_output=True, text=True)
         if proc.returncode != 0:
             log.warning("%s: compilation failed; %s:\n%s", what, fallback, proc.stderr[-2000:])
@@ -141,7 +190,24 @@ def compile_library(source: bytes, name: str, *, what: str, fallback: str,
             log.warning("%s: cannot store the compiled library in %s (%s); %s", what, directory, exc, fallback)
             return None
         log.info("%s: compiled %s in %.1f s", what, lib, time.perf_counter() - t0)
+    prune_cache(directory)
     return lib
+
+
+def prune_cache(directory: Path | None = None, *, older_than_s: float = PRUNE_AFTER_S) -> list[Path]:
+    """Remove the libraries of the cache not used (loaded or built) for ``older_than_s``
+    seconds, and temporary files of builders that died as long ago. Returns what was removed."""
+    directory = Path(directory) if directory is not None else cache_dir()
+    cutoff = time.time() - older_than_s
+    removed = []
+    for path in [*directory.glob("*.so"), *directory.glob("*.so.*.tmp")]:
+        with contextlib.suppress(OSError):  # gone already, or not ours to remove
+            if path.stat().st_mtime < cutoff:
+                path.unlink()
+                removed.append(path)
+    if removed:
+        log.info("native cache: removed %d unused files from %s", len(removed), directory)
+    return removed
 
 
 def _complete(path: Path) -> bool:
@@ -186,30 +252,51 @@ IEEE_FLAGS: tuple[str, ...] = ("-ffp-contract=off", "-fno-fast-math")
 multiply-adds (gcc contracts by default where the target has them, e.g. ARM), IEEE
 semantics."""
 
-_loaded: dict[tuple[str, str], ctypes.CDLL | None] = {}
-"""Libraries loaded in this process by (name, cache directory); None: unavailable."""
+_loaded: dict[str, ctypes.CDLL | None] = {}
+"""Libraries of this process by path (its name holds the hash of its sources); None: unavailable."""
 _LOAD_LOCK = threading.Lock()
-"""Held while :func:`load_library` builds and loads a library."""
+"""Held while a library is built and loaded."""
 
 
-def load_library(source: str, name: str, *, what: str, fallback: str,
+def open_library(path: Path, declare: Callable[[ctypes.CDLL], None]) -> ctypes.CDLL:
+    """The compiled library at ``path`` loaded with ``ctypes`` once per process, its
+    functions declared by ``declare`` (``restype``/``argtypes``).
+
+    Raises
+    ------
+    OSError : the file cannot be loaded
+    AttributeError : a function ``declare`` names is missing
+    """
+    key = str(path)
+    lib = _loaded.get(key)
+    if lib is None:
+        with _LOAD_LOCK:
+            lib = _loaded.get(key)
+            if lib is None:
+                lib = ctypes.CDLL(key)
+                declare(lib)
+                _loaded[key] = lib
+    return lib
+
+
+def load_library(source: Sources, name: str, *, what: str, fallback: str,
                  declare: Callable[[ctypes.CDLL], None], flags: Sequence[str] = IEEE_FLAGS) -> ctypes.CDLL | None:
     """The library of ``source`` loaded with ``ctypes`` (compiled once per cache, loaded once
-    per process), or None with a logged warning (see :func:`compile_library`).
+    per process, :func:`open_library`), or None with a logged warning (see :func:`compile_library`).
 
     Parameters
     ----------
-    source : the whole C translation unit
+    source : the C translation unit (:func:`package_source`), or files by name
     name, what, fallback, flags : as for :func:`compile_library`
     declare : sets ``restype``/``argtypes`` of the functions the caller uses
     """
-    key = (name, str(cache_dir()))
+    key = str(library_path(source, name, flags=flags))
     if key in _loaded:
         return _loaded[key]
     with _LOAD_LOCK:  # threads of one process (a Dask worker's) build and load it once
         if key not in _loaded:
+            path = compile_library(source, name, what=what, fallback=fallback, flags=flags)
             lib = None
-            path = compile_library(source.encode(), name, what=what, fallback=fallback, flags=flags)
             if path is not None:
                 try:
                     lib = ctypes.CDLL(str(path))
@@ -221,24 +308,37 @@ def load_library(source: str, name: str, *, what: str, fallback: str,
         return _loaded[key]
 
 
+def doubles(values: Sequence[float]) -> ctypes.Array:
+    """``values`` as a C array of doubles (keep it alive while C reads it)."""
+    return (ctypes.c_double * len(values))(*values)
+
+
 class NativeHandle:
-    """A C object of a loaded library: ``<prefix>_create(const double *cfg)`` makes it,
-    ``<prefix>_free`` frees it when this handle goes.
+    """A C object of a loaded library: ``<prefix>_create(*args)`` makes it, ``<prefix>_free``
+    frees it when this handle goes.
 
     Parameters
     ----------
     lib : the library (``<prefix>_create`` and ``<prefix>_free`` declared)
     prefix : the functions' common prefix
-    cfg : the doubles ``<prefix>_create`` reads
+    args : what ``<prefix>_create`` takes (ctypes values or objects ``argtypes`` converts)
+
+    Raises
+    ------
+    MemoryError : ``<prefix>_create`` returned NULL
     """
 
-    def __init__(self, lib: ctypes.CDLL, prefix: str, cfg: Sequence[float]) -> None:
-        arr = (ctypes.c_double * len(cfg))(*cfg)
+    def __init__(self, lib: ctypes.CDLL, prefix: str, *args) -> None:
         self._lib = lib
         self._free = getattr(lib, f"{prefix}_free")
-        self._ctx = ctypes.c_void_p(getattr(lib, f"{prefix}_create")(ctypes.addressof(arr)))
+        self._ctx = ctypes.c_void_p(getattr(lib, f"{prefix}_create")(*args))
         if not self._ctx.value:
             raise MemoryError(f"{prefix}_create failed")
+
+    @property
+    def ctx(self) -> ctypes.c_void_p:
+        """The C object (valid while this handle lives)."""
+        return self._ctx
 
     def __del__(self) -> None:
         ctx = getattr(self, "_ctx", None)

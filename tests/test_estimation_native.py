@@ -146,6 +146,9 @@ def test_the_library_is_cached(monkeypatch, tmp_path):
     libs = list(tmp_path.glob("fw_estimation_*.so"))
     assert len(libs) == 1
     monkeypatch.setattr(native_build, "_loaded", {})
-    mtime = libs[0].stat().st_mtime_ns
+    inode = libs[0].stat().st_ino
+    runs = []
+    run = native_build.subprocess.run
+    monkeypatch.setattr(native_build.subprocess, "run", lambda *a, **kw: runs.append(a) or run(*a, **kw))
     assert Knowledge(_scn()).native  # loaded again, not rebuilt
-    assert list(tmp_path.glob("fw_estimation_*.so")) == libs and libs[0].stat().st_mtime_ns == mtime
+    assert runs == [] and list(tmp_path.glob("fw_estimation_*.so")) == libs and libs[0].stat().st_ino == inode

@@ -45,9 +45,44 @@ def test_compiles_once_and_loads_from_the_cache(cache, monkeypatch):
     assert len(built) == 1
     assert _load() is lib  # loaded once per process
     monkeypatch.setattr(native_build, "_loaded", {})
-    mtime = built[0].stat().st_mtime_ns
+    inode = built[0].stat().st_ino
+    runs = []
+    run = subprocess.run
+    monkeypatch.setattr(native_build.subprocess, "run", lambda *a, **kw: runs.append(a) or run(*a, **kw))
     assert _load().fw_test_twice(3.0) == 6.0  # a new process: from the cache, not rebuilt
-    assert built[0].stat().st_mtime_ns == mtime and list(cache.glob("*")) == built
+    assert runs == [] and built[0].stat().st_ino == inode and list(cache.glob("*")) == built
+
+
+def test_sources_by_file_name_compile_into_one_library(cache):
+    """C files and a header by name (the NMPC's generated code and its driver): every .c
+    file is compiled and linked, the header found beside them."""
+    files = {"twice.h": b"double fw_twice(double x);\n",
+             "twice.c": b"#include \"twice.h\"\ndouble fw_twice(double x) { return 2.0 * x; }\n",
+             "quad.c": b"#include \"twice.h\"\ndouble fw_quad(double x) { return fw_twice(fw_twice(x)); }\n"}
+
+    def declare(lib):
+        lib.fw_quad.restype, lib.fw_quad.argtypes = ctypes.c_double, [ctypes.c_double]
+
+    lib = native_build.load_library(files, "fw_test_files", what="test", fallback="-", declare=declare)
+    assert lib.fw_quad(1.5) == 6.0
+    other = native_build.library_path({**files, "twice.h": files["twice.h"] + b"\n"}, "fw_test_files")
+    assert other != native_build.library_path(files, "fw_test_files")  # every file is in the hash
+
+
+def test_the_cache_keeps_what_is_used_and_prunes_the_rest(cache):
+    """Compiling a library removes the cached ones no source asked for in PRUNE_AFTER_S and
+    stale temporary files; a library loaded since is marked used and kept."""
+    used = native_build.compile_library(SOURCE.encode(), "fw_test", what="test", fallback="-")
+    stale = native_build.compile_library(SOURCE.encode(), "fw_test", what="test", fallback="-", flags=("-O1",))
+    temp = cache / "fw_test_0123456789abcdef.so.99.1.tmp"
+    temp.write_bytes(b"half")
+    long_ago = native_build.time.time() - native_build.PRUNE_AFTER_S - 60.0
+    for p in (used, stale, temp):
+        os.utime(p, (long_ago, long_ago))
+    assert native_build.compile_library(SOURCE.encode(), "fw_test", what="test", fallback="-") == used
+    assert used.stat().st_mtime > long_ago + 1.0  # marked used by the cache hit
+    fresh = native_build.compile_library(SOURCE.encode(), "fw_test", what="test", fallback="-", flags=("-O2",))
+    assert sorted(cache.iterdir()) == sorted([used, fresh])
 
 
 def test_other_flags_are_another_library(cache):

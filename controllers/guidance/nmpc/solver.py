@@ -52,6 +52,7 @@ import tempfile
 import threading
 import time
 import weakref
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -246,17 +247,36 @@ def _post_function(ocp: LateralOcp) -> ca.Function:
 
 
 # --------------------------------------------------------------------------- code generation
+def generate_c(functions: list[ca.Function]) -> dict[str, bytes]:
+    """CasADi's C for ``functions``: ``fw_nmpc_generated.c`` and its header
+    (:data:`~controllers.guidance.nmpc.native.GENERATED_NAME`), by file name."""
+    gen = native.GENERATED_NAME
+    with tempfile.TemporaryDirectory(prefix="fw_nmpc_gen_") as tmp:
+        cg = ca.CodeGenerator(f"{gen}.c", {"with_header": True})
+        for f in functions:
+            cg.add(f)
+        cg.generate(str(Path(tmp)) + os.sep)
+        return {f"{gen}{ext}": (Path(tmp) / f"{gen}{ext}").read_bytes() for ext in (".c", ".h")}
+
+
+def native_functions(ocp: LateralOcp, hessian_reg: float) -> list[ca.Function]:
+    """The generated functions the native step's driver calls: prep, lin_stages, post."""
+    return [_prep_function(ocp), _lin_stages_function(ocp, hessian_reg), _post_function(ocp)]
+
+
 def build_library(functions: list[ca.Function], name: str, directory: Path | None = None,
-                  extra_source: str = "", link_flags: tuple[str, ...] = ()) -> Path | None:
-    """Generate C for ``functions`` (plus ``extra_source``), compile it once, cached by hash
-    (:func:`harness.native_build.compile_library`).
+                  extra_source: str | Mapping[str, bytes] = "", link_flags: tuple[str, ...] = ()) -> Path | None:
+    """Generate C for ``functions`` (``fw_nmpc_generated.c`` and its header), compile it with
+    ``extra_source`` once, cached by hash (:func:`harness.native_build.compile_library`).
 
     Parameters
     ----------
     functions : CasADi functions to put into one shared library
     name : base name of the library
     directory : cache directory (default :func:`harness.native_build.cache_dir`)
-    extra_source : C code appended to the generated code (may call the generated functions)
+    extra_source : C files by name compiled and linked with the generated code (they may
+        include ``fw_nmpc_generated.h`` and call the generated functions), or C text
+        appended to the generated file
     link_flags : further compiler/linker flags (include paths, libraries)
 
     Returns
@@ -267,12 +287,13 @@ def build_library(functions: list[ca.Function], name: str, directory: Path | Non
     fallback = "using interpreted CasADi functions"
     if native_build.no_compiler("NMPC codegen", fallback):  # no code generated for nothing
         return None
-    with tempfile.TemporaryDirectory(prefix="fw_nmpc_gen_") as tmp:
-        cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-        for f in functions:
-            cg.add(f)
-        source = Path(cg.generate(str(Path(tmp)) + os.sep)).read_bytes() + extra_source.encode()
-    return native_build.compile_library(source, name, what="NMPC codegen", fallback=fallback,
+    gen = native.GENERATED_NAME
+    files = generate_c(functions)
+    if isinstance(extra_source, str):
+        files[f"{gen}.c"] += extra_source.encode()
+    else:
+        files.update(extra_source)
+    return native_build.compile_library(files, name, what="NMPC codegen", fallback=fallback,
                                         flags=link_flags, salt=ca.__version__, directory=directory)
 
 
@@ -283,7 +304,7 @@ _NATIVE_LIBS_LOCK = threading.Lock()
 
 def _native_library(ocp: LateralOcp, hessian_reg: float, cache: Path | None) -> Path | None:
     """The compiled native RTI step of ``ocp`` (:func:`build_library` of its generated
-    functions and :data:`native.SHIM_SOURCE`), generated once per OCP object and process:
+    functions and the driver, :data:`native.DRIVER_FILE`), generated once per OCP object and process:
     a shared OCP (:func:`~controllers.guidance.nmpc.ocp.shared_ocp`) builds its functions and
     their C once for all the runs of a comparison or a campaign worker."""
     key = (float(hessian_reg), str(Path(cache) if cache is not None else native_build.cache_dir()))
@@ -291,9 +312,8 @@ def _native_library(ocp: LateralOcp, hessian_reg: float, cache: Path | None) -> 
         lib = _NATIVE_LIBS.get(ocp, {}).get(key)
         if lib is not None and lib.is_file():
             return lib
-        funcs = [_prep_function(ocp), _lin_stages_function(ocp, hessian_reg), _post_function(ocp)]
-        lib = build_library(funcs, f"fw_nmpc_rti_native_n{ocp.horizon}", cache,
-                            extra_source=native.SHIM_SOURCE, link_flags=tuple(native.build_flags()))
+        lib = build_library(native_functions(ocp, hessian_reg), f"fw_nmpc_rti_native_n{ocp.horizon}", cache,
+                            extra_source=native.driver_files(), link_flags=tuple(native.build_flags()))
         if lib is not None:
             _NATIVE_LIBS.setdefault(ocp, {})[key] = lib
         return lib
@@ -401,7 +421,7 @@ class RtiSolver:
                 try:
                     self._native = NativeRti(lib, ocp.horizon, ocp.nw, int(qp_iter_max),
                                              self.w_guess, self.x_init, self.P)
-                except (OSError, RuntimeError) as exc:
+                except (OSError, AttributeError, MemoryError) as exc:
                     log.warning("NMPC codegen: cannot load %s (%s); using the conic path", lib, exc)
             if self._native is not None:
                 self.codegen_active, self.qp_path = True, "native"
