@@ -18,8 +18,10 @@ from controllers.autopilot import Autopilot, AutopilotGains, load_gains
 from controllers.autopilot.native import NativeAutopilot
 from harness.plant.jsbsim_plant import JSBSimPlant
 
-PLANT_DT_S: float = 1.0 / 120.0
-"""The plant step of every JSBSim flight (s): the autopilot runs at 120 Hz."""
+PLANT_RATE_HZ: int = 120
+"""Plant steps per simulated second: the autopilot runs at 120 Hz."""
+PLANT_DT_S: float = 1.0 / PLANT_RATE_HZ
+"""The plant step of every JSBSim flight (s)."""
 
 
 def autopilot_stepper(plant: JSBSimPlant, ap: Autopilot,

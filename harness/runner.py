@@ -23,7 +23,7 @@ from controllers.guidance.base import Guidance, GuidanceInput
 from controllers.registry import make_guidance
 from harness.envelope import Envelope, load_envelope
 from harness.estimation.knowledge import Knowledge
-from harness.inner_loop import PLANT_DT_S, autopilot_stepper
+from harness.inner_loop import PLANT_DT_S, PLANT_RATE_HZ, autopilot_stepper
 from harness.interrupt import interrupted_failure, stop_requested
 from harness.mission.builder import MissionPath, path_for_scenario
 from harness.mission.tracker import MissionTracker
@@ -231,7 +231,10 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     bar = progress_bar(options.progress, round(duration_s, 1), f"{scn.name}/{name}", bar_format=_SIM_BAR_FORMAT)
     first = True
     # the per-plant-step calls as local names (the loop below runs 120 times a simulated second)
-    dt_s, wind_at, command_at = PLANT_DT_S, wind.__call__, delay.at
+    # the time of step k is k / 120 (correctly rounded), not k * (1/120), which carries the
+    # rounding of 1/120 into the sample times (k = 23: 0.19166666666666665 for 23/120 =
+    # 0.19166666666666668; 497 of the first 6000 steps differ in the last bit)
+    rate_hz, wind_at, command_at = PLANT_RATE_HZ, wind.__call__, delay.at
     ap_compiled = False
     if ap is not None:
         set_wind = plant.set_wind
@@ -244,7 +247,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     gc.freeze()
     try:
         while k <= n_steps:
-            t_s = k * dt_s
+            t_s = k / rate_hz
             if k % decim == 0:
                 if stop_requested():
                     failure = interrupted_failure(t_s)
@@ -313,7 +316,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                     break
             if k == n_steps:
                 break
-            w = wind_at(t_s + dt_s)
+            w = wind_at((k + 1) / rate_hz)  # the wind at the end of this step: the next t_s
             applied = command_at(k)
             if ap is not None:
                 set_wind(w)
@@ -322,8 +325,8 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                 plant.step(applied, w)
             k += 1
     except Exception as exc:  # plant, autopilot or tracker: keep the rows flown so far
-        log.exception("run loop raised at t=%.2f s", k * PLANT_DT_S)
-        failure = f"run loop raised at t={k * PLANT_DT_S:.2f} s: {exc!r}"
+        log.exception("run loop raised at t=%.2f s", k / PLANT_RATE_HZ)
+        failure = f"run loop raised at t={k / PLANT_RATE_HZ:.2f} s: {exc!r}"
     finally:
         gc.unfreeze()
         if bar is not None:

@@ -69,6 +69,16 @@ def test_kinematic_plant_flies_the_roll_model_without_autopilot():
     assert np.allclose(res.columns["airspeed_mps"], 14.0)
 
 
+def test_sample_times_are_the_step_count_over_the_plant_rate():
+    """t_s of plant step k is k / 120, correctly rounded (not k * (1/120), which differs in
+    the last bit at about one step in twelve)."""
+    r = simulate(load_scenario(resolve_scenario_path("line_crosswind"), ["plant=kinematic"]), "l1",
+                 options=RunOptions(progress=False, duration_s=6.0))
+    steps = np.arange(len(r.columns["t_s"])) * 6  # 20 Hz guidance: every 6th of 120 plant steps
+    np.testing.assert_array_equal(r.columns["t_s"], steps / 120)
+    assert not np.array_equal(r.columns["t_s"], steps * PLANT_DT_S)
+
+
 def test_warnings_once_lets_each_message_through_once(caplog):
     import logging
 
