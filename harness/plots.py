@@ -11,13 +11,17 @@ matplotlib's fast paths, measured on ``benchmarks/bench_outputs.py``:
 - a :class:`~matplotlib.figure.Figure` on the Agg canvas (no pyplot, no global backend,
   no display), laid out by fixed grid fractions (no layout engine) and titles at a fixed
   height (:data:`TITLE_Y`: automatic placement measures every tick label first);
-- at most :data:`NBINS` ticks per axis and no repeated time labels on stacked panels
-  (every tick is a set of artists built at draw time);
-- time series decimated to their minimum and maximum per pixel column
-  (:func:`decimate`) once a pixel holds several samples: the same picture, fewer vertices;
-- PNG through Pillow at zlib level :data:`PNG_COMPRESS_LEVEL` (the figures are flat
-  colour on white; level 6 makes them ~10 % smaller at ~3x the time), from pixels that
-  :func:`render` takes off the canvas, so the encoding can run in another thread.
+- the axes of ``summary.png`` and ``compare.png`` built once per thread and cleared of
+  their data for each figure (:class:`_RunAxes`): building the axes and their tick
+  artists was about a third of a new figure's cost (143 ms new, 100 ms reused);
+- axis labels placed from the tick labels' advance widths (:func:`_place_axis_labels`),
+  at most :data:`NBINS` ticks per axis, no repeated time labels on stacked panels, and
+  unhinted text (:data:`RC`);
+- time series decimated to the first, lowest, highest and last sample of each pixel
+  column (:func:`decimate`) once a column holds several: the same picture, fewer vertices;
+- PNG through Pillow at zlib level :data:`PNG_COMPRESS_LEVEL` (on ``summary.png``, level 6
+  is 5 % smaller and 40 % slower), from pixels that :func:`render` takes off the canvas, so
+  the encoding can run in another thread.
 
 Maps are top-down with east on the x axis and north on the y axis, equal aspect, so the
 picture is the path as seen from above with north up. Angles in the CSV are radians and
