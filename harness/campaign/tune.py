@@ -268,13 +268,11 @@ def plot_objective(table: pd.DataFrame, chosen: Mapping[str, Any], px4: Mapping[
     """``objective.png``: the objective against the first tuned key (the period; the tracking
     weight scale, on a log axis), one line per value of the second; the chosen candidate and
     the reference defaults marked."""
-    from matplotlib.figure import Figure
-
-    from harness.plots import _save as save_figure
+    from harness.plots import new_figure, save_figure
 
     kx, kl = TUNABLE[ctrl]
     ref = reference_label(ctrl)
-    fig = Figure(figsize=(8, 5))
+    fig = new_figure(8, 5)
     ax = fig.add_subplot(1, 1, 1)
     for d, g in table.groupby(kl, sort=True):
         g = g.sort_values(kx)
