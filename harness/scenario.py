@@ -773,6 +773,10 @@ class NmpcSettings(_Model):
     """Time constant of an offset-free estimate of the roll model's input disturbance, s (0: off): what the
     aircraft's closed roll loop holds differently from the identified model in steady state (its DC gain, a
     bank offset)."""
+    xtrack_integral_tau_s: NonNegFloat = 0.0
+    """Integral action on arcs (0: off): the circle the prediction tracks moves by the integral of the
+    cross-track error over this time constant, s, so no steady error on a circle remains whatever the model
+    gets wrong in the turn (docs/guidance.md, NMPC options)."""
     bank_targets: bool = False
     """Weigh the bank and its reference against the bank that flies the active arc's curvature over ground
     (ramped out over the last second before the arc's end) instead of against zero: no standing error on

@@ -11,7 +11,7 @@ import numpy as np
 
 from controllers.guidance.base import GuidanceInput
 from controllers.guidance.nmpc.controller import NmpcGuidance, fly_kinematic
-from controllers.guidance.nmpc.model import IP_FF, IP_ROLL_BIAS, IP_V
+from controllers.guidance.nmpc.model import IP_FF, IP_ROLL_BIAS, IP_SEG_CUR, IP_V
 from harness.mission.geometry import Arc, Line
 from harness.plant.kinematic import KinematicPlant
 from harness.scenario import NmpcSettings, RollModel
@@ -82,3 +82,26 @@ def test_roll_bias_and_bank_targets_remove_the_standing_error_on_a_circle() -> N
     both = _circle(_guidance(roll_bias_tau_s=2.0, bank_targets=True)).settled_rms_xtrack_m(30.0)
     assert base > 0.1
     assert both < 0.2 * base and both < 0.03
+
+
+def test_xtrack_integral_removes_the_standing_error_on_a_circle() -> None:
+    """The roll model's DC gain wrong by 6 % and the bank weights' price on the circle's bank:
+    a standing error without the integral, none with it (and no roll bias or bank targets)."""
+    base = _circle(_guidance(), duration_s=60.0).settled_rms_xtrack_m(40.0)
+    integral = _circle(_guidance(xtrack_integral_tau_s=5.0), duration_s=60.0).settled_rms_xtrack_m(40.0)
+    assert base > 0.1
+    assert integral < 0.1 * base
+
+
+def test_xtrack_integral_starts_from_zero_on_each_arc_and_is_bounded() -> None:
+    g = _guidance(xtrack_integral_tau_s=1.0)
+    far = _input(0.0, 14.0)
+    arc_inp = dataclasses.replace(far, active=CIRCLE, state=dataclasses.replace(far.state, north_m=48.5, east_m=0.0))
+    g.reset(arc_inp)
+    for k in range(1, 200):  # 1.5 m inside the circle, held: the integral saturates at the gate
+        g._update_xtrack_integral(dataclasses.replace(arc_inp, t_s=0.05 * k), 0.05)
+    assert g._xt_int_m == 2.0
+    p = g.model_parameters(arc_inp)
+    assert p[IP_SEG_CUR + 3] == CIRCLE.radius_m + 2.0  # the model's circle moved outward (cw)
+    g._update_xtrack_integral(far, 0.05)  # a line: no integral
+    assert g._xt_int_m == 0.0 and g._xt_int_seg is None

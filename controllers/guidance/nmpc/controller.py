@@ -47,7 +47,7 @@ from math import isfinite
 import numpy as np
 
 from controllers.guidance.base import Guidance, GuidanceInput, GuidanceOutput
-from controllers.guidance.nmpc.model import IP_V, IP_WE, IP_WN, NP, NX, model_params, update_model_params
+from controllers.guidance.nmpc.model import IP_SEG_CUR, IP_V, IP_WE, IP_WN, NP, NX, model_params, update_model_params
 from controllers.guidance.nmpc.ocp import PlanAligner, align_plan, plan_change_weights, shared_ocp
 from controllers.guidance.nmpc.solver import SolveResult, make_solver
 from harness.mission.geometry import Arc, Segment
@@ -55,6 +55,10 @@ from harness.plant.kinematic import KinematicPlant
 from harness.scenario import NmpcSettings, RollModel, Scenario
 
 log = logging.getLogger(__name__)
+
+
+XTRACK_INTEGRAL_GATE_M: float = 2.0
+"""Cross-track error (m) within which the arc's cross-track integral integrates, and its bound."""
 
 
 class NmpcGuidance(Guidance):
@@ -119,6 +123,8 @@ class NmpcGuidance(Guidance):
         self._roll_lp_y = 0.0      # low-passes of the roll residual and of the bank rate
         self._roll_lp_q = math.nan
         self._bank_ref_out = math.nan  # the bank reference returned by the last call, rad
+        self._xt_int_m = 0.0       # cross-track integral on the active arc, m
+        self._xt_int_seg: Arc | None = None
 
     def set_diagnostics(self, on: bool) -> None:
         """Compute ``cost`` and the array ``extras`` (default on). Off (the run loop's
@@ -195,6 +201,31 @@ class NmpcGuidance(Guidance):
         limit = self.bank_limit_rad
         self._roll_bias = min(max(bias, -limit), limit)
 
+    def _update_xtrack_integral(self, inp: GuidanceInput, dt_s: float) -> None:
+        """Integrate the cross-track error on the active arc (m per ``xtrack_integral_tau_s``).
+
+        Whatever the model gets wrong in a steady turn (the roll loop's DC gain, the bank
+        weights' price on the bank a circle needs, the turn rate of a real aircraft at that
+        bank) leaves a steady cross-track error that the prediction cannot see. The integral
+        ``I = (1/T) int e_t dt`` moves the circle the model tracks by ``I`` (radius
+        ``R + dir I``: outward when the aircraft sits inside) until the error the aircraft
+        flies is zero, the classic integral action of offset-free tracking. It integrates
+        only within :data:`XTRACK_INTEGRAL_GATE_M` of the arc (not while capturing it), is
+        held within that bound, and starts from zero on every new segment (lines have no
+        turn to get wrong).
+        """
+        seg, st = inp.active, inp.state
+        if not isinstance(seg, Arc):
+            self._xt_int_m, self._xt_int_seg = 0.0, None
+            return
+        if seg is not self._xt_int_seg:
+            self._xt_int_m, self._xt_int_seg = 0.0, seg
+        e_t = seg.xtrack_m(float(st.north_m), float(st.east_m))
+        if isfinite(e_t) and abs(e_t) < XTRACK_INTEGRAL_GATE_M and dt_s > 0.0:
+            bound = XTRACK_INTEGRAL_GATE_M
+            self._xt_int_m = min(max(self._xt_int_m + dt_s / self.settings.xtrack_integral_tau_s * e_t,
+                                     -bound), bound)
+
     def _fill_model_params(self, inp: GuidanceInput) -> bool:
         if inp.active is None:
             return False
@@ -222,6 +253,9 @@ class NmpcGuidance(Guidance):
             self._p_fixed_finite = bool(np.all(np.isfinite(p[fixed])))
         else:  # only airspeed and wind change between calls
             update_model_params(p, v, (w_n, w_e), self._roll_bias)
+        if self._xt_int_seg is not None:  # the active arc as the prediction tracks it
+            arc = self._xt_int_seg
+            p[IP_SEG_CUR + 3] = arc.radius_m + arc.direction * self._xt_int_m
         return self._p_fixed_finite and isfinite(p[IP_V]) and isfinite(p[IP_WN]) and isfinite(p[IP_WE])
 
     def model_parameters(self, inp: GuidanceInput) -> np.ndarray | None:
@@ -246,6 +280,7 @@ class NmpcGuidance(Guidance):
         self._airspeed = float(inp.state.airspeed_mps)
         self._roll_bias = self._roll_lp_y = 0.0
         self._roll_lp_q = float(inp.state.bank_rate_rps)
+        self._xt_int_m, self._xt_int_seg = 0.0, None
         self._bank_ref_out = float(inp.state.bank_rad)  # what the aircraft held before guidance
         if self.settings.offset_free:  # start from the first measurement
             self._update_disturbance(inp, 1.0)
@@ -276,6 +311,8 @@ class NmpcGuidance(Guidance):
             self._update_disturbance(inp, dt_s / (s.disturbance_tau_s + dt_s))
             if s.roll_bias_tau_s > 0.0:
                 self._update_roll_bias(inp, dt_s)
+            if s.xtrack_integral_tau_s > 0.0:
+                self._update_xtrack_integral(inp, dt_s)
         # previous plan, time-aligned to now: warm start (states extrapolated, controls
         # held) and, its controls, the plan-change reference
         w_guess, u_ref = self._w_guess, self._u_ref
