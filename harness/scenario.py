@@ -763,9 +763,10 @@ class NmpcSettings(_Model):
     """Offset-free NMPC: predict with the wind plus a low-passed ground-velocity disturbance estimate, so a
     wrong wind leaves no steady offset (false: the paper's formulation exactly; the reproduction's simulation
     study uses false)."""
-    disturbance_tau_s: PosFloat = 1.0
-    """Time constant of the offset-free disturbance estimate's low-pass, s."""
-    airspeed_tau_s: NonNegFloat = 0.0
+    disturbance_tau_s: PosFloat = 0.1
+    """Time constant of the offset-free disturbance estimate's low-pass, s (short: the prediction follows a
+    wind change within a few tenths of a second, before the wind estimate does; docs/guidance.md)."""
+    airspeed_tau_s: NonNegFloat = 1.0
     """Time constant of a low-pass of the measured airspeed the offset-free prediction uses, s (0: the
     measurement of each call). The airspeed sensor's noise is what makes the NMPC's bank reference busy under
     estimated knowledge (docs/guidance.md, NMPC options); 1 s removes most of it."""
@@ -773,14 +774,10 @@ class NmpcSettings(_Model):
     """Time constant of an offset-free estimate of the roll model's input disturbance, s (0: off): what the
     aircraft's closed roll loop holds differently from the identified model in steady state (its DC gain, a
     bank offset)."""
-    xtrack_integral_tau_s: NonNegFloat = 0.0
+    xtrack_integral_tau_s: NonNegFloat = 5.0
     """Integral action on arcs (0: off): the circle the prediction tracks moves by the integral of the
     cross-track error over this time constant, s, so no steady error on a circle remains whatever the model
     gets wrong in the turn (docs/guidance.md, NMPC options)."""
-    bank_targets: bool = False
-    """Weigh the bank and its reference against the bank that flies the active arc's curvature over ground
-    (ramped out over the last second before the arc's end) instead of against zero: no standing error on
-    circles from the bank weights (docs/guidance.md, NMPC options)."""
     excess_wind: bool = True
     """Excess-wind formulation (README, NMPC in wind stronger than the airspeed): below 3 m/s of predicted
     ground speed, and from a wind of 0.9x the airspeed on (fully at 1x), the course error hands over to the

@@ -1,6 +1,6 @@
-"""The NMPC's offset-free options (``docs/guidance.md``, NMPC options): the airspeed low-pass,
-the roll model's input disturbance and the bank targets. Off by default: the default model
-parameters and outputs are the formulation without them."""
+"""The NMPC's offset-free options (``docs/guidance.md``, NMPC options): the airspeed low-pass
+and the arc's cross-track integral (on by default) and the roll model's input disturbance
+(off by default)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import numpy as np
 
 from controllers.guidance.base import GuidanceInput
 from controllers.guidance.nmpc.controller import NmpcGuidance, fly_kinematic
-from controllers.guidance.nmpc.model import IP_FF, IP_ROLL_BIAS, IP_SEG_CUR, IP_V
+from controllers.guidance.nmpc.model import IP_ROLL_BIAS, IP_SEG_CUR, IP_V
 from harness.mission.geometry import Arc, Line
 from harness.plant.kinematic import KinematicPlant
 from harness.scenario import NmpcSettings, RollModel
@@ -38,14 +38,18 @@ def _input(t_s: float, airspeed: float) -> GuidanceInput:
     return GuidanceInput(t_s, st, np.zeros(3), Line((0.0, 0.0), (500.0, 0.0)), None)
 
 
-def test_defaults_leave_the_new_parameters_out() -> None:
-    g = _guidance()
-    p = g.model_parameters(_input(0.0, 14.0))
-    assert p[IP_FF] == 0.0 and p[IP_ROLL_BIAS] == 0.0
-    on = _guidance(bank_targets=True, roll_bias_tau_s=2.0).model_parameters(_input(0.0, 14.0))
-    assert on[IP_FF] == 1.0
-    paper = _guidance(bank_targets=True, offset_free=False).model_parameters(_input(0.0, 14.0))
-    assert paper[IP_FF] == 0.0  # offset_free: false is the paper's formulation, options or not
+#: The formulation without the options that are on by default.
+PLAIN = {"airspeed_tau_s": 0.0, "xtrack_integral_tau_s": 0.0}
+
+
+def test_the_roll_bias_is_off_by_default_and_in_the_papers_formulation() -> None:
+    for kw in ({}, {"roll_bias_tau_s": 2.0, "offset_free": False}):
+        g = _guidance(**kw)
+        _circle(g, duration_s=10.0)
+        assert g._roll_bias == 0.0 and g.model_parameters(_input(10.0, 14.0))[IP_ROLL_BIAS] == 0.0
+    g = _guidance(roll_bias_tau_s=2.0)
+    _circle(g, duration_s=10.0)
+    assert g._roll_bias != 0.0
 
 
 def test_airspeed_low_pass_takes_the_noise_out_of_the_prediction() -> None:
@@ -77,18 +81,12 @@ def test_roll_bias_converges_to_the_plants_steady_state_difference() -> None:
     assert abs(expected) > math.radians(0.5)
 
 
-def test_roll_bias_and_bank_targets_remove_the_standing_error_on_a_circle() -> None:
-    base = _circle(_guidance()).settled_rms_xtrack_m(30.0)
-    both = _circle(_guidance(roll_bias_tau_s=2.0, bank_targets=True)).settled_rms_xtrack_m(30.0)
-    assert base > 0.1
-    assert both < 0.2 * base and both < 0.03
-
-
 def test_xtrack_integral_removes_the_standing_error_on_a_circle() -> None:
     """The roll model's DC gain wrong by 6 % and the bank weights' price on the circle's bank:
-    a standing error without the integral, none with it (and no roll bias or bank targets)."""
-    base = _circle(_guidance(), duration_s=60.0).settled_rms_xtrack_m(40.0)
-    integral = _circle(_guidance(xtrack_integral_tau_s=5.0), duration_s=60.0).settled_rms_xtrack_m(40.0)
+    a standing error without the integral, none with it (the default; no roll bias)."""
+    assert NmpcSettings().xtrack_integral_tau_s == 5.0
+    base = _circle(_guidance(**PLAIN), duration_s=60.0).settled_rms_xtrack_m(40.0)
+    integral = _circle(_guidance(**{**PLAIN, "xtrack_integral_tau_s": 5.0}), duration_s=60.0).settled_rms_xtrack_m(40.0)
     assert base > 0.1
     assert integral < 0.1 * base
 

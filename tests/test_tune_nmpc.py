@@ -35,6 +35,9 @@ def aircraft(tmp_path: Path) -> Path:
     """A copy of the Techpod with its baselines' tuned values but no nmpc section."""
     dest = tmp_path / "ac" / "techpod"
     shutil.copytree(AIRCRAFT_ROOT / "techpod", dest)
+    path = dest / GUIDANCE_FILE  # the shipped file's nmpc section left out
+    path.write_text(yaml.safe_dump({k: v for k, v in yaml.safe_load(path.read_text()).items() if k != "nmpc"},
+                                   sort_keys=False))
     return dest
 
 
@@ -71,7 +74,7 @@ def test_the_shipped_nmpc_tuning_trains_like_the_baselines_and_holds_the_default
 
 
 def test_a_grid_without_the_defaults_is_refused_naming_the_key(tmp_path):
-    text = (CAMPAIGN_ROOT / "tune_nmpc.yaml").read_text().replace("[0.3, 0.5, 1.0, 2.0]", "[0.3, 0.5]")
+    text = (CAMPAIGN_ROOT / "tune_nmpc.yaml").read_text().replace("[0.05, 0.1, 0.2, 0.4]", "[0.3, 0.5]")
     path = tmp_path / "t.yaml"
     path.write_text(text.replace("  - tuning/", f"  - {CAMPAIGN_ROOT.parent}/tuning/"))
     with pytest.raises(ScenarioError) as e:

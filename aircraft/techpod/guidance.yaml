@@ -1,6 +1,7 @@
-# Tuned baseline guidance gains of this aircraft, written by `harness tune` (docs/tuning.md).
-# Scenarios that do not set guidance.<controller>.period_s/damping fly these values unless
-# guidance.baseline_gains is px4. Each section's `tuning` entry records how they were found.
+# Tuned guidance gains of this aircraft, written by `harness tune` (docs/tuning.md).
+# Scenarios that do not set guidance.<controller>.period_s/damping (nmpc: tracking_weight_scale/
+# disturbance_tau_s) fly these values unless guidance.baseline_gains is px4. Each section's
+# `tuning` entry records how they were found.
 l1:
   period_s: 14.0
   damping: 0.8
@@ -99,3 +100,48 @@ npfg:
     runs: 280
     failed_runs: 0
     wall_time_s: 372.0
+nmpc:
+  tracking_weight_scale: 1.0
+  disturbance_tau_s: 0.1
+  tuning:
+    date_utc: '2026-12-21T23:41:56Z'
+    commit: e2915d4
+    objective: J = mean over the training runs (scenario, seed) of s / s_px4, where s = xtrack_rms_settled_m
+      + 0.25 * xtrack_max_settled_m + 1 m/deg * bank_ref_step_mean_deg (metres, from each run's metrics.json)
+      and s_px4 is the score of the reference defaults (PX4's for l1/npfg, the NmpcSettings defaults for
+      nmpc) on the same scenario and seed; they score 1, lower is better; a candidate with a failed run
+      is not eligible
+    objective_value: 1.0
+    px4_default:
+      tracking_weight_scale: 1.0
+      disturbance_tau_s: 0.1
+      objective_value: 1.0
+    grid:
+      tracking_weight_scale:
+      - 0.5
+      - 1.0
+      - 2.0
+      - 4.0
+      disturbance_tau_s:
+      - 0.05
+      - 0.1
+      - 0.2
+      - 0.4
+    training:
+    - tune_line_calm
+    - tune_line_wind
+    - tune_circle_calm
+    - tune_circle_wind
+    - tune_box_calm
+    - tune_box_wind
+    - tune_dubins_calm
+    - tune_dubins_wind
+    seeds:
+    - 1
+    campaign: tune_nmpc
+    choice_rule: the candidates within 1 % of the least J count as equally good (one sensor-noise seed
+      moves J about that much); the NmpcSettings defaults stay when they are among them, otherwise the
+      smallest tracking_weight_scale is chosen, then the largest disturbance_tau_s, then the least J
+    runs: 128
+    failed_runs: 0
+    wall_time_s: 110.5

@@ -18,6 +18,6 @@ scenarios:
 controllers: [nmpc]
 grid:
   guidance.nmpc.tracking_weight_scale: [0.5, 1, 2, 4]
-  guidance.nmpc.disturbance_tau_s: [0.3, 0.5, 1.0, 2.0]
+  guidance.nmpc.disturbance_tau_s: [0.05, 0.1, 0.2, 0.4]
 seeds: [1]
 keep: metrics

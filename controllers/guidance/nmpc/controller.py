@@ -245,7 +245,7 @@ class NmpcGuidance(Guidance):
             model_params(v, np.array((w_n, w_e)), rm.b0, rm.a1, rm.a0,
                          s.course_field_gain, switch_m, segs[0], segs[1],
                          out=p, excess_wind_bound_m=s.excess_wind_bound_m if s.excess_wind else 0.0,
-                         active_endless=not end_seen, bank_targets=s.offset_free and s.bank_targets,
+                         active_endless=not end_seen,
                          roll_bias_rad=self._roll_bias)
             self._segments = segs
             fixed = np.ones(p.size, dtype=bool)

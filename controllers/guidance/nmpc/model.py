@@ -59,14 +59,10 @@ Segment parameters (``SEG_LEN = 9`` numbers, built by :func:`segment_params`)::
     loiter: [2, c_n, c_e, R, dir, 0, 0, 0, 0]            endless arc: never switches
 
 ``delta`` is the roll model's input disturbance (parameter ``IP_ROLL_BIAS``, estimated by the
-controller when ``roll_bias_tau_s > 0``, else 0). With the bank targets on (``IP_FF = 1``)
-the outputs ``mu`` and ``mu_r`` become ``mu - mu_ff`` and ``mu_r - (a0/b0 mu_ff - delta)``,
-``mu_ff`` the bank that flies the current arc's curvature over ground at the node
-(:func:`path_bank_sym`; 0 on lines and on the next segment, ramped out over the arc's last
-``BANK_TARGET_RAMP_S`` seconds); ``IP_FF = 0`` leaves them the paper's.
+controller when ``roll_bias_tau_s > 0``, else 0: the paper's roll model).
 
 ``dir`` is +1 clockwise, -1 counter-clockwise. Model parameters (``NP`` numbers, built
-by :func:`model_params`): ``[V, w_n, w_e, b0, a1, a0, k_chi, d_sw, b_x, delta, ff, seg_cur(9),
+by :func:`model_params`): ``[V, w_n, w_e, b0, a1, a0, k_chi, d_sw, b_x, delta, seg_cur(9),
 seg_next(9)]``.
 
 Switch conditions (against the current segment, as in the original): line: past the
@@ -107,8 +103,8 @@ SEG_ARC: int = 1
 SEG_LOITER: int = 2
 
 # model parameter layout
-IP_V, IP_WN, IP_WE, IP_B0, IP_A1, IP_A0, IP_KCHI, IP_DSW, IP_XS_BOUND, IP_ROLL_BIAS, IP_FF = range(11)
-IP_SEG_CUR: int = 11
+IP_V, IP_WN, IP_WE, IP_B0, IP_A1, IP_A0, IP_KCHI, IP_DSW, IP_XS_BOUND, IP_ROLL_BIAS = range(10)
+IP_SEG_CUR: int = 10
 IP_SEG_NEXT: int = IP_SEG_CUR + SEG_LEN
 NP: int = IP_SEG_NEXT + SEG_LEN
 
@@ -209,7 +205,7 @@ def model_params(airspeed_mps: float, wind_ne_mps: np.ndarray, roll_b0: float, r
                  roll_a0: float, course_field_gain: float, switch_distance_m: float,
                  active: Segment, next_seg: Optional[Segment], out: Optional[np.ndarray] = None,
                  excess_wind_bound_m: float = 0.0, active_endless: bool = False,
-                 bank_targets: bool = False, roll_bias_rad: float = 0.0) -> np.ndarray:
+                 roll_bias_rad: float = 0.0) -> np.ndarray:
     """Fill the model parameter vector (``NP``,).
 
     Parameters
@@ -225,8 +221,6 @@ def model_params(airspeed_mps: float, wind_ne_mps: np.ndarray, roll_b0: float, r
         docstring; 0 turns them off: the paper's formulation in every wind)
     active_endless : hand an active arc over as a loiter, whose end never switches
         (the controller's choice while the arc's end is out of the horizon's reach)
-    bank_targets : weigh the bank and its reference against the bank that flies the
-        path's curvature (:func:`path_bank_sym`) instead of against zero (False: the paper)
     roll_bias_rad : input disturbance ``delta`` of the roll model, rad
         (``mu_ddot = b0 (mu_r + delta) - a1 mu_dot - a0 mu``; 0: the paper)
     """
@@ -236,7 +230,6 @@ def model_params(airspeed_mps: float, wind_ne_mps: np.ndarray, roll_b0: float, r
     p[IP_KCHI] = course_field_gain
     p[IP_DSW] = switch_distance_m
     p[IP_XS_BOUND] = max(float(excess_wind_bound_m), 0.0)
-    p[IP_FF] = 1.0 if bank_targets else 0.0
     p[IP_SEG_CUR:IP_SEG_CUR + SEG_LEN] = segment_params(active, endless=active_endless)
     p[IP_SEG_NEXT:IP_SEG_NEXT + SEG_LEN] = segment_params(next_seg, active)
     return p
@@ -414,43 +407,6 @@ def direction_error_sym(vg_n: ca.SX, vg_e: ca.SX, xi: ca.SX, chi_d: ca.SX, w_n: 
     return ca.if_else(c >= 1.0, e_course, ca.if_else(c <= 0.0, e_heading, blend))
 
 
-BANK_TARGET_RAMP_S: float = 1.0
-"""Time (at the airspeed) over which the bank target of an arc ramps down to zero before the arc's end, s."""
-
-
-def arc_left_sym(pos_n: ca.SX, pos_e: ca.SX, seg: ca.SX) -> ca.SX:
-    """Arc length from a position's bearing to the end of a finite arc, m (large for a loiter
-    or a line, which have no end to ramp toward; negative just past the end)."""
-    c_n, c_e, radius, direction = seg[1], seg[2], seg[3], seg[4]
-    b_end = ca.atan2(seg[6] - c_e, seg[5] - c_n)
-    b_now = ca.atan2(pos_e - c_e, pos_n - c_n)
-    d = direction * (b_end - b_now)
-    ang = ca.atan2(ca.sin(d), ca.cos(d))
-    ang = ca.if_else(ang < -0.5, ang + 2.0 * math.pi, ang)
-    return ca.if_else(ca.fabs(seg[0] - SEG_ARC) < 0.5, radius * ang, 1e6)
-
-
-def path_bank_sym(seg: ca.SX, vg_n: ca.SX, vg_e: ca.SX, xi: ca.SX, airspeed: ca.SX) -> ca.SX:
-    """Bank angle that flies the curvature of segment ``seg`` over ground in steady wind, rad.
-
-    For a ground track of curvature ``kappa`` (1/m, + clockwise: ``dir / R`` on an arc, 0 on
-    a line) flown at constant airspeed ``V`` in a constant wind, the air velocity
-    ``a = V [cos xi, sin xi]`` turns at ``xi_dot`` and the ground velocity ``v_g = a + w``
-    with it: its normal acceleration ``kappa |v_g|^2`` is the part of ``xi_dot V`` normal to
-    ``v_g``, ``xi_dot (a . v_g) / |v_g|``. Hence ``xi_dot = kappa |v_g|^3 / (a . v_g)`` and,
-    with the model's ``xi_dot = g tan(mu) / V``,
-    ``mu = atan(V kappa |v_g|^3 / (g a . v_g))``; in still air ``atan(V^2 kappa / g)``.
-    ``a . v_g`` is floored at ``0.1 V^2`` (it falls to zero only in wind near or above the
-    airspeed, where the excess-wind weight takes this target out).
-    """
-    is_line = seg[0] < 0.5
-    kappa = ca.if_else(is_line, 0.0, seg[4] / seg[3])
-    a_n, a_e = airspeed * ca.cos(xi), airspeed * ca.sin(xi)
-    vg2 = vg_n * vg_n + vg_e * vg_e
-    a_dot_vg = ca.fmax(a_n * vg_n + a_e * vg_e, 0.1 * airspeed * airspeed)
-    return ca.atan(airspeed * kappa * vg2 * ca.sqrt(vg2) / (G_MPS2 * a_dot_vg))
-
-
 def export_lateral_model() -> LateralModel:
     """Build the symbolic lateral model (see the module docstring)."""
     x = ca.SX.sym("x", NX)
@@ -480,15 +436,8 @@ def export_lateral_model() -> LateralModel:
     chi_d = ca.atan2(t_e, t_n) - ca.atan((p[IP_KCHI] + sigma / bound) * e_t)
     e_chi = direction_error_sym(n_dot, e_dot, xi, chi_d, p[IP_WN], p[IP_WE], airspeed, sigma, xs_on)
     e_t_cost = e_t * ((1.0 - sigma) + sigma / ca.sqrt(1.0 + (e_t / bound) ** 2))
-    # bank targets: the bank that flies the segment's curvature at this node, and the
-    # reference that holds it in the model's steady state (zero with IP_FF = 0: the paper)
-    on_cur = x_sw < SWITCH_THRESHOLD
-    ramp = _smoothstep_sym(arc_left_sym(pos_n, pos_e, seg_cur) / (BANK_TARGET_RAMP_S * airspeed))
-    mu_ff = ca.if_else(on_cur, p[IP_FF] * (1.0 - sigma) * ramp
-                       * path_bank_sym(seg_cur, n_dot, e_dot, xi, airspeed), 0.0)
-    mu_r_ff = p[IP_A0] / p[IP_B0] * mu_ff - p[IP_FF] * roll_bias
-    y_e = ca.vertcat(e_t_cost, e_chi, mu - mu_ff, q_mu)
-    y = ca.vertcat(y_e, mu_r - mu_r_ff)
+    y_e = ca.vertcat(e_t_cost, e_chi, mu, q_mu)
+    y = ca.vertcat(y_e, mu_r)
 
     return LateralModel(
         x=x, u=u, p=p, f_expl=f_expl, y=y, y_e=y_e, switch=switch,
