@@ -33,7 +33,13 @@ with ``w + d``. With the true wind ``d`` stays near zero; with a wrong one it co
 the error (the classic offset-free MPC construction with a constant-disturbance model), so
 the prediction matches the measured motion and the steady offset vanishes. ``d`` also
 absorbs what the model leaves out at the current state (sideslip, an airspeed-scale
-error). It is reported as ``extras["disturbance_ne_mps"]``.
+error). It is reported as ``extras["disturbance_ne_mps"]``. The airspeed in ``r`` and in the
+model is the measurement low-passed over ``airspeed_tau_s`` (its sensor noise made the bank
+reference busy), which lets ``disturbance_tau_s`` be short (0.1 s): after a wind change
+the prediction follows the measured ground velocity before the wind estimate does. On an
+arc, integral action (``xtrack_integral_tau_s``) moves the circle the model tracks by the
+integral of the cross-track error, so what the model gets wrong in a steady turn leaves no
+standing error (``docs/guidance.md``, NMPC).
 """
 
 from __future__ import annotations
