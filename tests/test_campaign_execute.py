@@ -72,18 +72,21 @@ def test_one_row_per_run_all_completed(jobs1: Path, campaign_file: Path) -> None
 
 
 def test_rows_carry_the_gains_each_run_flew(jobs1: Path) -> None:
-    """Campaign runs fly the aircraft's tuned L1 gains by default, and the table says so."""
+    """Campaign runs fly the aircraft's tuned L1 and NMPC values by default, and the table says so."""
+    from harness.campaign.tune import check_controller
     from harness.guidance_gains import tuned_gains
     from harness.scenario import L1Settings
 
     tuned = tuned_gains("techpod", {"l1": L1Settings})["l1"]
+    tuned_nmpc = tuned_gains("techpod", {"nmpc": check_controller("nmpc")})["nmpc"]
     for r in _rows(jobs1):
         if r["controller"] == "l1":
             assert (float(r["guidance_gains.period_s"]), float(r["guidance_gains.damping"]),
                     r["guidance_gains.source"]) == (tuned["period_s"], tuned["damping"], "tuned")
-        elif r["controller"] == "nmpc":  # no nmpc section in the Techpod's guidance.yaml: the defaults
-            assert (r["guidance_gains.period_s"], r["guidance_gains.source"]) == ("", "px4")
-            assert r["guidance_gains.tracking_weight_scale"] != "" and r["guidance_gains.disturbance_tau_s"] != ""
+        elif r["controller"] == "nmpc":  # the Techpod's tuned NMPC values, and no period
+            assert (r["guidance_gains.period_s"], r["guidance_gains.source"]) == ("", "tuned")
+            assert (float(r["guidance_gains.tracking_weight_scale"]), float(r["guidance_gains.disturbance_tau_s"])) == (
+                tuned_nmpc["tracking_weight_scale"], tuned_nmpc["disturbance_tau_s"])
         else:
             assert (r["guidance_gains.period_s"], r["guidance_gains.source"]) == ("", "none")
 

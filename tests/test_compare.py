@@ -122,17 +122,18 @@ def test_run_comparison_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture
         assert check_run_dir(out / c, want_rrd=False) == []
     assert not (out / "compare.rrd").exists()
     # L1 flies the aircraft's tuned gains by default, and the comparison says so
+    from harness.campaign.tune import check_controller
     from harness.guidance_gains import tuned_gains
     from harness.scenario import L1Settings
 
     tuned = tuned_gains("techpod", {"l1": L1Settings})["l1"]
     assert doc["metrics"]["l1"]["guidance_gains"] == {**tuned, "tracking_weight_scale": None, "disturbance_tau_s": None,
                                                       "source": "tuned"}
-    assert doc["metrics"]["nmpc"]["guidance_gains"]["source"] == "px4"  # no tuned nmpc section: the defaults
-    from harness.scenario import NmpcSettings
-
-    tau = NmpcSettings.model_fields["disturbance_tau_s"].default
-    assert (f"| guidance gains | tracking weights x1, disturbance tau {tau:g} s (defaults) | "
+    tuned_nmpc = tuned_gains("techpod", {"nmpc": check_controller("nmpc")})["nmpc"]
+    assert doc["metrics"]["nmpc"]["guidance_gains"] == {"period_s": None, "damping": None, **tuned_nmpc,
+                                                        "source": "tuned"}  # the Techpod's tuned NMPC values
+    assert (f"| guidance gains | tracking weights x{tuned_nmpc['tracking_weight_scale']:g}, "
+            f"disturbance tau {tuned_nmpc['disturbance_tau_s']:g} s (tuned) | "
             f"period {tuned['period_s']:g} s, damping {tuned['damping']:g} (tuned) |"
             in (out / "compare.md").read_text())
     with pytest.raises(OutputExistsError):
