@@ -101,5 +101,7 @@ def test_xtrack_integral_starts_from_zero_on_each_arc_and_is_bounded() -> None:
     assert g._xt_int_m == 2.0
     p = g.model_parameters(arc_inp)
     assert p[IP_SEG_CUR + 3] == CIRCLE.radius_m + 2.0  # the model's circle moved outward (cw)
+    line_p = g.model_parameters(far)  # another segment before the integral has seen it: untouched
+    assert line_p[IP_SEG_CUR + 3] == far.active.end_ne[0]
     g._update_xtrack_integral(far, 0.05)  # a line: no integral
     assert g._xt_int_m == 0.0 and g._xt_int_seg is None

@@ -259,7 +259,7 @@ class NmpcGuidance(Guidance):
             self._p_fixed_finite = bool(np.all(np.isfinite(p[fixed])))
         else:  # only airspeed and wind change between calls
             update_model_params(p, v, (w_n, w_e), self._roll_bias)
-        if self._xt_int_seg is not None:  # the active arc as the prediction tracks it
+        if self._xt_int_seg is not None and inp.active is self._xt_int_seg:  # the arc as the prediction tracks it
             arc = self._xt_int_seg
             p[IP_SEG_CUR + 3] = arc.radius_m + arc.direction * self._xt_int_m
         return self._p_fixed_finite and isfinite(p[IP_V]) and isfinite(p[IP_WN]) and isfinite(p[IP_WE])
