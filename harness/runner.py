@@ -269,7 +269,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                     tracker.update(est_p_ne, est.ground_velocity_ne)
                     active, upcoming = tracker.active, tracker.upcoming(UPCOMING_SEGMENTS)
                     nxt = upcoming[0] if upcoming else None
-                    remaining = tracker.remaining_m(est_p_ne)
+                    remaining = tracker.remaining_m
                     # given the truth, guidance's state is the plant's own: its position as well
                     e_t, e_chi = tracker.track_errors(est_p_ne if est is state else state.position_ne,
                                                       state.course_rad)

@@ -86,7 +86,7 @@ def check_view(path: MissionPath, offset_m: float, duration_s: float, call_every
         upcoming = tracker.upcoming(4)
         inp = GuidanceInput(j * SAMPLE_S, _state(pts[j], courses[j], j * SAMPLE_S), np.zeros(3),
                             tracker.active, upcoming[0] if upcoming else None, upcoming,
-                            tracker.remaining_m(pts[j]))
+                            tracker.remaining_m)
         p = GUIDANCE.model_parameters(inp)
         assert p is not None
         nxt = resolvable_next_segment(inp, V_MPS * s.dt_s)
@@ -110,7 +110,7 @@ def check_view(path: MissionPath, offset_m: float, duration_s: float, call_every
             if k != k_switch:
                 assert abs(e_model - e_tracker) <= TOL_M, (
                     f"t={j * SAMPLE_S:.2f} s node {k}: model e_t {e_model:.3f} m, tracker {e_tracker:.3f} m "
-                    f"(active {tracker.active}, remaining {tracker.remaining_m(pts[j]):.1f} m, "
+                    f"(active {tracker.active}, remaining {tracker.remaining_m:.1f} m, "
                     f"model segment type {p[IP_SEG_CUR]:.0f}, switch distance {p[IP_DSW]:.1f} m)")
                 compared += 1
             # the model's switch state over the next interval (as its RK4 integrates it)
@@ -163,7 +163,7 @@ def test_paper_switch_view_fails_on_full_circles() -> None:
     pts, courses = _samples(path, 0.0, 2.0)
     tracker.update(pts[2])
     state = _state(pts[2], courses[2], 0.1)
-    for remaining, endless in ((None, False), (tracker.remaining_m(pts[2]), True)):
+    for remaining, endless in ((None, False), (tracker.remaining_m, True)):
         inp = GuidanceInput(0.1, state, np.zeros(3), tracker.active, tracker.next, tracker.upcoming(4), remaining)
         p = GUIDANCE.model_parameters(inp)
         x = np.array([pts[4][0], pts[4][1], 0.0, courses[4], 0.0, 0.0])

@@ -207,15 +207,19 @@ def test_remaining_length_tells_a_full_circles_start_from_its_end() -> None:
     tracker = MissionTracker(MissionPath((arc, line)))
     start = np.array([50.0, 0.0])
     tracker.update(start)
-    assert tracker.remaining_m(start) == pytest.approx(4.0 * math.pi * 50.0)
+    assert tracker.remaining_m == pytest.approx(4.0 * math.pi * 50.0)
     seen = []
     for b in np.linspace(0.0, 4.0 * math.pi - 0.01, 400):
         p = np.array([50.0 * math.cos(b), 50.0 * math.sin(b)])
         tracker.update(p)
-        seen.append(tracker.remaining_m(p))
+        seen.append(tracker.remaining_m)
     assert tracker.index == 0
     assert np.all(np.diff(seen) < 0) and seen[-1] == pytest.approx(0.5, abs=1e-6)
     tracker.update(np.array([50.0, 1.0]))  # past the end: the line is active
     assert tracker.index == 1
-    assert tracker.remaining_m(np.array([0.0, 60.0])) == pytest.approx(190.0)
-    assert MissionTracker(MissionPath((Arc((0.0, 0.0), 60.0, CW),))).remaining_m(start) == math.inf
+    tracker.update(np.array([0.0, 60.0]))
+    assert tracker.remaining_m == pytest.approx(190.0)
+    loiter = MissionTracker(MissionPath((Arc((0.0, 0.0), 60.0, CW),)))
+    assert math.isnan(loiter.remaining_m)  # nothing known before the first update
+    loiter.update(start)
+    assert loiter.remaining_m == math.inf

@@ -32,7 +32,7 @@ class GuidanceInput:
         ``next``), as many as the harness hands out; may be empty even when ``next`` is
         set (callers that only know the next segment)
     active_remaining_m : path length left on ``active`` before the tracker switches, m
-        (the mission tracker's ``remaining_m``: ``inf`` for a loiter); None when the caller
+        (the mission tracker's ``remaining_m`` after its update: ``inf`` for a loiter); None when the caller
         does not know it. Geometry alone cannot tell where on an arc that sweeps a full
         circle or more the aircraft is (its start and end are one point); the tracker can
     """

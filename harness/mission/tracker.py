@@ -35,6 +35,7 @@ class MissionTracker:
         self._finished = False
         self._arc_progress_rad: float | None = None  # angle swept on the active finite arc
         self._arc_bearing_rad = 0.0  # bearing seen from the arc centre at the last update
+        self._remaining_m = math.nan  # path left on the active segment at the last update
 
     # ------------------------------------------------------------------ state
     @property
@@ -86,23 +87,17 @@ class MissionTracker:
         """Angle swept on the active finite arc, rad (None for lines and loiters)."""
         return self._arc_progress_rad
 
-    def remaining_m(self, p_ne: np.ndarray) -> float:
-        """Path length left on the active segment from ``p_ne``'s closest point, m.
+    @property
+    def remaining_m(self) -> float:
+        """Path length left on the active segment at the position of the last :meth:`update`, m.
 
         A line: its length minus the along-track position; a finite arc: the sweep not yet
-        flown (the tracker's continuous progress of the last :meth:`update`) times the
-        radius, so the start and the end of an arc that sweeps a full circle or more, one
-        point on the map, are told apart; a loiter: ``inf``. Never negative.
+        flown (the tracker's continuous progress) times the radius, so the start and the end
+        of an arc that sweeps a full circle or more, one point on the map, are told apart; a
+        loiter: ``inf``. Never negative; NaN before the first update. A by-product of the
+        update's own switching test, so reading it costs nothing.
         """
-        seg = self.active
-        if isinstance(seg, Line):
-            return max(seg.length_m - seg.along_m(np.asarray(p_ne, dtype=float)), 0.0)
-        if self._is_endless(seg):
-            return math.inf
-        progress = self._arc_progress_rad
-        if progress is None:
-            progress = self._entry_progress(seg, np.asarray(p_ne, dtype=float))
-        return max(seg.sweep_rad - progress, 0.0) * seg.radius_m
+        return max(self._remaining_m, 0.0) if not math.isnan(self._remaining_m) else math.nan
 
     # ------------------------------------------------------------------ update
     def update(self, p_ne: np.ndarray, groundvel_ne: np.ndarray | None = None) -> None:  # noqa: ARG002
@@ -140,9 +135,11 @@ class MissionTracker:
 
     def _active_done(self, p_ne: np.ndarray) -> bool:
         seg = self.active
-        if isinstance(seg, Line):
-            return seg.is_finished(p_ne)
+        if isinstance(seg, Line):  # Line.is_finished, with the remaining length kept
+            self._remaining_m = seg.length_m - seg.along_m(p_ne)
+            return self._remaining_m <= 0.0
         if self._is_endless(seg):
+            self._remaining_m = math.inf
             return False
         bearing = seg.bearing_of(p_ne)
         if self._arc_progress_rad is None:
@@ -150,6 +147,7 @@ class MissionTracker:
         else:
             self._arc_progress_rad += seg.direction * wrap_pi(bearing - self._arc_bearing_rad)
         self._arc_bearing_rad = bearing
+        self._remaining_m = (seg.sweep_rad - self._arc_progress_rad) * seg.radius_m
         return self._arc_progress_rad >= seg.sweep_rad
 
     @staticmethod
