@@ -763,9 +763,11 @@ class NmpcSettings(_Model):
     """Offset-free NMPC: predict with the wind plus a low-passed ground-velocity disturbance estimate, so a
     wrong wind leaves no steady offset (false: the paper's formulation exactly; the reproduction's simulation
     study uses false)."""
-    disturbance_tau_s: PosFloat = 0.1
-    """Time constant of the offset-free disturbance estimate's low-pass, s (short: the prediction follows a
-    wind change within a few tenths of a second, before the wind estimate does; docs/guidance.md)."""
+    disturbance_tau_s: PosFloat = 0.025
+    """Time constant of the offset-free disturbance estimate's low-pass, s. Short (at 20 Hz each call moves
+    ``d`` two thirds of the way to the measured residual): the prediction starts from nearly the ground
+    velocity the navigation filter measures, so it follows a wind change at once, before the wind estimate
+    does, and a jump of the wind estimate passes into the prediction only for a call (docs/guidance.md)."""
     airspeed_tau_s: NonNegFloat = 1.0
     """Time constant of a low-pass of the measured airspeed the offset-free prediction uses, s (0: the
     measurement of each call). The airspeed sensor's noise is what makes the NMPC's bank reference busy under

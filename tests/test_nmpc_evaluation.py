@@ -92,3 +92,17 @@ def test_every_evaluation_mission_loads_and_is_in_scope():
         scn = load_scenario(f)
         assert scn.name == f.stem
         assert ev.max_wind_mps(scn) <= ev.MAX_WIND_RATIO * scn.setpoints.airspeed_mps
+
+
+def _summary(kind: str, nmpc: float, l1: float, npfg: float) -> dict:
+    info = {"kind": kind, "lines_only": kind == "line", "wind_changes": [], "calm": True, "radius_m": 80.0}
+    laws = {c: {"rms": v, "bank_step": 0.1, "completed": True} for c, v in (("nmpc", nmpc), ("l1", l1), ("npfg", npfg))}
+    return {"info": info, "by_knowledge": {"estimated": laws, "truth": laws}}
+
+
+@pytest.mark.parametrize("kind", ["line", "circle"])
+def test_navigation_floor_allows_ten_percent_on_any_geometry_below_half_a_metre(kind):
+    at_floor = ev.acceptance({"m": _summary(kind, 0.27, 0.25, 0.26)})["m"]["criteria"]["i"]
+    assert at_floor["floor"] and at_floor["limit"] == 1.1 and at_floor["pass"]
+    above = ev.acceptance({"m": _summary(kind, 0.62, 0.60, 0.61)})["m"]["criteria"]["i"]
+    assert not above["floor"] and above["limit"] == 1.0 and not above["pass"]

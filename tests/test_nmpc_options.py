@@ -11,7 +11,7 @@ import numpy as np
 
 from controllers.guidance.base import GuidanceInput
 from controllers.guidance.nmpc.controller import NmpcGuidance, fly_kinematic
-from controllers.guidance.nmpc.model import IP_ROLL_BIAS, IP_SEG_CUR, IP_V
+from controllers.guidance.nmpc.model import IP_ROLL_BIAS, IP_SEG_CUR, IP_V, IP_WE
 from harness.mission.geometry import Arc, Line
 from harness.plant.kinematic import KinematicPlant
 from harness.scenario import NmpcSettings, RollModel
@@ -105,3 +105,34 @@ def test_xtrack_integral_starts_from_zero_on_each_arc_and_is_bounded() -> None:
     assert line_p[IP_SEG_CUR + 3] == far.active.end_ne[0]
     g._update_xtrack_integral(far, 0.05)  # a line: no integral
     assert g._xt_int_m == 0.0 and g._xt_int_seg is None
+
+
+def test_the_prediction_starts_from_the_measured_ground_velocity_after_a_wind_change() -> None:
+    """Defaults: the measured ground velocity steps by 8 m/s east (a wind change the wind
+    estimate has not seen yet). One 20 Hz call later the wind the model predicts with is within
+    a third of the step of what the measurement implies, two calls later within a ninth; a
+    jump of the wind estimate itself reaches the prediction as at most a third of the jump for
+    one call. (With the former 0.1 s time constant: two thirds after one call, and two thirds of
+    a wind-estimate jump passed on.)"""
+    g = NmpcGuidance(BANK_LIMIT, NmpcSettings(), MODEL)
+    calm = _input(0.0, 14.0)
+    g.reset(calm)
+    g.step(calm)
+    seen = []
+    for k in (1, 2):
+        inp = _input(0.05 * k, 14.0)
+        inp = dataclasses.replace(inp, state=dataclasses.replace(inp.state, ve_mps=inp.state.ve_mps + 8.0))
+        g.step(inp)
+        seen.append(g.model_parameters(inp)[IP_WE])
+    assert abs(seen[0] - 8.0) <= 8.0 / 3 + 1e-9
+    assert abs(seen[1] - 8.0) <= 8.0 / 9 + 1e-9
+    # the wind estimate now catches up at once (a re-initialisation): the prediction's wind moves
+    # by at most a third of that jump, and back within a ninth of it on the next call
+    told = []
+    for k in (3, 4):
+        inp = _input(0.05 * k, 14.0)
+        st = dataclasses.replace(inp.state, ve_mps=inp.state.ve_mps + 8.0)
+        inp = dataclasses.replace(inp, state=st, wind_ned_mps=np.array((0.0, 8.0, 0.0)))
+        g.step(inp)
+        told.append(g.model_parameters(inp)[IP_WE])
+    assert abs(told[0] - 8.0) <= 8.0 / 3 + 1e-9 and abs(told[1] - 8.0) <= 8.0 / 9 + 1e-9

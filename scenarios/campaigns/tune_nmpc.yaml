@@ -5,7 +5,7 @@ description: >
   constant of the offset-free disturbance estimate) on the training scenarios of
   scenarios/tuning/ (lines, circles, boxes, Dubins; calm and windy), one seed. 4 scales x
   4 time constants x 8 scenarios = 128 runs. The grid must hold the NmpcSettings defaults
-  (1, 1 s today): the objective is relative to them.
+  (1, 0.025 s today): the objective is relative to them.
 scenarios:
   - tuning/tune_line_calm
   - tuning/tune_line_wind
@@ -18,6 +18,6 @@ scenarios:
 controllers: [nmpc]
 grid:
   guidance.nmpc.tracking_weight_scale: [0.5, 1, 2, 4]
-  guidance.nmpc.disturbance_tau_s: [0.05, 0.1, 0.2, 0.4]
+  guidance.nmpc.disturbance_tau_s: [0.025, 0.05, 0.1, 0.2]
 seeds: [1]
 keep: metrics

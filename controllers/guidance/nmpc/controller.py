@@ -35,8 +35,13 @@ the prediction matches the measured motion and the steady offset vanishes. ``d``
 absorbs what the model leaves out at the current state (sideslip, an airspeed-scale
 error). It is reported as ``extras["disturbance_ne_mps"]``. The airspeed in ``r`` and in the
 model is the measurement low-passed over ``airspeed_tau_s`` (its sensor noise made the bank
-reference busy), which lets ``disturbance_tau_s`` be short (0.1 s): after a wind change
-the prediction follows the measured ground velocity before the wind estimate does. On an
+reference busy), which lets ``disturbance_tau_s`` be short (0.025 s: each 20 Hz call moves
+``d`` two thirds of the way to ``r``). The prediction then starts from nearly the measured
+ground velocity: after a wind change it follows the ground track before the wind estimate
+does, and a jump of the wind estimate (a re-initialisation) reaches the prediction only as
+``(1 - gain)`` of the jump for about one call, where a longer time constant let it in for
+several (with 0.1 s, two thirds of a 13.8 m/s re-initialisation 1.3 s after an 8 m/s wind
+reversal, and a saturated bank reference). On an
 arc, integral action (``xtrack_integral_tau_s``) moves the circle the model tracks by the
 integral of the cross-track error, so what the model gets wrong in a steady turn leaves no
 standing error (``docs/guidance.md``, NMPC).
