@@ -102,10 +102,10 @@ npfg:
     wall_time_s: 372.0
 nmpc:
   tracking_weight_scale: 1.0
-  disturbance_tau_s: 0.1
+  disturbance_tau_s: 0.025
   tuning:
-    date_utc: '2026-12-21T23:41:56Z'
-    commit: e2915d4
+    date_utc: '2026-12-25T16:17:02Z'
+    commit: 3f3a9e7
     objective: J = mean over the training runs (scenario, seed) of s / s_px4, where s = xtrack_rms_settled_m
       + 0.25 * xtrack_max_settled_m + 1 m/deg * bank_ref_step_mean_deg (metres, from each run's metrics.json)
       and s_px4 is the score of the reference defaults (PX4's for l1/npfg, the NmpcSettings defaults for
@@ -114,7 +114,7 @@ nmpc:
     objective_value: 1.0
     px4_default:
       tracking_weight_scale: 1.0
-      disturbance_tau_s: 0.1
+      disturbance_tau_s: 0.025
       objective_value: 1.0
     grid:
       tracking_weight_scale:
@@ -123,10 +123,10 @@ nmpc:
       - 2.0
       - 4.0
       disturbance_tau_s:
+      - 0.025
       - 0.05
       - 0.1
       - 0.2
-      - 0.4
     training:
     - tune_line_calm
     - tune_line_wind
@@ -144,4 +144,4 @@ nmpc:
       smallest tracking_weight_scale is chosen, then the largest disturbance_tau_s, then the least J
     runs: 128
     failed_runs: 0
-    wall_time_s: 110.5
+    wall_time_s: 389.3
