@@ -7,6 +7,7 @@ here (the objective and the file come from a made-up run table); one short run c
 from __future__ import annotations
 
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -74,7 +75,9 @@ def test_the_shipped_nmpc_tuning_trains_like_the_baselines_and_holds_the_default
 
 
 def test_a_grid_without_the_defaults_is_refused_naming_the_key(tmp_path):
-    text = (CAMPAIGN_ROOT / "tune_nmpc.yaml").read_text().replace("[0.05, 0.1, 0.2, 0.4]", "[0.3, 0.5]")
+    text = re.sub(r"(guidance\.nmpc\.disturbance_tau_s: )\[[^]]*\]", r"\1[0.3, 0.5]",
+                  (CAMPAIGN_ROOT / "tune_nmpc.yaml").read_text())
+    assert "disturbance_tau_s: [0.3, 0.5]" in text
     path = tmp_path / "t.yaml"
     path.write_text(text.replace("  - tuning/", f"  - {CAMPAIGN_ROOT.parent}/tuning/"))
     with pytest.raises(ScenarioError) as e:
