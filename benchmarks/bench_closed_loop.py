@@ -37,7 +37,7 @@ machine's speed the way a ratio of two medians over a drifting minute does.
 
     python benchmarks/bench_closed_loop.py [--scenario loiter_strong_wind] [--repeats 3] [--json]
 
-Targets (README *Benchmarks*): the closed loop (``loop``) NMPC >= 150x real time and at most
+Targets (docs/benchmarks.md): the closed loop (``loop``) NMPC >= 150x real time and at most
 2x an L1 run, L1 >= 500x; a run's outputs other than the flight (``outputs``: the rerun
 recording and the rest of the run directory) under 0.1 s; under the default (estimated)
 knowledge L1 >= 200x, and the sensors and estimators cost the loop at most 10 % of its

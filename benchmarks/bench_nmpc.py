@@ -1,4 +1,4 @@
-"""Benchmark: NMPC per-call time in closed loop (issue 5; targets in the README, Benchmarks).
+"""Benchmark: NMPC per-call time in closed loop (targets in docs/benchmarks.md).
 
 Flies the paper's strong-wind loiter (R = 60 m cw, V = 14 m/s, wind east -10 m/s,
 start 100 m north, 50 s, guidance at 20 Hz = 1000 calls) against the kinematic plant,

@@ -4,9 +4,8 @@ scored from the time series' true positions with this file's own geometry.
 What it flies
 -------------
 * ``benchmarks/missions/*.yaml``: held-out evaluation missions (never used for tuning):
-  the README's "our own test missions" recreated from their descriptions, plus the missions
-  issue 20's acceptance asks for (full-circle arcs, figure eight, lawnmower, wind reversal,
-  wind turns, moderate turbulence, 40 m / 120 m circles, 18 m/s cruise).
+  full-circle arcs, a figure eight, a lawnmower survey, wind reversals, wind turns of 90 deg
+  and more, moderate turbulence, 40 m / 120 m circles, an 18 m/s cruise.
 * the shipped missions: every ``scenarios/examples/*.yaml`` except ``roll_steps`` and
   ``loiter_excess_wind``, and ``scenarios/paper/{calm_box,calm_dubins,calm_loiter,
   loiter_strong_wind}.yaml``.
@@ -56,9 +55,12 @@ Reproduce
     .venv/bin/python benchmarks/nmpc_evaluation.py --set nmpc:guidance.nmpc.disturbance_tau_s=0.5 --out runs/tau05
     .venv/bin/python benchmarks/nmpc_evaluation.py --knowledge estimated --set sensors.preset=ideal
 
-The full default suite (28 missions x 3 laws x 2 knowledge x 3 seeds = 504 runs) takes about
-5 min on 2 busy cores from a cold cache, about 3.5 min with the baselines cached (the NMPC is
-~80 % of the work); ``--seeds 0 --knowledge estimated`` about 30-50 s. ``--render
+The full default suite (28 missions x 3 laws x 2 knowledge x 10 seeds = 1680 runs) takes about
+15 min on 2 quiet cores from a cold cache (28 min on 2 cores shared with other jobs), about
+two thirds of that with the baselines cached; ``--seeds 0,1,2`` a third of it, ``--seeds 0
+--knowledge estimated`` about 30-50 s. Ten seeds, because at the navigation floor the
+per-seed differences between the laws (a few centimetres) are below the seed-to-seed spread
+(4-6 cm), and three seeds' medians there move by more than the criteria's margins. ``--render
 results.json --out DIR`` re-makes the summary and tables from an earlier run without flying.
 
 ``--out DIR`` gets ``results.json`` (configuration, every run, per-mission summary,
@@ -580,7 +582,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--missions", action="append", default=[], metavar="GLOB",
                     help="mission file stems or paths to fly (glob, repeatable or comma-separated; default all)")
     ap.add_argument("--controllers", default=",".join(CONTROLLERS))
-    ap.add_argument("--seeds", default="0,1,2")
+    ap.add_argument("--seeds", default="0,1,2,3,4,5,6,7,8,9")
     ap.add_argument("--knowledge", default=",".join(KNOWLEDGE))
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="[CTRL:]KEY=VALUE")
     ap.add_argument("--jobs", type=int, default=2)

@@ -1,4 +1,4 @@
-"""Command line: ``harness run | compare | sysid | reproduce | list | schema | sweep | tune`` (README "Command line").
+"""Command line: ``harness run | compare | sysid | reproduce | list | schema | sweep | tune`` (README "Commands").
 
 Exit status 0 on success, 2 on bad input (one message naming file and field, nothing
 written), 1 on a failed run (partial outputs written, the reason in ``metrics.json``),

@@ -670,7 +670,7 @@ NMPC_WEIGHT_PRESETS: dict[str, dict[str, float]] = {
                          e_t_terminal=0.01, e_chi_terminal=10.0, mu_terminal=0.1,
                          q_mu_terminal=0.01),
 }
-"""Named NMPC weight sets (``guidance.nmpc.weights_preset``), tabled in the README."""
+"""Named NMPC weight sets (``guidance.nmpc.weights_preset``), tabled in docs/guidance.md (NMPC weights)."""
 DEFAULT_WEIGHTS_PRESET = "acado_sim"
 _DEFAULT_WEIGHTS = NMPC_WEIGHT_PRESETS[DEFAULT_WEIGHTS_PRESET]
 
@@ -741,7 +741,7 @@ class NmpcSettings(_Model):
     """k_chi of the desired course chi_d = path tangent - atan(k_chi e_t), 1/m (0: the paper's formulation,
     course along the path tangent)."""
     weights_preset: WeightsPreset = DEFAULT_WEIGHTS_PRESET
-    """Named weight set the `weights` start from (README, NMPC weights)."""
+    """Named weight set the `weights` start from (docs/guidance.md, NMPC weights)."""
     weights: NmpcWeights = Field(default_factory=NmpcWeights)
     """Single weights overriding the preset's."""
     solver: Literal["rti", "converged"] = "rti"
@@ -781,7 +781,7 @@ class NmpcSettings(_Model):
     cross-track error over this time constant, s, so no steady error on a circle remains whatever the model
     gets wrong in the turn (docs/guidance.md, NMPC options)."""
     excess_wind: bool = True
-    """Excess-wind formulation (README, NMPC in wind stronger than the airspeed): below 3 m/s of predicted
+    """Excess-wind formulation (docs/results.md, wind stronger than the airspeed): below 3 m/s of predicted
     ground speed, and from a wind of 0.9x the airspeed on (fully at 1x), the course error hands over to the
     heading error toward the air velocity that best flies the desired course; from 0.9x on the desired course
     also turns toward the path over `excess_wind_bound_m` and the cross-track term is bounded by it. Identical to

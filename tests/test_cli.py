@@ -1,4 +1,4 @@
-"""The command line contract (README "Command line"): exit codes, messages, nothing written on bad input."""
+"""The command line contract (README "Commands"): exit codes, messages, nothing written on bad input."""
 
 from __future__ import annotations
 

@@ -3,7 +3,7 @@
 Model-level checks of the direction and cross-track terms (identical to the paper's
 in wind 3 m/s or more below the airspeed; well conditioned at low ground speed; finite
 and continuous through zero ground speed and through the heading wrap), then flights on
-the kinematic plant and on JSBSim at 0.95x, 1.1x and 1.3x the airspeed (README, NMPC in
+the kinematic plant and on JSBSim at 0.95x, 1.1x and 1.3x the airspeed (docs/results.md,
 wind stronger than the airspeed).
 """
 

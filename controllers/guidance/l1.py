@@ -16,7 +16,7 @@ is followed as an infinite line, as the path errors and the NMPC treat it.
 
 Wind stronger than the airspeed: like PX4's L1, this law has no excess-wind logic. It
 steers the ground velocity only, which then cannot point everywhere, and it drifts
-(measured in README, NMPC in wind stronger than the airspeed): on a line across such a
+(measured in docs/results.md, wind stronger than the airspeed): on a line across such a
 wind it flies full circles, drifting about five times faster than heading into the wind
 would; on a line into it, it keeps into the wind but leaves its cross-track offset
 uncorrected and slides off the line; around a loiter it heads roughly into the wind. The one guard is PX4's ground-speed

@@ -280,7 +280,7 @@ def claim_real_time(outcomes: Mapping[str, CaseOutcome]) -> Claim:
               "control period.",
               "Every NMPC call of every run must finish within the control period (1 / rate_hz). holds: "
               "no call over it; partly: p99 within the period but some calls over it (on this shared "
-              "machine stalls of tens of ms occur, see the README benchmarks); does not hold: p99 over it.",
+              "machine stalls of tens of ms occur, see docs/benchmarks.md); does not hold: p99 over it.",
               header=("case", "calls", "median [ms]", "p99 [ms]", "max [ms]", "period [ms]", "calls over"))
     runs = [o for o in outcomes.values() if o.case.controller == "nmpc"]
     why = _missing(runs)

@@ -22,7 +22,7 @@ sign makes a positive ``k_chi`` steer back toward the path with the harness's si
 sign; both are the same law). ``e_chi = atan2(sin(chi_d - chi), cos(chi_d - chi))``
 with ``chi = atan2(e_dot, n_dot)`` the predicted ground course.
 
-Excess wind (README, NMPC in wind stronger than the airspeed). In wind faster than the
+Excess wind (docs/results.md, wind stronger than the airspeed). In wind faster than the
 airspeed the paper's terms break down: the reachable ground courses form a cone about
 downwind, so with the path upwind the least-drift heading (into the wind) has the course
 error at +-pi, where it wraps and its Gauss-Newton linearisation flips sign every call;
