@@ -25,10 +25,11 @@ Two floors are timed in the same round-robin: ``bare plant + autopilot`` (the JS
 and the autopilot stepped through the same scenario at a fixed bank reference, with the
 wind field, no guidance, estimation or logging: what any controller's run costs at least)
 and ``bare JSBSim run()`` (``FGFDMExec.run`` alone, commands held: the physics). The
-autopilot and the sensors and estimators run compiled, as in ``harness run``
-(``controllers/autopilot/native.py``, ``harness/estimation/native.py``: the same numbers
-bit for bit); ``l1, Python inner loop`` runs their Python classes instead, as a machine
-without a C compiler does.
+autopilot runs compiled by numba in every set-up (``controllers/autopilot/autopilot.py``;
+the whole benchmark under ``NUMBA_DISABLE_JIT=1`` runs its same Python interpreted), and the
+sensors and estimators compiled, as in ``harness run`` (``harness/estimation/native.py``:
+the same numbers bit for bit); ``l1, Python estimators`` runs their Python classes instead,
+as a machine without a C compiler does.
 
 The ratios of one set-up's time to another's (the NMPC's to L1's, each to the bare plant +
 autopilot loop) are also given paired: repeat i of both ran in the same round, so the
@@ -63,7 +64,6 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.autopilot import native as native_ap
 from harness.cli import resolve_scenario_path
 from harness.estimation import native as native_est
 from harness.inner_loop import autopilot_stepper
@@ -75,8 +75,8 @@ from harness.wind import WindField
 
 TARGETS_X = {"nmpc": 150.0, "l1": 500.0, "bare": 0.0, "jsbsim": 0.0}
 PYTHON = "python"
-"""Pseudo-override of a set-up: the autopilot and the sensors and estimators run as the
-Python classes (as without a C compiler) instead of their compiled transcriptions."""
+"""Pseudo-override of a set-up: the sensors and estimators run as the Python classes (as
+without a C compiler) instead of their compiled transcription."""
 #: Set-ups under the scenario's defaults (on JSBSim: estimated knowledge, typical sensors),
 #: plus L1 and the NMPC given the truth, so that the sensors' and estimators' share of the
 #: closed loop shows in the same run.
@@ -87,7 +87,7 @@ SETUPS: tuple[tuple[str, str, list[str]], ...] = (
     ("nmpc N=40 truth", "nmpc", ["knowledge=truth"]),
     ("nmpc N=40 interpreted", "nmpc", ["guidance.nmpc.codegen=false"]),
     ("nmpc N=80", "nmpc", ["guidance.nmpc.horizon=80"]),
-    ("l1, Python inner loop", "l1", [PYTHON]),
+    ("l1, Python estimators", "l1", [PYTHON]),
     ("bare plant + autopilot", "bare", []),
     ("bare JSBSim run()", "jsbsim", []),
 )
@@ -96,23 +96,22 @@ BARE_BANK_RAD = 0.5
 
 
 @contextlib.contextmanager
-def python_inner_loop(on: bool):
-    """With ``on``: runs built inside use the Python autopilot and estimators."""
+def python_estimators(on: bool):
+    """With ``on``: runs built inside use the Python sensors and estimators."""
     if not on:
         yield
         return
-    saved = native_ap._library, native_est._library
-    native_ap._library = native_est._library = lambda: None
+    saved = native_est._library
+    native_est._library = lambda: None
     try:
         yield
     finally:
-        native_ap._library, native_est._library = saved
+        native_est._library = saved
 
 
 def time_bare(scn, physics_only: bool) -> float:
     """Seconds of the bare loop over the scenario's duration (see the module docstring): the
-    autopilot stepped as the run loop steps it (compiled, or the Python class without a
-    compiler)."""
+    autopilot stepped as the run loop steps it."""
     wind = WindField(scn.wind)
     plant, ap, _ = _make_plant(scn, wind)
     v_sp, h_sp = scn.initial.airspeed_mps, scn.initial.alt_m
@@ -162,7 +161,7 @@ def run_setups(scenario: Path, setups, repeats: int) -> dict[str, dict]:
                 simulate(scn, ctrl, options=RunOptions(progress=False, duration_s=1.0))  # build, cache
         for i in range(repeats):
             for j, (label, (scn, ctrl, ov)) in enumerate(scns.items()):
-                with python_inner_loop(PYTHON in ov):
+                with python_estimators(PYTHON in ov):
                     times[label].append(time_run(scn, ctrl, Path(tmp) / f"run{j}-{i}"))
     return {label: summarize(scn, ctrl, ov, times[label]) for label, (scn, ctrl, ov) in scns.items()}
 

@@ -2,7 +2,7 @@
 
 Flies the JSBSim Techpod with the autopilot for 60 s (bank steps, 6/3 m/s wind), timing
 each guidance step of plant + autopilot (6 plant steps at 120 Hz and one full state
-read; the autopilot compiled as in a run, the Python class without a compiler), and
+read; the autopilot compiled by numba as in a run), and
 records the true states. Then, on those states with the ``typical`` sensors,
 times each call of ``SensorSuite.sample``, ``NavigationFilter.update`` and
 ``WindEstimator.update`` and of the three together (the Python classes), of the compiled
@@ -46,7 +46,7 @@ def fly_plant() -> tuple[list[float], list[AircraftState]]:
     s = plant.reset(0, 0, 100, 14, 0, wind_ned_mps=(6.0, 3.0, 0.0))
     ap = Autopilot(load_gains("techpod"), DT_S, math.radians(35))
     ap.reset(plant.trim["throttle"], plant.trim["pitch_rad"], s.airspeed_mps)
-    step, _ = autopilot_stepper(plant, ap)  # as the run loop steps it (compiled when possible)
+    step, _ = autopilot_stepper(plant, ap)  # as the run loop steps it
     walls, states = [], []
     n = int(DURATION_S / DT_S) // STEPS_PER_GUIDANCE
     for g in range(n):

@@ -2,9 +2,9 @@
 
 Baseline in the same run: bare ``FGFDMExec.run()`` with fixed commands. Reports median
 and max over repeats of a 120 s flight (30 deg bank step at 5 s), and the ratio, with the
-autopilot stepped as the run loop steps it (compiled, ``controllers/autopilot/native.py``;
-the same numbers bit for bit) and as its Python class (a machine without a C compiler).
-The set-ups alternate within each repeat.
+autopilot stepped as the run loop steps it (one numba-compiled call of
+``controllers/autopilot/autopilot.py``'s step; under ``NUMBA_DISABLE_JIT=1`` the same Python
+interpreted). The set-ups alternate within each repeat.
 
     python benchmarks/bench_plant.py [--repeats 5] [--json]
 """
@@ -36,14 +36,13 @@ def bare_run() -> float:
     return time.perf_counter() - t0
 
 
-def plant_and_autopilot(compiled: bool = True) -> float:
-    """Wall time of 120 s of plant + autopilot at 120 Hz (full state read at 20 Hz); the
-    autopilot compiled (when a compiler exists) or its Python class."""
+def plant_and_autopilot() -> float:
+    """Wall time of 120 s of plant + autopilot at 120 Hz (full state read at 20 Hz)."""
     plant = JSBSimPlant("techpod", DT_S)
     s = plant.reset(0, 0, 100, 14, 0)
     ap = Autopilot(load_gains("techpod"), DT_S, math.radians(35))
     ap.reset(plant.trim["throttle"], plant.trim["pitch_rad"], s.airspeed_mps)
-    step, _ = autopilot_stepper(plant, ap, compiled)
+    step, _ = autopilot_stepper(plant, ap)
     n = int(DURATION_S / DT_S)
     t0 = time.perf_counter()
     for k in range(n):
@@ -55,8 +54,7 @@ def plant_and_autopilot(compiled: bool = True) -> float:
     return time.perf_counter() - t0
 
 
-CASES = {"bare_jsbsim": bare_run, "plant_autopilot": plant_and_autopilot,
-         "plant_autopilot_python": lambda: plant_and_autopilot(compiled=False)}
+CASES = {"bare_jsbsim": bare_run, "plant_autopilot": plant_and_autopilot}
 
 
 def main() -> None:
@@ -77,8 +75,7 @@ def main() -> None:
             "realtime_factor_median": DURATION_S / statistics.median(walls),
             "realtime_factor_min": DURATION_S / max(walls),
         }
-    for name in ("plant_autopilot", "plant_autopilot_python"):
-        res[f"ratio_{name}_vs_bare"] = res[name]["wall_median_s"] / res["bare_jsbsim"]["wall_median_s"]
+    res["ratio_plant_autopilot_vs_bare"] = res["plant_autopilot"]["wall_median_s"] / res["bare_jsbsim"]["wall_median_s"]
     if args.json:
         print(json.dumps(res, indent=2))
         return
@@ -87,8 +84,7 @@ def main() -> None:
         r = res[name]
         print(f"{name:24s} {r['steps_per_s_median']:17.0f} {r['realtime_factor_median']:17.0f} "
               f"{r['realtime_factor_min']:16.0f}")
-    print(f"plant+autopilot costs {res['ratio_plant_autopilot_vs_bare']:.1f}x bare JSBSim "
-          f"({res['ratio_plant_autopilot_python_vs_bare']:.1f}x with the Python autopilot)")
+    print(f"plant+autopilot costs {res['ratio_plant_autopilot_vs_bare']:.1f}x bare JSBSim")
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 """The inner loop's plant step, and flights of the JSBSim plant with the autopilot only.
 
 :func:`autopilot_stepper` is the one place a plant step reads the autopilot's measurements,
-steps the autopilot (compiled when possible) and applies its commands; the run loop, the
+steps the autopilot (one compiled call) and applies its commands; the run loop, the
 benchmarks and :func:`fly_bank_schedule` all step through it. :func:`fly_bank_schedule`
 follows a bank-reference schedule, for the inner-loop tests and roll identification
 (``harness sysid``): no mission, no guidance law, the bank reference a function of time.
@@ -15,7 +15,7 @@ from collections.abc import Callable
 import numpy as np
 
 from controllers.autopilot import Autopilot, AutopilotGains, load_gains
-from controllers.autopilot.native import NativeAutopilot
+from controllers.autopilot.autopilot import autopilot_step
 from harness.plant.jsbsim_plant import JSBSimPlant
 
 PLANT_RATE_HZ: int = 120
@@ -24,40 +24,28 @@ PLANT_DT_S: float = 1.0 / PLANT_RATE_HZ
 """The plant step of every JSBSim flight (s)."""
 
 
-def autopilot_stepper(plant: JSBSimPlant, ap: Autopilot,
-                      compiled: bool = True) -> tuple[Callable[[float, float, float], None], bool]:
+def autopilot_stepper(plant: JSBSimPlant, ap: Autopilot) -> tuple[Callable[[float, float, float], None], str]:
     """One plant step of the inner loop: ``step(bank_ref_rad, airspeed_sp_mps, alt_sp_m)``
     reads the plant's measurements, steps the autopilot and applies its surface and throttle
     commands (advancing the plant by one ``dt_s``).
 
-    The autopilot runs compiled (:class:`~controllers.autopilot.native.NativeAutopilot`, the
-    same numbers bit for bit) when a C compiler is available and it has no throttle
-    override, else (and with ``compiled`` False) as its Python class. Build the stepper after
-    ``ap.reset`` (the compiled step continues the state it finds) and step only through it
-    from then on.
+    The step is one call of :func:`~controllers.autopilot.autopilot.autopilot_step` on
+    ``ap``'s data (compiled by numba; interpreted under ``NUMBA_DISABLE_JIT=1``), a throttle
+    override included. The state lives in ``ap.data``: each call reads and updates it, so
+    ``ap.reset`` and ``ap.step`` act on the same autopilot before, between and after.
 
     Returns
     -------
-    (step, compiled) : the step, and whether the autopilot runs compiled
+    (step, implementation) : the step, and how the autopilot runs (``Autopilot.implementation``)
     """
     measure, apply = plant.measurements, plant.apply
-    fast = NativeAutopilot.build(ap) if compiled else None
-    if fast is None:
-        ap_step = ap.step
-
-        def step(bank_ref_rad: float, airspeed_sp_mps: float, alt_sp_m: float) -> None:
-            c = ap_step(bank_ref_rad, airspeed_sp_mps, alt_sp_m, *measure())
-            apply(c[0], c[1], c[2], c[3])
-
-        return step, False
-    inp, out, run = fast.inputs, fast.outputs, fast.step
+    run, data = autopilot_step, ap.data
 
     def step(bank_ref_rad: float, airspeed_sp_mps: float, alt_sp_m: float) -> None:
-        inp[:] = (bank_ref_rad, airspeed_sp_mps, alt_sp_m, *measure())  # Autopilot.step's arguments
-        run()
-        apply(out[0], out[1], out[2], out[3])
+        c = run(data, bank_ref_rad, airspeed_sp_mps, alt_sp_m, *measure())
+        apply(c[0], c[1], c[2], c[3])
 
-    return step, True
+    return step, ap.implementation
 
 
 def fly_bank_schedule(bank_ref_fn: Callable[[float], float], duration_s: float, *,

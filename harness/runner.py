@@ -235,10 +235,10 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     # rounding of 1/120 into the sample times (k = 23: 0.19166666666666665 for 23/120 =
     # 0.19166666666666668; 497 of the first 6000 steps differ in the last bit)
     rate_hz, wind_at, command_at = PLANT_RATE_HZ, wind.__call__, delay.at
-    ap_compiled = False
+    ap_implementation = "none"
     if ap is not None:
         set_wind = plant.set_wind
-        inner_step, ap_compiled = autopilot_stepper(plant, ap)
+        inner_step, ap_implementation = autopilot_stepper(plant, ap)
     wall0 = time.perf_counter()
     k = 0
     # Objects alive before the loop (scenario, JSBSim wrapper, earlier runs' plots in a
@@ -349,7 +349,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                 "wind_error_ne_mps": tuple(scn.estimation.wind_error_ne_mps),
                 "guidance_gains": scn.guidance.gains_of(name),
                 "code_paths": {"guidance": guid.implementation,
-                               "autopilot": "none" if ap is None else ("compiled" if ap_compiled else "python"),
+                               "autopilot": ap_implementation,
                                "estimation": ("none" if knowledge.mode != "estimated"
                                               else "compiled" if knowledge.native else "python")},
                 "loop": bool(path.loop) if path is not None else False,

@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
+import json
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -142,13 +146,13 @@ def test_estimated_knowledge_is_deterministic_per_seed(tmp_path):
 
 
 @pytest.mark.parametrize("controller, overrides, want", [
-    ("l1", [], {"guidance": "python", "autopilot": "compiled", "estimation": "compiled"}),
-    ("nmpc", ["knowledge=truth"], {"guidance": "nmpc rti native (generated C)", "autopilot": "compiled",
+    ("l1", [], {"guidance": "python", "autopilot": "numba", "estimation": "compiled"}),
+    ("nmpc", ["knowledge=truth"], {"guidance": "nmpc rti native (generated C)", "autopilot": "numba",
                                     "estimation": "none"}),
     ("nmpc", ["plant=kinematic"], {"guidance": "nmpc rti native (generated C)", "autopilot": "none",
                                    "estimation": "none"}),
     ("nmpc", ["guidance.nmpc.codegen=false"], {"guidance": "nmpc rti conic (interpreted)",
-                                               "autopilot": "compiled", "estimation": "compiled"}),
+                                               "autopilot": "numba", "estimation": "compiled"}),
 ])
 def test_metrics_say_what_code_ran(controller, overrides, want):
     if native_build.compiler() is None:
@@ -165,8 +169,19 @@ def test_metrics_say_when_the_python_paths_ran(monkeypatch, tmp_path):
     without_compiler(monkeypatch, tmp_path)
     scn = load_scenario(resolve_scenario_path("line_crosswind"), [])
     r = simulate(scn, "nmpc", options=RunOptions(progress=False, duration_s=2.0))
-    assert compute_metrics(r)["code_paths"] == {"guidance": "nmpc rti conic (interpreted)", "autopilot": "python",
+    # (numba compiles the autopilot without a C compiler)
+    assert compute_metrics(r)["code_paths"] == {"guidance": "nmpc rti conic (interpreted)", "autopilot": "numba",
                                                 "estimation": "python"}
+
+
+def test_metrics_say_when_the_autopilot_ran_interpreted(tmp_path):
+    """Under ``NUMBA_DISABLE_JIT=1`` (numba's own switch) the autopilot's same Python runs
+    interpreted, and ``metrics.json`` says so."""
+    out = tmp_path / "run"
+    subprocess.run([sys.executable, "-m", "harness", "run", "line_crosswind", "--controller", "l1", "--duration", "2",
+                    "--no-rrd", "--no-progress", "--out", str(out)], check=True, capture_output=True,
+                   env={**os.environ, "NUMBA_DISABLE_JIT": "1"})
+    assert json.loads((out / "metrics.json").read_text())["code_paths"]["autopilot"] == "python (interpreted)"
 
 
 def test_the_run_loop_turns_guidance_diagnostics_off(monkeypatch):
