@@ -44,7 +44,10 @@ def _wait_for(path: Path, proc: subprocess.Popen, timeout_s: float = 60.0) -> No
         time.sleep(0.02)
 
 
-def _signal_mid_run(args: list[str], cwd: Path, marker: Path, sig: int, delay_s: float = 1.0) -> tuple[int, str]:
+def _signal_mid_run(args: list[str], cwd: Path, marker: Path, sig: int, delay_s: float = 2.5) -> tuple[int, str]:
+    """Start ``harness <args>``, signal it ``delay_s`` after ``marker`` appears (the run's
+    set-up comes after the marker: the JSBSim trim, and numba's start-up in a process's
+    first autopilot, about a second on a loaded 2-core VM; flying then starts)."""
     proc = _start(args, cwd)
     _wait_for(marker, proc)
     time.sleep(delay_s)

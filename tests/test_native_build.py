@@ -244,8 +244,8 @@ def test_a_library_without_the_declared_function(cache, caplog):
 
 
 def test_a_run_with_an_unusable_cache_still_flies(monkeypatch, tmp_path, caplog):
-    """``harness run`` on JSBSim with the cache path blocked: warnings, the Python paths, a
-    complete run directory."""
+    """``harness run`` on JSBSim with the cache path blocked: a warning, the Python sensors and
+    estimators, a complete run directory (the autopilot is compiled by numba, not cached here)."""
     from harness.cli import main
 
     blocker = tmp_path / "a-file"
@@ -257,4 +257,4 @@ def test_a_run_with_an_unusable_cache_still_flies(monkeypatch, tmp_path, caplog)
         rc = main(["run", "line_crosswind", "--controller", "l1", "--duration", "3", "--out", str(out), "--no-rrd"])
     assert rc == 0
     assert (out / "metrics.json").is_file() and not (out / "INCOMPLETE").exists()
-    assert "autopilot: cannot store" in caplog.text and "estimation: cannot store" in caplog.text
+    assert "estimation: cannot store" in caplog.text and "autopilot" not in caplog.text

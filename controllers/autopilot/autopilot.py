@@ -316,7 +316,8 @@ class Autopilot:
 
     Parameters
     ----------
-    gains : the aircraft's autopilot gains (``aircraft/<name>/autopilot.yaml``)
+    gains : the aircraft's autopilot gains (``aircraft/<name>/autopilot.yaml``), copied into
+        :attr:`data` here (a later change of the dataclass needs a new ``Autopilot``)
     dt_s : plant step, s (1/120)
     bank_limit_rad : bank references are clamped to +-this
 
