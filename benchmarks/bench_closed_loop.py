@@ -25,10 +25,11 @@ Two floors are timed in the same round-robin: ``bare plant + autopilot`` (the JS
 and the autopilot stepped through the same scenario at a fixed bank reference, with the
 wind field, no guidance, estimation or logging: what any controller's run costs at least)
 and ``bare JSBSim run()`` (``FGFDMExec.run`` alone, commands held: the physics). The
-autopilot and the sensors and estimators run compiled, as in ``harness run``
-(``controllers/autopilot/native.py``, ``harness/estimation/native.py``: the same numbers
-bit for bit); ``l1, Python inner loop`` runs their Python classes instead, as a machine
-without a C compiler does.
+autopilot runs compiled, as in ``harness run`` (``controllers/autopilot/native.py``: the
+same numbers bit for bit), the sensors and estimators compiled by numba
+(``harness/estimation/pipeline.py``); ``l1, Python inner loop`` runs the autopilot's Python
+classes instead, as a machine without a C compiler does (the estimators run interpreted
+only under ``NUMBA_DISABLE_JIT=1``, for the whole process).
 
 The ratios of one set-up's time to another's (the NMPC's to L1's, each to the bare plant +
 autopilot loop) are also given paired: repeat i of both ran in the same round, so the
@@ -65,7 +66,6 @@ import numpy as np
 
 from controllers.autopilot import native as native_ap
 from harness.cli import resolve_scenario_path
-from harness.estimation import native as native_est
 from harness.inner_loop import autopilot_stepper
 from harness.outputs import write_run_dir
 from harness.recording import record_run
@@ -75,8 +75,8 @@ from harness.wind import WindField
 
 TARGETS_X = {"nmpc": 150.0, "l1": 500.0, "bare": 0.0, "jsbsim": 0.0}
 PYTHON = "python"
-"""Pseudo-override of a set-up: the autopilot and the sensors and estimators run as the
-Python classes (as without a C compiler) instead of their compiled transcriptions."""
+"""Pseudo-override of a set-up: the autopilot runs as the Python classes (as without a C
+compiler) instead of its compiled transcription."""
 #: Set-ups under the scenario's defaults (on JSBSim: estimated knowledge, typical sensors),
 #: plus L1 and the NMPC given the truth, so that the sensors' and estimators' share of the
 #: closed loop shows in the same run.
@@ -97,16 +97,16 @@ BARE_BANK_RAD = 0.5
 
 @contextlib.contextmanager
 def python_inner_loop(on: bool):
-    """With ``on``: runs built inside use the Python autopilot and estimators."""
+    """With ``on``: runs built inside use the Python autopilot."""
     if not on:
         yield
         return
-    saved = native_ap._library, native_est._library
-    native_ap._library = native_est._library = lambda: None
+    saved = native_ap._library
+    native_ap._library = lambda: None
     try:
         yield
     finally:
-        native_ap._library, native_est._library = saved
+        native_ap._library = saved
 
 
 def time_bare(scn, physics_only: bool) -> float:

@@ -5,12 +5,13 @@ each guidance step of plant + autopilot (6 plant steps at 120 Hz and one full st
 read; the autopilot compiled as in a run, the Python class without a compiler), and
 records the true states. Then, on those states with the ``typical`` sensors,
 times each call of ``SensorSuite.sample``, ``NavigationFilter.update`` and
-``WindEstimator.update`` and of the three together (the Python classes), of the compiled
-pipeline that replaces them in a run (``NativePipeline.step``, its inputs filled from the
-state; the same numbers bit for bit), and of the whole ``Knowledge.observe`` (estimate plus
-the state guidance is given) on either path. Reports median and max per step in
-microseconds over ``--repeats`` passes, and each one's share of the closed loop (plant +
-autopilot alone, guidance excluded).
+``WindEstimator.update`` and of the three together (each a numba-compiled function behind
+a Python method that builds its result objects), of the one compiled call that replaces
+them in a run (``Pipeline.step``: the same functions on the same objects, one dispatch),
+and of the whole ``Knowledge.observe`` (estimate plus the state guidance is given).
+Reports median and max per step in microseconds over ``--repeats`` passes, and each one's
+share of the closed loop (plant + autopilot alone, guidance excluded). Under
+``NUMBA_DISABLE_JIT=1`` the same code runs interpreted.
 
     python benchmarks/bench_estimation.py [--repeats 5] [--json]
 """
@@ -26,8 +27,8 @@ import time
 from controllers.autopilot import Autopilot, load_gains
 from harness.cli import resolve_scenario_path
 from harness.estimation.knowledge import Knowledge
-from harness.estimation.native import NativePipeline
 from harness.estimation.navigation import NavigationFilter
+from harness.estimation.pipeline import Pipeline
 from harness.estimation.wind import WindEstimator
 from harness.inner_loop import autopilot_stepper
 from harness.plant.jsbsim_plant import JSBSimPlant
@@ -82,29 +83,22 @@ def time_estimation(states: list[AircraftState], seed: int) -> dict[str, list[fl
     return out
 
 
-def time_native(states: list[AircraftState], seed: int) -> list[float] | None:
-    """Wall time (s) of each call of the compiled pipeline (inputs filled from the state, the
-    outputs read back), or None without a compiled library."""
+def time_pipeline(states: list[AircraftState], seed: int) -> list[float]:
+    """Wall time (s) of each call of the one compiled step (the outputs as floats)."""
     sens = SensorSettings(preset="typical")
     est = EstimationSettings()
-    pipe = NativePipeline.build(SensorSuite(sens, seed), NavigationFilter(est.navigation, sens.gnss),
-                                WindEstimator(est.wind))
-    if pipe is None:
-        return None
-    out, clock, inputs = [], time.perf_counter, pipe.inputs
+    pipe = Pipeline(SensorSuite(sens, seed), NavigationFilter(est.navigation, sens.gnss), WindEstimator(est.wind))
+    out, clock = [], time.perf_counter
     for s in states:
         t0 = clock()
-        inputs[:] = (s.t_s, s.north_m, s.east_m, s.alt_m, s.vn_mps, s.ve_mps, s.vd_mps, s.airspeed_mps,
-                     s.bank_rad, s.bank_rate_rps, s.pitch_rad, s.yaw_rad)
-        pipe.step()
+        pipe.step(s)
         out.append(clock() - t0)
     return out
 
 
-def time_observe(states: list[AircraftState], seed: int, native: bool) -> list[float]:
+def time_observe(states: list[AircraftState], seed: int) -> list[float]:
     """Wall time (s) of each ``Knowledge.observe`` under the default (estimated, typical) knowledge."""
-    knowledge = Knowledge(load_scenario(resolve_scenario_path("loiter_strong_wind"), [f"seed={seed}"]),
-                          native=native)
+    knowledge = Knowledge(load_scenario(resolve_scenario_path("loiter_strong_wind"), [f"seed={seed}"]))
     out, clock = [], time.perf_counter
     for s in states:
         t0 = clock()
@@ -125,12 +119,9 @@ def main() -> None:
     for name in ("sensors", "navigation", "wind", "total"):
         per_step = [t for r in runs for t in r[name][1:]]  # the first call initialises
         res[name] = {"median_us": 1e6 * statistics.median(per_step), "max_us": 1e6 * max(per_step)}
-    extra = {"compiled pipeline": [time_native(states, seed) for seed in range(args.repeats)],
-             "observe, compiled": [time_observe(states, seed, True) for seed in range(args.repeats)],
-             "observe, Python": [time_observe(states, seed, False) for seed in range(args.repeats)]}
+    extra = {"pipeline (one call)": [time_pipeline(states, seed) for seed in range(args.repeats)],
+             "observe": [time_observe(states, seed) for seed in range(args.repeats)]}
     for name, per_run in extra.items():
-        if any(r is None for r in per_run):
-            continue  # no compiler: the Python rows only
         per_step = [t for r in per_run for t in r[1:]]
         res[name] = {"median_us": 1e6 * statistics.median(per_step), "max_us": 1e6 * max(per_step)}
     for name, r in res.items():
@@ -143,7 +134,7 @@ def main() -> None:
     for name, r in res.items():
         share = f"{100 * r['share_of_plant_autopilot']:18.1f}%" if "share_of_plant_autopilot" in r else ""
         print(f"{name:22s} {r['median_us']:10.1f} {r['max_us']:10.1f} {share}")
-    print(f"(total: the three Python classes in turn; {STEPS_PER_GUIDANCE} plant steps per guidance step, "
+    print(f"(total: the three classes' methods in turn; {STEPS_PER_GUIDANCE} plant steps per guidance step, "
           "guidance itself excluded)")
 
 

@@ -1,15 +1,17 @@
 """Compile C sources into a shared library once, cached on disk by a hash of sources and
 flags, and load it: the one loader of the harness's C.
 
-The harness compiles three kinds of C at run time, all optional (each falls back to a
+The harness compiles two kinds of C at run time, both optional (each falls back to a
 Python or interpreted path, with one warning per process, when no compiler works):
 
 - the NMPC's RTI step (:mod:`controllers.guidance.nmpc.solver`, ``guidance.nmpc.codegen``):
   CasADi-generated C plus the hand-written driver ``controllers/guidance/nmpc/rti_driver.c``;
 - the autopilot's plant step (``controllers/autopilot/autopilot.c``, loaded by
-  :mod:`controllers.autopilot.native`) and the sensors and estimators
-  (``harness/estimation/pipeline.c``, :mod:`harness.estimation.native`), transcriptions of
-  the Python classes that give the same numbers bit for bit.
+  :mod:`controllers.autopilot.native`), a transcription of the Python classes that gives
+  the same numbers bit for bit.
+
+(The sensors and estimators are compiled from their Python by numba, :mod:`harness.jit`,
+with no C compiler.)
 
 Hand-written C lives in ``.c`` files shipped as package data (:func:`package_source`);
 ``tests/test_c_sources.py`` compiles every one with ``-Wall -Wextra -Werror``.
@@ -106,7 +108,7 @@ def no_compiler(what: str, fallback: str) -> bool:
 
 def package_source(package: str, filename: str) -> bytes:
     """A C source shipped as package data: ``filename`` beside the modules of ``package``
-    (e.g. ``package_source("harness.estimation", "pipeline.c")``), as bytes."""
+    (e.g. ``package_source("controllers.autopilot", "autopilot.c")``), as bytes."""
     return (importlib.resources.files(package) / filename).read_bytes()
 
 

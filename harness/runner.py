@@ -350,8 +350,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                 "guidance_gains": scn.guidance.gains_of(name),
                 "code_paths": {"guidance": guid.implementation,
                                "autopilot": "none" if ap is None else ("compiled" if ap_compiled else "python"),
-                               "estimation": ("none" if knowledge.mode != "estimated"
-                                              else "compiled" if knowledge.native else "python")},
+                               "estimation": knowledge.implementation},
                 "loop": bool(path.loop) if path is not None else False,
                 "mission_finished": bool(tracker.finished) if tracker is not None else False},
     )

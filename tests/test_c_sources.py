@@ -18,7 +18,6 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("harness", "controllers")
 #: Every hand-written C file, and the flags the harness compiles it with besides CFLAGS.
 C_SOURCES: dict[str, tuple[str, ...]] = {
-    "harness/estimation/pipeline.c": native_build.IEEE_FLAGS,
     "controllers/autopilot/autopilot.c": native_build.IEEE_FLAGS,
     "controllers/guidance/nmpc/rti_driver.c": (),
 }

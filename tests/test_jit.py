@@ -10,6 +10,8 @@ import numba
 import pytest
 
 from harness import jit
+from harness.estimation import navigation, pipeline, wind
+from harness.sensors import suite
 
 pytestmark = pytest.mark.skipif(not jit.ENABLED, reason="numba's JIT is disabled")
 
@@ -39,6 +41,12 @@ def test_a_callee_file_change_changes_the_cache_key(tmp_path):
     assert again._cache._index_key(sig, codegen) != key
     # without callees: numba's own cache
     assert isinstance(jit.jit()(g), numba.core.registry.CPUDispatcher)
+
+
+def test_the_pipeline_step_is_keyed_on_the_three_definitions():
+    assert isinstance(pipeline.step._cache, jit._CacheWithCallees)
+    assert pipeline.step._cache._callees_digest == jit._sources_digest(
+        (suite, navigation, wind, sys.modules["harness.frames"]))
 
 
 def _scaled(x, k):

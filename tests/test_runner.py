@@ -142,13 +142,13 @@ def test_estimated_knowledge_is_deterministic_per_seed(tmp_path):
 
 
 @pytest.mark.parametrize("controller, overrides, want", [
-    ("l1", [], {"guidance": "python", "autopilot": "compiled", "estimation": "compiled"}),
+    ("l1", [], {"guidance": "python", "autopilot": "compiled", "estimation": "numba"}),
     ("nmpc", ["knowledge=truth"], {"guidance": "nmpc rti native (generated C)", "autopilot": "compiled",
                                     "estimation": "none"}),
     ("nmpc", ["plant=kinematic"], {"guidance": "nmpc rti native (generated C)", "autopilot": "none",
                                    "estimation": "none"}),
     ("nmpc", ["guidance.nmpc.codegen=false"], {"guidance": "nmpc rti conic (interpreted)",
-                                               "autopilot": "compiled", "estimation": "compiled"}),
+                                               "autopilot": "compiled", "estimation": "numba"}),
 ])
 def test_metrics_say_what_code_ran(controller, overrides, want):
     if native_build.compiler() is None:
@@ -165,8 +165,9 @@ def test_metrics_say_when_the_python_paths_ran(monkeypatch, tmp_path):
     without_compiler(monkeypatch, tmp_path)
     scn = load_scenario(resolve_scenario_path("line_crosswind"), [])
     r = simulate(scn, "nmpc", options=RunOptions(progress=False, duration_s=2.0))
+    # numba compiles with its own LLVM: the estimators need no C compiler
     assert compute_metrics(r)["code_paths"] == {"guidance": "nmpc rti conic (interpreted)", "autopilot": "python",
-                                                "estimation": "python"}
+                                                "estimation": "numba"}
 
 
 def test_the_run_loop_turns_guidance_diagnostics_off(monkeypatch):

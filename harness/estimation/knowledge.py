@@ -52,39 +52,34 @@ class Observation(NamedTuple):
 class Knowledge:
     """Turns the true state into what guidance is given (see the module docstring).
 
+    Under ``estimated`` the sensors and estimators are stepped by
+    :class:`~harness.estimation.pipeline.Pipeline`: one compiled call per guidance step of
+    the functions that define them (numba; interpreted under ``NUMBA_DISABLE_JIT=1``).
+
     Parameters
     ----------
     scn : validated scenario; uses ``knowledge``, ``sensors``, ``estimation`` and ``seed``
-    native : run the sensors and estimators as compiled C
-        (:class:`~harness.estimation.native.NativePipeline`, the same numbers bit for bit)
-        when a C compiler is available; False: the Python classes
     """
 
-    _native = None
-
-    def __init__(self, scn: Scenario, *, native: bool = True) -> None:
+    def __init__(self, scn: Scenario) -> None:
         self.mode: str = scn.knowledge or "truth"
         e_n, e_e = scn.estimation.wind_error_ne_mps
         self._wind_error: tuple[float, float, float] = (float(e_n), float(e_e), 0.0)
         self.airspeed_scale: float = 1.0
+        #: What runs the sensors and estimators: ``"none"`` (truth), ``"numba"`` or
+        #: ``"python (interpreted)"`` (``metrics.json``'s ``code_paths.estimation``).
+        self.implementation: str = "none"
         if self.mode == "estimated":
             from harness.estimation.navigation import NavigationFilter
+            from harness.estimation.pipeline import IMPLEMENTATION, Pipeline
             from harness.estimation.wind import WindEstimator
             from harness.sensors.suite import SensorSuite
 
             self._sensors = SensorSuite(scn.sensors, scn.seed)
             self._nav = NavigationFilter(scn.estimation.navigation, scn.sensors.gnss)
             self._wind = WindEstimator(scn.estimation.wind)
-            if native:
-                from harness.estimation.native import NativePipeline
-
-                # continues the objects just built; they are not used (nor updated) after this
-                self._native = NativePipeline.build(self._sensors, self._nav, self._wind)
-
-    @property
-    def native(self) -> bool:
-        """The compiled pipeline runs the estimation (``estimated`` only)."""
-        return self._native is not None
+            self._pipeline = Pipeline(self._sensors, self._nav, self._wind)
+            self.implementation = IMPLEMENTATION
 
     def observe(self, state: AircraftState) -> Observation:
         """The state and wind guidance is given for the true ``state`` (call once per guidance step)."""
@@ -94,25 +89,9 @@ class Knowledge:
             if e_n or e_e:
                 state = dataclasses.replace(state, wind_n_mps=float(wind[0]), wind_e_mps=float(wind[1]))
             return Observation(state, wind)
-        pipeline = self._native
-        if pipeline is not None:
-            pipeline.inputs[:] = (state.t_s, state.north_m, state.east_m, state.alt_m, state.vn_mps,
-                                  state.ve_mps, state.vd_mps, state.airspeed_mps, state.bank_rad,
-                                  state.bank_rate_rps, state.pitch_rad, state.yaw_rad)
-            (north, east, down, vn, ve, vd, w_n, w_e, scale, airspeed, roll, pitch, yaw,
-             roll_rate) = pipeline.step()
-        else:
-            sample = self._sensors.sample(state)
-            nav = self._nav.update(sample)
-            west = self._wind.update(sample.dt_s, nav.vel_ned, sample.airspeed_mps,
-                                     sample.roll_rad, sample.pitch_rad, sample.yaw_rad)
-            # plain floats from here on (numpy costs about a microsecond per small-array operation)
-            north, east, down = nav.pos_ned
-            vn, ve, vd = nav.vel_ned
-            w_n, w_e = west.wind_ne
-            scale = west.airspeed_scale
-            airspeed, roll, pitch, yaw = sample.airspeed_mps, sample.roll_rad, sample.pitch_rad, sample.yaw_rad
-            roll_rate = sample.roll_rate_rps
+        # plain floats from here on (numpy costs about a microsecond per small-array operation)
+        (north, east, down, vn, ve, vd, w_n, w_e, scale, airspeed, roll, pitch, yaw,
+         roll_rate) = self._pipeline.step(state)
         w_n, w_e, w_d = w_n + e_n, w_e + e_e, 0.0 + e_d
         self.airspeed_scale = scale
         if not scale > 0.0:

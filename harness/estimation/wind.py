@@ -30,7 +30,31 @@ rate), with the noises tuned for that, where PX4's airspeed selector runs every 
 only while banked (:data:`SCALE_LEARN_MIN_BANK_RAD`), since on a straight line
 turbulence would otherwise walk it along the scale/along-track-wind ambiguity. A real
 sideslip (an imperfectly coordinated turn) and turbulence bias the scale by a few tenths
-to a few percent. See docs/sensors-and-estimation.md.
+to a few percent.
+
+The filter as implemented (:func:`run`, :func:`fuse`), over a call interval ``dt``::
+
+    predict:  x <- F x = x,   P <- F P F' + Q dt,   F = I,   Q = diag(q_w, q_w, q_k)
+    each measurement (scalar), innovation y = z - h(x), Jacobian H = dh/dx:
+        S = H P H' + R
+        gate: reject when y^2 / S > gate^2 (the normalised innovation)
+        K = P H' / S                 (K_k = 0 unless banked: the consider update)
+        x <- x + K y
+        P <- (I - K H) P             (the standard form, the optimal gain)
+        P <- (I - K H) P (I - K H)' + K R K'   (Joseph form, the consider gain; computed
+                                                expanded: P - K (P H')' - (P H') K' + K S K')
+
+with ``q_w = wind_nsd_mps2^2``, ``q_k = scale_nsd^2``; for the airspeed
+``h = k |v_g - w|``, ``H = [-k (v_n - w_n) / |.|, -k (v_e - w_e) / |.|, |v_g - w|]``,
+``R = airspeed_noise_mps^2``; for the sideslip ``h = v_y / v_x`` (the air-relative
+velocity in the body frame, ``v_b = C' (v_g - w)`` with ``C`` the body-to-NED rotation),
+``H = [(-C_n,y + beta C_n,x) / v_x, (-C_e,y + beta C_e,x) / v_x, 0]``,
+``R = sideslip_noise_rad^2``.
+
+The filter is written once, as these functions over its parameters and state (numpy
+structured records, :data:`PARAMS` and :data:`STATE`: ``x``, ``P`` and the gate timers),
+compiled by numba (:func:`harness.jit.jit`); :class:`WindEstimator` wraps them. See
+docs/sensors-and-estimation.md.
 """
 
 from __future__ import annotations
@@ -41,6 +65,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from harness.jit import jit
 from harness.scenario import WindEstimatorSettings
 
 #: Tolerance (s) of the schedule of :attr:`WindEstimatorSettings.rate_hz`, so that call
@@ -70,6 +95,174 @@ MIN_BODY_X_SPEED_MPS: float = 1.0
 #: the scale along that ambiguity. Below it the scale is a "consider" state (its
 #: uncertainty is kept in the covariance, its value left alone).
 SCALE_LEARN_MIN_BANK_RAD: float = math.radians(10.0)
+
+#: Filter tuning: the process noise ``diag(Q)`` per second (``q_w, q_w, q_k``; m^2/s^3,
+#: 1/s), the measurement noise variances (m^2/s^2, rad^2), the period of the schedule (s;
+#: 0: every call).
+PARAMS = np.dtype([("q_per_s", "f8", 3), ("r_airspeed_m2ps2", "f8"), ("r_sideslip_rad2", "f8"),
+                   ("period_s", "f8")])
+#: The filter's state: ``x = [w_n, w_e, k]`` (m/s, NED, blowing toward; measured / true
+#: airspeed) and its covariance ``P``; how long each measurement (airspeed, sideslip) has
+#: been rejected without a break (s), its last innovation (m/s, rad) and whether it was
+#: fused; the time since the filter last ran (s, on a schedule); the re-initialisations.
+STATE = np.dtype([("initialised", "?"), ("x", "f8", 3), ("P", "f8", (3, 3)), ("rejected_s", "f8", 2),
+                  ("innovation", "f8", 2),
+                  ("fused_airspeed", "?"), ("fused_sideslip", "?"), ("since_s", "f8"), ("resets", "i8")])
+
+
+@jit()
+def _dot(a, b):
+    """``a . b``, summed in index order."""
+    c = a[0] * b[0]
+    for i in range(1, a.shape[0]):
+        c += a[i] * b[i]
+    return c
+
+
+@jit()
+def _mat_vec(A, v):
+    """``A v``, each element summed in index order."""
+    out = np.empty(A.shape[0])
+    for i in range(A.shape[0]):
+        out[i] = _dot(A[i], v)
+    return out
+
+
+@jit()
+def body_to_ned(roll, pitch, yaw):
+    """The rotation ``C`` from body to NED axes of ZYX Euler angles (rad): its columns are the
+    body x, y, z axes in NED."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    sr_sp, cr_sp = sr * sp, cr * sp
+    C = np.empty((3, 3))
+    C[0, 0], C[0, 1], C[0, 2] = cp * cy, sr_sp * cy - cr * sy, cr_sp * cy + sr * sy
+    C[1, 0], C[1, 1], C[1, 2] = cp * sy, sr_sp * sy + cr * cy, cr_sp * sy - sr * cy
+    C[2, 0], C[2, 1], C[2, 2] = -sp, sr * cp, cr * cp
+    return C
+
+
+@jit()
+def initialise(params, state, vn, ve, vd, airspeed_meas, yaw, scale, scale_var):
+    """Wind triangle with zero sideslip at ``scale``, and its covariance (linearised):
+    ``w = v_g - (V_meas / k) [cos yaw, sin yaw]`` (horizontal part of the air-relative speed)."""
+    p, s = params[0], state[0]
+    x, P = s["x"], s["P"]
+    tas = airspeed_meas / scale
+    v_h2 = tas * tas - vd * vd
+    v_h = math.sqrt(0.0 if v_h2 < 0.0 else v_h2)
+    c, sn = math.cos(yaw), math.sin(yaw)
+    x[0], x[1], x[2] = vn - v_h * c, ve - v_h * sn, scale
+    lat = v_h * v_h * (INIT_HEADING_SIGMA_RAD ** 2 + INIT_SIDESLIP_SIGMA_RAD ** 2)
+    dw_dk = tas / scale  # d(wind)/dk along (c, s): w = v - (V_meas / k) d
+    lon = p["r_airspeed_m2ps2"] / (scale * scale) + dw_dk * dw_dk * scale_var
+    gv = INIT_GROUND_VEL_SIGMA_MPS ** 2
+    P[0, 0], P[0, 1], P[0, 2] = gv + lon * c * c + lat * sn * sn, (lon - lat) * c * sn, dw_dk * scale_var * c
+    P[1, 0], P[1, 1], P[1, 2] = P[0, 1], gv + lon * sn * sn + lat * c * c, dw_dk * scale_var * sn
+    P[2, 0], P[2, 1], P[2, 2] = P[0, 2], P[1, 2], scale_var
+    s["rejected_s"][0] = s["rejected_s"][1] = 0.0
+    s["initialised"] = True
+
+
+@jit()
+def fuse(x, P, H, y, R, gate_sd, learn_scale):
+    """Scalar EKF update of ``x``, ``P`` in place with innovation ``y``, Jacobian ``H`` and
+    noise variance ``R``; False (and no change) when gated out.
+
+    With ``learn_scale`` False the scale's gain is zeroed (Schmidt "consider" update), for
+    which the Joseph form is the valid covariance update.
+    """
+    PHt = _mat_vec(P, H)
+    S = _dot(H, PHt) + R
+    if not S > 0.0 or y * y > gate_sd * gate_sd * S:
+        return False
+    K = PHt / S
+    if not learn_scale:
+        K[2] = 0.0
+    n = x.shape[0]
+    for i in range(n):
+        x[i] += K[i] * y
+    if learn_scale:  # P <- (I - K H) P = P - K (P H')'
+        for i in range(n):
+            for j in range(n):
+                P[i, j] -= K[i] * PHt[j]
+    else:  # P <- (I - K H) P (I - K H)' + K R K' = P - K (P H')' - (P H') K' + K S K'
+        for i in range(n):
+            for j in range(n):
+                P[i, j] += -K[i] * PHt[j] - PHt[i] * K[j] + K[i] * K[j] * S
+    return True
+
+
+@jit()
+def run(params, state, dt, vn, ve, vd, airspeed_meas, roll, pitch, yaw):
+    """One filter step over ``dt`` (s): predict, fuse the airspeed and the zero sideslip
+    (ground velocity m/s NED, measured airspeed m/s, ZYX Euler angles rad), re-initialise
+    after a persistent rejection, apply the limits. The first call initialises."""
+    p, s = params[0], state[0]
+    if not s["initialised"]:
+        initialise(params, state, vn, ve, vd, airspeed_meas, yaw, 1.0, INIT_SCALE_SIGMA ** 2)
+        return
+    x, P = s["x"], s["P"]
+    Q = p["q_per_s"]
+    for i in range(3):  # F = I
+        P[i, i] += Q[i] * dt
+    learn = abs(roll) >= SCALE_LEARN_MIN_BANK_RAD
+    # airspeed: h = k |v_g - w|
+    rn, re = vn - x[0], ve - x[1]
+    a = math.sqrt(rn * rn + re * re + vd * vd)
+    tas_innov, beta_innov = 0.0, 0.0
+    tas_ok = beta_ok = False
+    if a > 1e-6:
+        k = x[2]
+        tas_innov = airspeed_meas - k * a
+        H = np.array((-k * rn / a, -k * re / a, a))
+        tas_ok = fuse(x, P, H, tas_innov, p["r_airspeed_m2ps2"], AIRSPEED_GATE_SD, learn)
+    # sideslip: h = v_y / v_x of the air-relative velocity in body axes, v_b = C' (v_g - w)
+    C = body_to_ned(roll, pitch, yaw)
+    rn, re = vn - x[0], ve - x[1]
+    bx = C[0, 0] * rn + C[1, 0] * re + C[2, 0] * vd
+    by = C[0, 1] * rn + C[1, 1] * re + C[2, 1] * vd
+    if bx > MIN_BODY_X_SPEED_MPS:
+        beta = by / bx
+        inv = 1.0 / bx
+        beta_innov = -beta
+        H = np.array(((-C[0, 1] + beta * C[0, 0]) * inv, (-C[1, 1] + beta * C[1, 0]) * inv, 0.0))
+        beta_ok = fuse(x, P, H, beta_innov, p["r_sideslip_rad2"], SIDESLIP_GATE_SD, learn)
+    rejected = s["rejected_s"]
+    rejected[0] = 0.0 if tas_ok else rejected[0] + dt
+    rejected[1] = 0.0 if beta_ok else rejected[1] + dt
+    s["innovation"][0], s["innovation"][1] = tas_innov, beta_innov
+    s["fused_airspeed"], s["fused_sideslip"] = tas_ok, beta_ok
+    if rejected[0] > REINIT_AFTER_S or rejected[1] > REINIT_AFTER_S:
+        initialise(params, state, vn, ve, vd, airspeed_meas, yaw, x[2], P[2, 2])
+        s["resets"] += 1
+    # PX4's limits: bounded variances, scale in range
+    if P[0, 0] > MAX_WIND_VAR:
+        P[0, 0] = MAX_WIND_VAR
+    if P[1, 1] > MAX_WIND_VAR:
+        P[1, 1] = MAX_WIND_VAR
+    if P[2, 2] > MAX_SCALE_VAR:
+        P[2, 2] = MAX_SCALE_VAR
+    if x[2] < SCALE_LIMITS[0]:
+        x[2] = SCALE_LIMITS[0]
+    if x[2] > SCALE_LIMITS[1]:
+        x[2] = SCALE_LIMITS[1]
+
+
+@jit()
+def update(params, state, dt, vn, ve, vd, airspeed_meas, roll, pitch, yaw):
+    """:func:`run` on the schedule of ``period_s`` (every call when 0): once a period has
+    passed since the filter last ran, over that whole time. True when it ran."""
+    p, s = params[0], state[0]
+    if p["period_s"] != 0.0:
+        s["since_s"] += dt
+        if s["initialised"] and s["since_s"] < p["period_s"] - SCHEDULE_EPS_S:
+            return False
+        dt = s["since_s"]
+        s["since_s"] = 0.0
+    run(params, state, dt, vn, ve, vd, airspeed_meas, roll, pitch, yaw)
+    return True
 
 
 @dataclass(eq=False, slots=True)
@@ -110,111 +303,49 @@ class WindEstimator:
     Parameters
     ----------
     settings : process and measurement noise of the filter
+
+    Attributes
+    ----------
+    params, state : the tuning (:data:`PARAMS`) and the filter's state (:data:`STATE`),
+        each a one-record array
     """
 
     def __init__(self, settings: WindEstimatorSettings) -> None:
         self.settings = settings
-        self._qw = settings.wind_nsd_mps2 ** 2
-        self._qk = settings.scale_nsd ** 2
-        self._r_tas = settings.airspeed_noise_mps ** 2
-        self._r_beta = settings.sideslip_noise_rad ** 2
-        self._x: list[float] | None = None
-        #: Covariance, the 3x3 matrix row by row as 9 floats (kept in full, not as a
-        #: triangle, so that its rounding is that of the full matrix update).
-        self._p: list[float] = [0.0] * 9
-        self._tas_rejected_s = 0.0
-        self._beta_rejected_s = 0.0
-        #: The filter's period (s; 0: every call), the time since it last ran and its last
-        #: estimate, returned unchanged until a period has passed.
-        self._period_s = 1.0 / settings.rate_hz if settings.rate_hz else 0.0
-        self._since_s = 0.0
-        self._held: WindEstimate | None = None
-        #: Number of re-initialisations after persistent rejection (diagnostics).
-        self.resets: int = 0
-        #: Last innovations (airspeed m/s, sideslip rad) and whether they were fused.
-        self.last_innovations: tuple[float, float] = (0.0, 0.0)
-        self.last_fused: tuple[bool, bool] = (False, False)
+        p = self.params = np.zeros(1, PARAMS)
+        p["q_per_s"] = (settings.wind_nsd_mps2 ** 2, settings.wind_nsd_mps2 ** 2, settings.scale_nsd ** 2)
+        p["r_airspeed_m2ps2"] = settings.airspeed_noise_mps ** 2
+        p["r_sideslip_rad2"] = settings.sideslip_noise_rad ** 2
+        p["period_s"] = 1.0 / settings.rate_hz if settings.rate_hz else 0.0
+        self.state = np.zeros(1, STATE)
 
     @property
     def initialised(self) -> bool:
         """True after the first call."""
-        return self._x is not None
+        return bool(self.state[0]["initialised"])
 
-    # ------------------------------------------------------------------ internals
-    def _initialise(self, vel: tuple[float, float, float], airspeed: float, yaw: float,
-                    scale: float, scale_var: float) -> None:
-        """Wind triangle with zero sideslip, and its covariance (linearised)."""
-        vn, ve, vd = vel
-        tas = airspeed / scale
-        v_h = math.sqrt(max(tas * tas - vd * vd, 0.0))
-        c, s = math.cos(yaw), math.sin(yaw)
-        self._x = [vn - v_h * c, ve - v_h * s, scale]
-        lat = v_h * v_h * (INIT_HEADING_SIGMA_RAD ** 2 + INIT_SIDESLIP_SIGMA_RAD ** 2)
-        dw_dk = tas / scale  # d(wind)/dk along (c, s): w = v - (V_meas / k) d
-        lon = self._r_tas / (scale * scale) + dw_dk * dw_dk * scale_var
-        gv = INIT_GROUND_VEL_SIGMA_MPS ** 2
-        p01 = (lon - lat) * c * s
-        p02 = dw_dk * scale_var * c
-        p12 = dw_dk * scale_var * s
-        self._p = [gv + lon * c * c + lat * s * s, p01, p02,
-                   p01, gv + lon * s * s + lat * c * c, p12,
-                   p02, p12, scale_var]
-        self._tas_rejected_s = self._beta_rejected_s = 0.0
+    @property
+    def resets(self) -> int:
+        """Number of re-initialisations after persistent rejection (diagnostics)."""
+        return int(self.state[0]["resets"])
 
-    def _fuse(self, h0: float, h1: float, h2: float, innov: float, r: float, gate: float,
-              learn_scale: bool) -> bool:
-        """Scalar EKF update with Jacobian ``(h0, h1, h2)``; False (and no change) if gated out.
+    @property
+    def last_innovations(self) -> tuple[float, float]:
+        """Last innovations (airspeed m/s, sideslip rad)."""
+        return tuple(self.state[0]["innovation"].tolist())
 
-        With ``learn_scale`` False the scale's gain is zeroed (Schmidt "consider" update:
-        Joseph form, valid for that sub-optimal gain). Written out element by element in
-        plain floats (a few hundred nanoseconds instead of microseconds with numpy).
-        """
-        p00, p01, p02, p10, p11, p12, p20, p21, p22 = self._p
-        ph0 = p00 * h0 + p01 * h1 + p02 * h2  # P h
-        ph1 = p10 * h0 + p11 * h1 + p12 * h2
-        ph2 = p20 * h0 + p21 * h1 + p22 * h2
-        s = h0 * ph0 + h1 * ph1 + h2 * ph2 + r
-        if not s > 0.0 or innov * innov > gate * gate * s:
-            return False
-        x = self._x
-        k0, k1 = ph0 / s, ph1 / s
-        x[0] += k0 * innov
-        x[1] += k1 * innov
-        if learn_scale:  # K = P h / s;  P <- P - K (P h)'
-            k2 = ph2 / s
-            x[2] += k2 * innov
-            self._p = [p00 - k0 * ph0, p01 - k0 * ph1, p02 - k0 * ph2,
-                       p10 - k1 * ph0, p11 - k1 * ph1, p12 - k1 * ph2,
-                       p20 - k2 * ph0, p21 - k2 * ph1, p22 - k2 * ph2]
-            return True
-        # K = (ph0, ph1, 0) / s;  P <- P - K ph' - ph K' + K K' s  (Joseph form with this K;
-        # the terms of K's zero third element are left out)
-        self._p = [p00 + (-k0 * ph0 - ph0 * k0 + k0 * k0 * s), p01 + (-k0 * ph1 - ph0 * k1 + k0 * k1 * s),
-                   p02 - k0 * ph2,
-                   p10 + (-k1 * ph0 - ph1 * k0 + k1 * k0 * s), p11 + (-k1 * ph1 - ph1 * k1 + k1 * k1 * s),
-                   p12 - k1 * ph2,
-                   p20 - ph2 * k0, p21 - ph2 * k1, p22]
-        return True
+    @property
+    def last_fused(self) -> tuple[bool, bool]:
+        """Whether the last airspeed and sideslip measurements were fused."""
+        s = self.state[0]
+        return bool(s["fused_airspeed"]), bool(s["fused_sideslip"])
 
-    def _sanity(self) -> None:
-        """PX4's limits: bounded variances, scale in range, finite state."""
-        p, x = self._p, self._x
-        if p[0] > MAX_WIND_VAR:
-            p[0] = MAX_WIND_VAR
-        if p[4] > MAX_WIND_VAR:
-            p[4] = MAX_WIND_VAR
-        if p[8] > MAX_SCALE_VAR:
-            p[8] = MAX_SCALE_VAR
-        if x[2] < SCALE_LIMITS[0]:
-            x[2] = SCALE_LIMITS[0]
-        if x[2] > SCALE_LIMITS[1]:
-            x[2] = SCALE_LIMITS[1]
+    def estimate(self) -> WindEstimate:
+        """The current estimate (held between the runs of a schedule)."""
+        s = self.state[0]
+        w_n, w_e, k = s["x"].tolist()
+        return WindEstimate((w_n, w_e), k, (float(s["P"][0, 0]), float(s["P"][1, 1])))
 
-    def _estimate(self) -> WindEstimate:
-        x, p = self._x, self._p
-        return WindEstimate((x[0], x[1]), x[2], (p[0], p[4]))
-
-    # ------------------------------------------------------------------ public
     def update(self, dt_s: float, vel_ned_mps: Sequence[float] | np.ndarray, airspeed_meas_mps: float,
                roll_rad: float, pitch_rad: float, yaw_rad: float) -> WindEstimate:
         """Propagate over ``dt_s`` and fuse one airspeed and one zero-sideslip measurement
@@ -236,69 +367,7 @@ class WindEstimator:
         WindEstimate
             wind (NED, blowing toward) and airspeed scale after this call
         """
-        if self._period_s:
-            return self._update_on_schedule(dt_s, vel_ned_mps, airspeed_meas_mps, roll_rad, pitch_rad, yaw_rad)
-        return self._run(dt_s, vel_ned_mps, airspeed_meas_mps, roll_rad, pitch_rad, yaw_rad)
-
-    def _run(self, dt_s: float, vel_ned_mps: Sequence[float] | np.ndarray, airspeed_meas_mps: float,
-             roll_rad: float, pitch_rad: float, yaw_rad: float) -> WindEstimate:
-        """One filter step (:meth:`update` without the schedule)."""
-        vn, ve, vd = vel_ned_mps
-        if self._x is None:
-            self._initialise((vn, ve, vd), airspeed_meas_mps, yaw_rad, 1.0, INIT_SCALE_SIGMA ** 2)
-            return self._estimate()
-        p, x = self._p, self._x
-        q_wind = self._qw * dt_s
-        p[0] += q_wind
-        p[4] += q_wind
-        p[8] += self._qk * dt_s
-        # airspeed: k |v - w|
-        rn, re = vn - x[0], ve - x[1]
-        a = math.sqrt(rn * rn + re * re + vd * vd)
-        tas_innov, beta_innov = 0.0, 0.0
-        learn = abs(roll_rad) >= SCALE_LEARN_MIN_BANK_RAD
-        tas_ok = beta_ok = False
-        if a > 1e-6:
-            k = x[2]
-            tas_innov = airspeed_meas_mps - k * a
-            neg_k = -k
-            tas_ok = self._fuse(neg_k * rn / a, neg_k * re / a, a, tas_innov, self._r_tas, AIRSPEED_GATE_SD,
-                                learn)
-        # sideslip: body-y / body-x of the air-relative velocity
-        cos, sin = math.cos, math.sin
-        cr, sr = cos(roll_rad), sin(roll_rad)
-        cp, sp = cos(pitch_rad), sin(pitch_rad)
-        cy, sy = cos(yaw_rad), sin(yaw_rad)
-        r00, r10, r20 = cp * cy, cp * sy, -sp
-        sr_sp = sr * sp
-        r01, r11, r21 = sr_sp * cy - cr * sy, sr_sp * sy + cr * cy, sr * cp
-        rn, re = vn - x[0], ve - x[1]
-        bx = r00 * rn + r10 * re + r20 * vd
-        by = r01 * rn + r11 * re + r21 * vd
-        if bx > MIN_BODY_X_SPEED_MPS:
-            beta = by / bx
-            inv = 1.0 / bx
-            beta_innov = -beta
-            beta_ok = self._fuse((-r01 + beta * r00) * inv, (-r11 + beta * r10) * inv, 0.0, beta_innov,
-                                 self._r_beta, SIDESLIP_GATE_SD, learn)
-        tas_rejected = self._tas_rejected_s = 0.0 if tas_ok else self._tas_rejected_s + dt_s
-        beta_rejected = self._beta_rejected_s = 0.0 if beta_ok else self._beta_rejected_s + dt_s
-        self.last_innovations = (tas_innov, beta_innov)
-        self.last_fused = (tas_ok, beta_ok)
-        if tas_rejected > REINIT_AFTER_S or beta_rejected > REINIT_AFTER_S:
-            self._initialise((vn, ve, vd), airspeed_meas_mps, yaw_rad, x[2], self._p[8])
-            self.resets += 1
-        self._sanity()
-        return self._estimate()
-
-    def _update_on_schedule(self, dt_s: float, vel_ned_mps: Sequence[float] | np.ndarray,
-                            airspeed_meas_mps: float, roll_rad: float, pitch_rad: float,
-                            yaw_rad: float) -> WindEstimate:
-        """:meth:`_run` at most every ``1 / rate_hz`` s: the filter runs over the time since it
-        last ran once that reaches the period; in between the last estimate is returned."""
-        self._since_s += dt_s
-        if self._held is not None and self._since_s < self._period_s - SCHEDULE_EPS_S:
-            return self._held
-        dt_s, self._since_s = self._since_s, 0.0
-        self._held = self._run(dt_s, vel_ned_mps, airspeed_meas_mps, roll_rad, pitch_rad, yaw_rad)
-        return self._held
+        vn, ve, vd = (float(v) for v in vel_ned_mps)
+        update(self.params, self.state, float(dt_s), vn, ve, vd, float(airspeed_meas_mps), float(roll_rad),
+               float(pitch_rad), float(yaw_rad))
+        return self.estimate()

@@ -18,18 +18,26 @@ Every sensor draws from its own random stream, spawned from ``SeedSequence(seed)
 each draws the same count of numbers per call whatever its sigmas are, so changing one
 sensor's noise never changes another's draws, and zero sigmas (the ``ideal`` preset) give
 the truth exactly.
+
+The models are written once, as the functions :func:`needs` and :func:`measure` over the
+suite's parameters and state (numpy structured records, :data:`PARAMS` and :data:`STATE`)
+and compiled by numba (:func:`harness.jit.jit`); :class:`SensorSuite` wraps them, and
+:mod:`harness.estimation.pipeline` calls them with the estimators in one compiled call per
+guidance step. The standard normals are drawn by numpy from each stream in blocks (the
+numbers one draw at a time would give, in the same order) into the rows of a buffer the
+compiled code reads, refilled by Python when a row runs low (:func:`needs`).
 """
 
 from __future__ import annotations
 
 import math
-from collections import deque
-from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
+from harness import frames
 from harness.frames import wrap_pi
+from harness.jit import jit
 from harness.plant.state import AircraftState
 from harness.scenario import SensorSettings
 
@@ -37,22 +45,171 @@ from harness.scenario import SensorSettings
 #: times built by summing the guidance period still hit their slot.
 TIME_EPS_S: float = 1e-6
 
-#: Order of the spawned streams of ``SeedSequence(seed)`` (one per sensor).
+#: Order of the spawned streams of ``SeedSequence(seed)`` (one per sensor), the rows of the
+#: normals buffer.
 _STREAMS: tuple[str, ...] = ("gnss", "airspeed", "attitude", "imu")
-#: Normals drawn ahead per stream (one call into numpy per block instead of per sample).
-_BLOCK: int = 4096
+GNSS, AIRSPEED, ATTITUDE, IMU = range(4)
+#: Normals one sample draws per stream at most: a fix 9 (position, velocity, drift), the
+#: airspeed 1, the attitude 4 (three errors and the roll rate), the IMU 3.
+DRAWS: tuple[int, ...] = (9, 1, 4, 3)
+#: Length of a row of the normals buffer.
+BUFFER: int = 4096
+#: :func:`needs` bit: the queue of fixes in flight is full.
+GROW_QUEUE: int = 1 << 4
+#: :func:`measure` status: the sample time is before the previous one.
+TIME_BACKWARDS: int = -1
+
+#: The noise models (one record, SI; see :class:`SensorSuite`).
+PARAMS = np.dtype([
+    ("gnss_rate_hz", "f8"), ("gnss_latency_s", "f8"), ("pos_sigma_m", "f8"), ("vel_sigma_mps", "f8"),
+    ("drift_sigma_m", "f8"), ("drift_tau_s", "f8"), ("airspeed_scale", "f8"), ("airspeed_sigma_mps", "f8"),
+    ("att_tau_s", "f8"), ("att_sigma_rad", "f8", 3), ("rate_sigma_rps", "f8"), ("accel_sigma_mps2", "f8"),
+])
+#: The suite's state between samples (one record): the previous sample, the GNSS schedule,
+#: the drift of the receiver (m, NED), the attitude errors (roll, pitch, yaw; rad) with the
+#: factors of their last step (reused while the interval repeats), the queue of fixes.
+STATE = np.dtype([
+    ("started", "?"), ("t_prev_s", "f8"), ("vel_prev_ned_mps", "f8", 3),
+    ("next_slot", "i8"), ("has_fix", "?"), ("t_last_fix_s", "f8"), ("drift_ned_m", "f8", 3),
+    ("att_err_rad", "f8", 3), ("att_dt_s", "f8"), ("att_decay", "f8"), ("att_gain_rad", "f8", 3),
+    ("queue_head", "i8"), ("queue_len", "i8"),
+])
+#: A GNSS fix (measured position, m NED, and ground velocity, m/s NED), valid at
+#: ``t_valid_s`` and arriving at ``t_arrive_s``.
+FIX = np.dtype([("t_arrive_s", "f8"), ("t_valid_s", "f8"), ("pos_ned_m", "f8", 3), ("vel_ned_mps", "f8", 3)])
+#: One sample's measurements besides the fixes (see :class:`SensorSample`).
+MEASUREMENT = np.dtype([
+    ("t_s", "f8"), ("dt_s", "f8"), ("airspeed_mps", "f8"), ("roll_rad", "f8"), ("pitch_rad", "f8"),
+    ("yaw_rad", "f8"), ("roll_rate_rps", "f8"), ("delta_vel_ned_mps", "f8", 3), ("n_fixes", "i8"),
+])
+
+_wrap_pi = jit()(wrap_pi)
 
 
-def _normal_tuples(gen: np.random.Generator, n: int) -> Iterator[tuple[float, ...]]:
-    """Successive ``n``-tuples of one stream's standard normals, as Python floats.
+@jit()
+def _nonneg(a):
+    """``max(a, 0.0)`` as Python evaluates it."""
+    return 0.0 if a < 0.0 else a
 
-    Each ``next()`` gives exactly the numbers one ``standard_normal(n)`` call of the
-    generator would (numpy's normals come off the stream in sequence); they are drawn in
-    blocks of about :data:`_BLOCK`, so a sample costs one ``next()`` instead of a call into
-    numpy."""
-    size = n * max(1, _BLOCK // n)
-    while True:
-        yield from zip(*[iter(gen.standard_normal(size).tolist())] * n)
+
+@jit()
+def _draw(z, z_pos, stream, n):
+    """The next ``n`` standard normals of ``stream`` (a view of its buffer row)."""
+    k = z_pos[stream]
+    z_pos[stream] = k + n
+    return z[stream, k:k + n]
+
+
+@jit()
+def needs(params, state, queue, z, z_pos, t):
+    """What the next :func:`measure` at ``t`` (s) lacks: 0, or the bits ``1 << stream`` of
+    the buffer rows to refill and :data:`GROW_QUEUE`. Changes nothing."""
+    p, s = params[0], state[0]
+    due = s["next_slot"] / p["gnss_rate_hz"] <= t + TIME_EPS_S
+    mask = 0
+    for k in range(4):
+        if (k != GNSS or due) and z_pos[k] + DRAWS[k] > z.shape[1]:
+            mask |= 1 << k
+    if due and s["queue_len"] == queue.shape[0]:
+        mask |= GROW_QUEUE
+    return mask
+
+
+@jit()
+def _take_fix(p, s, z, z_pos, t, north, east, alt, vn, ve, vd, fix):
+    """A fix of the true state at ``t`` into ``fix``: white position noise plus the
+    Gauss-Markov drift (exact discretisation since the last fix), white velocity noise."""
+    zg = _draw(z, z_pos, GNSS, 9)
+    drift = s["drift_ned_m"]
+    if s["has_fix"] and p["drift_sigma_m"] > 0.0:
+        a = math.exp(-(t - s["t_last_fix_s"]) / p["drift_tau_s"])
+        c = math.sqrt(_nonneg(1.0 - a * a)) * p["drift_sigma_m"]
+        for i in range(3):
+            drift[i] = a * drift[i] + c * zg[6 + i]
+    s["t_last_fix_s"] = t
+    s["has_fix"] = True
+    ps, vs = p["pos_sigma_m"], p["vel_sigma_mps"]
+    fix["t_valid_s"] = t
+    pos, vel = fix["pos_ned_m"], fix["vel_ned_mps"]
+    pos[0] = north + ps * zg[0] + drift[0]
+    pos[1] = east + ps * zg[1] + drift[1]
+    pos[2] = -alt + ps * zg[2] + drift[2]
+    vel[0] = vn + vs * zg[3]
+    vel[1] = ve + vs * zg[4]
+    vel[2] = vd + vs * zg[5]
+
+
+@jit(calls=(frames,))
+def measure(params, state, queue, z, z_pos, fixes, out, t, north, east, alt, vn, ve, vd, airspeed, bank,
+            bank_rate, pitch, yaw):
+    """Sample the true state (s, m, m/s, rad, rad/s; NED, altitude up) at ``t``.
+
+    Writes the measurements into ``out[0]`` (a :data:`MEASUREMENT`) and the fixes that
+    arrived into ``fixes[:out[0]["n_fixes"]]``, oldest first. Call after :func:`needs`
+    returned 0. Returns 0, or :data:`TIME_BACKWARDS` (and changes nothing).
+    """
+    p, s, m = params[0], state[0], out[0]
+    first = not s["started"]
+    dt = 0.0 if first else t - s["t_prev_s"]
+    if dt < 0.0:
+        return TIME_BACKWARDS
+    # GNSS: a fix at the first sample at or after each slot k / rate; the first sample's is
+    # delivered at once, the others queue for their latency
+    n_fix = 0
+    due = False
+    while s["next_slot"] / p["gnss_rate_hz"] <= t + TIME_EPS_S:
+        s["next_slot"] += 1
+        due = True
+    if due:
+        if first:
+            _take_fix(p, s, z, z_pos, t, north, east, alt, vn, ve, vd, fixes[0])
+            n_fix = 1
+        else:
+            cap = queue.shape[0]
+            fix = queue[(s["queue_head"] + s["queue_len"]) % cap]
+            _take_fix(p, s, z, z_pos, t, north, east, alt, vn, ve, vd, fix)
+            fix["t_arrive_s"] = t + p["gnss_latency_s"]
+            s["queue_len"] += 1
+    while s["queue_len"] > 0 and queue[s["queue_head"]]["t_arrive_s"] <= t + TIME_EPS_S:
+        fixes[n_fix] = queue[s["queue_head"]]
+        n_fix += 1
+        s["queue_head"] = (s["queue_head"] + 1) % queue.shape[0]
+        s["queue_len"] -= 1
+    # airspeed: scale * true airspeed + white noise
+    m["airspeed_mps"] = p["airspeed_scale"] * airspeed + p["airspeed_sigma_mps"] * _draw(z, z_pos, AIRSPEED, 1)[0]
+    # attitude: Gauss-Markov errors e <- a e + sigma sqrt(1 - a^2) w, a = exp(-dt / tau)
+    za = _draw(z, z_pos, ATTITUDE, 4)
+    err = s["att_err_rad"]
+    if not first:
+        if dt != s["att_dt_s"]:  # the same interval: the same factors
+            tau = p["att_tau_s"]
+            a = math.exp(-dt / tau) if tau > 0.0 else 0.0
+            c = math.sqrt(_nonneg(1.0 - a * a))
+            s["att_dt_s"], s["att_decay"] = dt, a
+            for i in range(3):
+                s["att_gain_rad"][i] = c * p["att_sigma_rad"][i]
+        for i in range(3):
+            err[i] = s["att_decay"] * err[i] + s["att_gain_rad"][i] * za[i]
+    m["roll_rate_rps"] = bank_rate + p["rate_sigma_rps"] * za[3]
+    # IMU: the change of ground velocity plus white noise on the mean acceleration
+    zi = _draw(z, z_pos, IMU, 3)
+    dv = m["delta_vel_ned_mps"]
+    v_prev = s["vel_prev_ned_mps"]
+    if first:
+        dv[0] = dv[1] = dv[2] = 0.0
+    else:
+        c = p["accel_sigma_mps2"] * dt
+        dv[0] = vn - v_prev[0] + c * zi[0]
+        dv[1] = ve - v_prev[1] + c * zi[1]
+        dv[2] = vd - v_prev[2] + c * zi[2]
+    s["started"] = True
+    s["t_prev_s"] = t
+    v_prev[0], v_prev[1], v_prev[2] = vn, ve, vd
+    m["t_s"], m["dt_s"], m["n_fixes"] = t, dt, n_fix
+    m["roll_rad"] = bank + err[0]
+    m["pitch_rad"] = pitch + err[1]
+    m["yaw_rad"] = _wrap_pi(yaw + err[2])
+    return 0
 
 
 @dataclass(eq=False, slots=True)
@@ -122,77 +279,60 @@ class SensorSuite:
     ----------
     settings : sensor models and noise levels
     seed : run seed; the per-sensor streams are spawned from ``SeedSequence(seed)``
+
+    Attributes
+    ----------
+    params, state : the noise models (:data:`PARAMS`) and the state (:data:`STATE`), each a
+        one-record array
+    queue : the fixes in flight (:data:`FIX` records, a ring of ``state.queue_len`` from
+        ``state.queue_head``; doubled when full)
+    z, z_pos : the normals buffer, one row per stream, and the next unread index per row
+    fixes, out : the last sample's arrived fixes and measurements (written by :func:`measure`)
     """
 
     def __init__(self, settings: SensorSettings, seed: int) -> None:
         self.settings = settings
         children = np.random.SeedSequence(int(seed)).spawn(len(_STREAMS))
-        gen = {name: np.random.Generator(np.random.PCG64(ss)) for name, ss in zip(_STREAMS, children)}
-        # normals per draw: GNSS 3 (the drift start, then three draws per fix), airspeed 1,
-        # attitude 4 per sample (three errors and the roll rate; the start below draws 3), IMU 3
-        self._z_gnss, self._z_air = _normal_tuples(gen["gnss"], 3), _normal_tuples(gen["airspeed"], 1)
-        self._z_imu = _normal_tuples(gen["imu"], 3)
-        g = settings.gnss
-        # the noise models as plain floats (read once; the hot path works without numpy)
-        self._gnss_rate_hz, self._gnss_latency_s = g.rate_hz, g.latency_s
-        self._pos_sigma, self._vel_sigma = g.pos_sigma_m, g.vel_sigma_mps
-        self._drift_sigma, self._drift_tau = g.pos_drift_sigma_m, g.pos_drift_tau_s
-        self._as_scale, self._as_sigma = settings.airspeed.scale, settings.airspeed.sigma_mps
-        a = settings.attitude
-        self._att_tau = a.error_tau_s
-        self._rate_sigma_rad = math.radians(a.rate_sigma_dps)
-        self._accel_sigma = settings.imu.accel_sigma_mps2
-        self._drift = tuple(z * self._drift_sigma for z in next(self._z_gnss))
-        self._att_sigma = tuple(np.radians([a.sigma_deg, a.sigma_deg, a.heading_sigma_deg]).tolist())
-        att_start = gen["attitude"].standard_normal(3).tolist()
-        self._att_err = tuple(z * sd for z, sd in zip(att_start, self._att_sigma))  # stationary start
-        self._z_att = _normal_tuples(gen["attitude"], 4)  # the stream after the start's draws
-        self._t_last_fix: float | None = None
-        self._next_slot = 0
-        self._pending: deque[tuple[float, GnssFix]] = deque()
-        self._prev: AircraftState | None = None
-        #: The interval of the last attitude-error step (s) and its factors (decay, then
-        #: the noise gains per axis), reused while the interval repeats.
-        self._att_dt = math.nan
-        self._att_factors = (0.0, 0.0, 0.0, 0.0)
+        self._gen = [np.random.Generator(np.random.PCG64(ss)) for ss in children]
+        g, a = settings.gnss, settings.attitude
+        p = self.params = np.zeros(1, PARAMS)
+        p["gnss_rate_hz"], p["gnss_latency_s"] = g.rate_hz, g.latency_s
+        p["pos_sigma_m"], p["vel_sigma_mps"] = g.pos_sigma_m, g.vel_sigma_mps
+        p["drift_sigma_m"], p["drift_tau_s"] = g.pos_drift_sigma_m, g.pos_drift_tau_s
+        p["airspeed_scale"], p["airspeed_sigma_mps"] = settings.airspeed.scale, settings.airspeed.sigma_mps
+        p["att_tau_s"] = a.error_tau_s
+        att_sigma = np.radians([a.sigma_deg, a.sigma_deg, a.heading_sigma_deg])
+        p["att_sigma_rad"] = att_sigma
+        p["rate_sigma_rps"] = math.radians(a.rate_sigma_dps)
+        p["accel_sigma_mps2"] = settings.imu.accel_sigma_mps2
+        s = self.state = np.zeros(1, STATE)
+        # the stationary starts: the drift (the GNSS stream's first 3 normals) and the
+        # attitude errors (the attitude stream's first 3)
+        s["drift_ned_m"] = self._gen[GNSS].standard_normal(3) * g.pos_drift_sigma_m
+        s["att_err_rad"] = self._gen[ATTITUDE].standard_normal(3) * att_sigma
+        s["att_dt_s"] = math.nan
+        self.queue = np.zeros(16, FIX)
+        self.fixes = np.zeros(17, FIX)
+        self.out = np.zeros(1, MEASUREMENT)
+        self.z = np.zeros((len(_STREAMS), BUFFER))
+        self.z_pos = np.full(len(_STREAMS), BUFFER, dtype=np.int64)  # empty: filled at the first call
 
-    # ------------------------------------------------------------------ internals
-    def _take_fix(self, state: AircraftState) -> GnssFix:
-        """A fix of ``state`` at ``state.t_s`` (draws 9 normals from the GNSS stream)."""
-        z_gnss = self._z_gnss
-        (z0, z1, z2), (z3, z4, z5), (z6, z7, z8) = next(z_gnss), next(z_gnss), next(z_gnss)
-        d0, d1, d2 = self._drift
-        if self._t_last_fix is not None and self._drift_sigma > 0.0:
-            a = math.exp(-(state.t_s - self._t_last_fix) / self._drift_tau)
-            c = math.sqrt(max(1.0 - a * a, 0.0)) * self._drift_sigma
-            d0, d1, d2 = a * d0 + c * z6, a * d1 + c * z7, a * d2 + c * z8
-            self._drift = (d0, d1, d2)
-        self._t_last_fix = state.t_s
-        ps, vs = self._pos_sigma, self._vel_sigma
-        pos = (state.north_m + ps * z0 + d0, state.east_m + ps * z1 + d1, -state.alt_m + ps * z2 + d2)
-        vel = (state.vn_mps + vs * z3, state.ve_mps + vs * z4, state.vd_mps + vs * z5)
-        return GnssFix(float(state.t_s), pos, vel)
-
-    def _gnss(self, state: AircraftState) -> tuple[GnssFix, ...]:
-        """Schedule, take and deliver fixes for the sample at ``state.t_s``."""
-        t = state.t_s
-        first = self._prev is None
-        due = False
-        while self._next_slot / self._gnss_rate_hz <= t + TIME_EPS_S:
-            self._next_slot += 1
-            due = True
-        if due:
-            fix = self._take_fix(state)
-            if first:
-                return (fix,)
-            self._pending.append((t + self._gnss_latency_s, fix))
-        pending = self._pending
-        if not pending or pending[0][0] > t + TIME_EPS_S:
-            return ()
-        out = []
-        while pending and pending[0][0] <= t + TIME_EPS_S:
-            out.append(pending.popleft()[1])
-        return tuple(out)
+    def provide(self, mask: int) -> None:
+        """Refill the buffer rows and grow the queue :func:`needs` asked for (``mask``)."""
+        z, pos = self.z, self.z_pos
+        for k, gen in enumerate(self._gen):
+            if mask & (1 << k):
+                left = z.shape[1] - pos[k]
+                z[k, :left] = z[k, pos[k]:]
+                z[k, left:] = gen.standard_normal(z.shape[1] - left)
+                pos[k] = 0
+        if mask & GROW_QUEUE:
+            s, q = self.state[0], self.queue
+            order = (s["queue_head"] + np.arange(s["queue_len"])) % len(q)
+            self.queue = np.zeros(2 * len(q), FIX)
+            self.queue[:len(order)] = q[order]
+            self.fixes = np.zeros(2 * len(q) + 1, FIX)
+            s["queue_head"] = 0
 
     # ------------------------------------------------------------------ public
     def sample(self, state: AircraftState) -> SensorSample:
@@ -207,33 +347,17 @@ class SensorSuite:
         SensorSample
             the measurements at ``state.t_s`` (see :class:`SensorSample`)
         """
-        prev = self._prev
-        dt = 0.0 if prev is None else state.t_s - prev.t_s
-        if dt < 0.0:
-            raise ValueError(f"sensor sample times must increase: {state.t_s} after {prev.t_s}")
-        fixes = self._gnss(state)
-        airspeed = self._as_scale * state.airspeed_mps + self._as_sigma * next(self._z_air)[0]
-        z0, z1, z2, z3 = next(self._z_att)
-        e0, e1, e2 = self._att_err
-        if prev is not None:
-            if dt != self._att_dt:  # Gauss-Markov, exact discretisation (the same dt: the same factors)
-                tau = self._att_tau
-                a = math.exp(-dt / tau) if tau > 0.0 else 0.0
-                c = math.sqrt(max(1.0 - a * a, 0.0))
-                s0, s1, s2 = self._att_sigma
-                self._att_dt, self._att_factors = dt, (a, c * s0, c * s1, c * s2)
-            a, cs0, cs1, cs2 = self._att_factors
-            e0, e1, e2 = a * e0 + cs0 * z0, a * e1 + cs1 * z1, a * e2 + cs2 * z2
-            self._att_err = (e0, e1, e2)
-        roll_rate = state.bank_rate_rps + self._rate_sigma_rad * z3
-        i0, i1, i2 = next(self._z_imu)
-        if prev is None:
-            dvel = (0.0, 0.0, 0.0)
-        else:
-            c = self._accel_sigma * dt
-            dvel = (state.vn_mps - prev.vn_mps + c * i0, state.ve_mps - prev.ve_mps + c * i1,
-                    state.vd_mps - prev.vd_mps + c * i2)
-        self._prev = state
-        # the measurements are sums with Python floats, floats already
-        return SensorSample(float(state.t_s), float(dt), fixes, airspeed, state.bank_rad + e0, state.pitch_rad + e1,
-                            wrap_pi(state.yaw_rad + e2), roll_rate, dvel)
+        t = state.t_s
+        while mask := needs(self.params, self.state, self.queue, self.z, self.z_pos, t):
+            self.provide(mask)
+        if measure(self.params, self.state, self.queue, self.z, self.z_pos, self.fixes, self.out, t,
+                   state.north_m, state.east_m, state.alt_m, state.vn_mps, state.ve_mps, state.vd_mps,
+                   state.airspeed_mps, state.bank_rad, state.bank_rate_rps, state.pitch_rad,
+                   state.yaw_rad) == TIME_BACKWARDS:
+            raise ValueError(f"sensor sample times must increase: {t} after {float(self.state[0]['t_prev_s'])}")
+        m = self.out[0]
+        fixes = tuple(GnssFix(float(f["t_valid_s"]), tuple(f["pos_ned_m"].tolist()), tuple(f["vel_ned_mps"].tolist()))
+                      for f in self.fixes[:int(m["n_fixes"])])
+        return SensorSample(float(m["t_s"]), float(m["dt_s"]), fixes, float(m["airspeed_mps"]),
+                            float(m["roll_rad"]), float(m["pitch_rad"]), float(m["yaw_rad"]),
+                            float(m["roll_rate_rps"]), tuple(m["delta_vel_ned_mps"].tolist()))
