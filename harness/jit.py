@@ -70,13 +70,15 @@ def jit(*, calls: Sequence[ModuleType] = ()) -> Callable[[Callable[..., Any]], A
     return decorate
 
 
-def entry_point(dispatcher: Any) -> Callable[..., Any]:
-    """The compiled code of ``dispatcher``'s one compiled signature, callable without the
-    dispatcher's resolution of the argument types (for an array of a structured dtype that
-    costs about a microsecond an argument: numpy hashes the dtype). The arguments must have
-    exactly the compiled types. Interpreted: the function itself.
+def entry_point(dispatcher: Any, *example_args: Any) -> Callable[..., Any]:
+    """The compiled code of ``dispatcher`` for the types of ``example_args``, compiled (or
+    loaded from the cache) now, callable without the dispatcher's resolution of the
+    argument types (for an array of a structured dtype that costs about a microsecond an
+    argument: numpy hashes the dtype). Later calls must pass arguments of exactly those
+    types. Interpreted: the function itself.
     """
     if not ENABLED:
         return dispatcher
-    (sig,) = dispatcher.signatures
+    sig = tuple(numba.typeof(a) for a in example_args)
+    dispatcher.compile(sig)
     return dispatcher.overloads[sig].entry_point

@@ -27,6 +27,10 @@ duration_s: 5000
 mission: {type: circle, radius_m: 60}
 guidance: {controller: l1}
 """
+#: Seconds after a run directory's marker by which the flight is under way: past the set-up
+#: (JSBSim's load and trim, and numba's one-off initialisation of the compiled estimators,
+#: 0.5-2 s on a loaded 2-core machine).
+IN_FLIGHT_S = 3.0
 INTERRUPTED = re.compile(r"^interrupted at t=(\d+\.\d\d) s$")
 
 
@@ -75,7 +79,8 @@ def _check_interrupted_run_dir(run: Path) -> float:
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_run_interrupted_writes_partial_run_directory(tmp_path, sig):
     (tmp_path / "long.yaml").write_text(LONG)
-    rc, err = _signal_mid_run(["run", "long.yaml", "--out", "out"], tmp_path, tmp_path / "out" / INCOMPLETE_MARKER, sig)
+    rc, err = _signal_mid_run(["run", "long.yaml", "--out", "out"], tmp_path, tmp_path / "out" / INCOMPLETE_MARKER, sig,
+                              delay_s=IN_FLIGHT_S)
     assert rc == exit_status(sig) == {signal.SIGINT: 130, signal.SIGTERM: 143}[sig]
     assert "interrupted" in err
     t_stop = _check_interrupted_run_dir(tmp_path / "out")
@@ -86,7 +91,7 @@ def test_run_interrupted_writes_partial_run_directory(tmp_path, sig):
 def test_compare_interrupted_writes_the_finished_part(tmp_path, sig):
     (tmp_path / "long.yaml").write_text(LONG)
     rc, _ = _signal_mid_run(["compare", "long.yaml", "--controllers", "l1,nmpc", "--out", "cmp"], tmp_path,
-                            tmp_path / "cmp" / "l1" / INCOMPLETE_MARKER, sig)
+                            tmp_path / "cmp" / "l1" / INCOMPLETE_MARKER, sig, delay_s=IN_FLIGHT_S)
     assert rc == exit_status(sig)
     _check_interrupted_run_dir(tmp_path / "cmp" / "l1")
     assert not (tmp_path / "cmp" / "nmpc").exists()  # never started

@@ -55,7 +55,7 @@ def _scaled(x, k):
 
 def test_entry_point_calls_the_compiled_code():
     compiled = jit.jit()(_scaled)
-    assert compiled(2.0, 3.0) == 6.0
-    fast = jit.entry_point(compiled)
+    fast = jit.entry_point(compiled, 1.0, 1.0)
+    assert len(compiled.signatures) == 1  # compiled before the first call
     assert fast is not compiled and fast(1.5, 2.0) == 3.0
     assert jit.IMPLEMENTATION == "numba"

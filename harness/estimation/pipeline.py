@@ -84,7 +84,9 @@ class Pipeline:
         self.sensors, self.nav, self.wind = sensors, nav, west
         self.out = np.zeros(N_OUT)
         self._gather()
-        self._call = step  # the dispatcher until the first call has compiled (or loaded) it
+        # compiled (or loaded from the cache) here, before a run's loop starts timing; then
+        # called straight into the compiled code: the arguments keep their types
+        self._call = entry_point(step, *self._arrays, *[0.0] * 12, self.out)
 
     def _gather(self) -> None:
         """The arrays :func:`step` works on, in its order (again after a ring has grown)."""
@@ -104,9 +106,6 @@ class Pipeline:
             code = self._call(*self._arrays, st.t_s, st.north_m, st.east_m, st.alt_m, st.vn_mps, st.ve_mps,
                               st.vd_mps, st.airspeed_mps, st.bank_rad, st.bank_rate_rps, st.pitch_rad, st.yaw_rad,
                               self.out)
-            if self._call is step:
-                # from now on straight into the compiled code: the arguments keep their types
-                self._call = entry_point(step)
             if code <= 0:
                 break
             self.sensors.provide(code)
