@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ctypes
+import json
 import logging
 import os
 import shutil
@@ -244,8 +245,8 @@ def test_a_library_without_the_declared_function(cache, caplog):
 
 
 def test_a_run_with_an_unusable_cache_still_flies(monkeypatch, tmp_path, caplog):
-    """``harness run`` on JSBSim with the cache path blocked: warnings, the Python paths, a
-    complete run directory."""
+    """``harness run`` on JSBSim with the cache path blocked: a warning, the autopilot's Python
+    path, a complete run directory (the estimators are numba's, cached apart)."""
     from harness.cli import main
 
     blocker = tmp_path / "a-file"
@@ -257,4 +258,5 @@ def test_a_run_with_an_unusable_cache_still_flies(monkeypatch, tmp_path, caplog)
         rc = main(["run", "line_crosswind", "--controller", "l1", "--duration", "3", "--out", str(out), "--no-rrd"])
     assert rc == 0
     assert (out / "metrics.json").is_file() and not (out / "INCOMPLETE").exists()
-    assert "autopilot: cannot store" in caplog.text and "estimation: cannot store" in caplog.text
+    assert "autopilot: cannot store" in caplog.text
+    assert json.loads((out / "metrics.json").read_text())["code_paths"]["estimation"] == "numba"
