@@ -25,11 +25,10 @@ Two floors are timed in the same round-robin: ``bare plant + autopilot`` (the JS
 and the autopilot stepped through the same scenario at a fixed bank reference, with the
 wind field, no guidance, estimation or logging: what any controller's run costs at least)
 and ``bare JSBSim run()`` (``FGFDMExec.run`` alone, commands held: the physics). The
-autopilot runs compiled by numba in every set-up (``controllers/autopilot/autopilot.py``;
-the whole benchmark under ``NUMBA_DISABLE_JIT=1`` runs its same Python interpreted), and the
-sensors and estimators compiled, as in ``harness run`` (``harness/estimation/native.py``:
-the same numbers bit for bit); ``l1, Python estimators`` runs their Python classes instead,
-as a machine without a C compiler does.
+autopilot and the sensors and estimators run compiled by numba from their one Python
+definition in every set-up, as in ``harness run`` (``controllers/autopilot/autopilot.py``,
+``harness/estimation/pipeline.py``); the whole benchmark under ``NUMBA_DISABLE_JIT=1`` runs
+the same Python interpreted.
 
 The ratios of one set-up's time to another's (the NMPC's to L1's, each to the bare plant +
 autopilot loop) are also given paired: repeat i of both ran in the same round, so the
@@ -54,7 +53,6 @@ percent of the truth's, and lost speed in percent of the truth's real-time facto
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import logging
 import statistics
@@ -65,7 +63,6 @@ from pathlib import Path
 import numpy as np
 
 from harness.cli import resolve_scenario_path
-from harness.estimation import native as native_est
 from harness.inner_loop import autopilot_stepper
 from harness.outputs import write_run_dir
 from harness.recording import record_run
@@ -74,9 +71,6 @@ from harness.scenario import load_scenario
 from harness.wind import WindField
 
 TARGETS_X = {"nmpc": 150.0, "l1": 500.0, "bare": 0.0, "jsbsim": 0.0}
-PYTHON = "python"
-"""Pseudo-override of a set-up: the sensors and estimators run as the Python classes (as
-without a C compiler) instead of their compiled transcription."""
 #: Set-ups under the scenario's defaults (on JSBSim: estimated knowledge, typical sensors),
 #: plus L1 and the NMPC given the truth, so that the sensors' and estimators' share of the
 #: closed loop shows in the same run.
@@ -87,26 +81,11 @@ SETUPS: tuple[tuple[str, str, list[str]], ...] = (
     ("nmpc N=40 truth", "nmpc", ["knowledge=truth"]),
     ("nmpc N=40 interpreted", "nmpc", ["guidance.nmpc.codegen=false"]),
     ("nmpc N=80", "nmpc", ["guidance.nmpc.horizon=80"]),
-    ("l1, Python estimators", "l1", [PYTHON]),
     ("bare plant + autopilot", "bare", []),
     ("bare JSBSim run()", "jsbsim", []),
 )
 BARE_BANK_RAD = 0.5
 """Fixed bank reference of the bare loop (about the loiter's), rad."""
-
-
-@contextlib.contextmanager
-def python_estimators(on: bool):
-    """With ``on``: runs built inside use the Python sensors and estimators."""
-    if not on:
-        yield
-        return
-    saved = native_est._library
-    native_est._library = lambda: None
-    try:
-        yield
-    finally:
-        native_est._library = saved
 
 
 def time_bare(scn, physics_only: bool) -> float:
@@ -152,7 +131,7 @@ def run_setups(scenario: Path, setups, repeats: int) -> dict[str, dict]:
     """Time ``repeats`` complete runs of every set-up, round-robin (repeat i of every set-up
     before repeat i + 1 of any), so a slow spell of the machine hits all set-ups alike and
     the ratios stay meaningful. A first short run of each set-up builds and is not timed."""
-    scns = {label: (load_scenario(scenario, [o for o in ov if o != PYTHON]), ctrl, ov)
+    scns = {label: (load_scenario(scenario, ov), ctrl, ov)
             for label, ctrl, ov in setups}
     times: dict[str, list[dict[str, float]]] = {label: [] for label in scns}
     with tempfile.TemporaryDirectory() as tmp:
@@ -160,9 +139,8 @@ def run_setups(scenario: Path, setups, repeats: int) -> dict[str, dict]:
             if ctrl not in ("bare", "jsbsim"):
                 simulate(scn, ctrl, options=RunOptions(progress=False, duration_s=1.0))  # build, cache
         for i in range(repeats):
-            for j, (label, (scn, ctrl, ov)) in enumerate(scns.items()):
-                with python_estimators(PYTHON in ov):
-                    times[label].append(time_run(scn, ctrl, Path(tmp) / f"run{j}-{i}"))
+            for j, (label, (scn, ctrl, _)) in enumerate(scns.items()):
+                times[label].append(time_run(scn, ctrl, Path(tmp) / f"run{j}-{i}"))
     return {label: summarize(scn, ctrl, ov, times[label]) for label, (scn, ctrl, ov) in scns.items()}
 
 

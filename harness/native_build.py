@@ -1,17 +1,14 @@
 """Compile C sources into a shared library once, cached on disk by a hash of sources and
 flags, and load it: the one loader of the harness's C.
 
-The harness compiles two kinds of C at run time, all optional (each falls back to a
-Python or interpreted path, with one warning per process, when no compiler works):
+The harness compiles one kind of C at run time, optionally (it falls back to the
+interpreted path, with one warning per process, when no compiler works): the NMPC's RTI
+step (:mod:`controllers.guidance.nmpc.solver`, ``guidance.nmpc.codegen``), CasADi-generated
+C plus the hand-written driver ``controllers/guidance/nmpc/rti_driver.c``.
 
-- the NMPC's RTI step (:mod:`controllers.guidance.nmpc.solver`, ``guidance.nmpc.codegen``):
-  CasADi-generated C plus the hand-written driver ``controllers/guidance/nmpc/rti_driver.c``;
-- the sensors and estimators (``harness/estimation/pipeline.c``,
-  :mod:`harness.estimation.native`), a transcription of the Python classes that gives the
-  same numbers bit for bit.
-
-(The autopilot is compiled by numba from its one Python definition,
-:mod:`controllers.autopilot.autopilot`, not here.)
+(The autopilot and the sensors and estimators are compiled by numba from their one Python
+definition, :mod:`controllers.autopilot.autopilot` and :mod:`harness.jit`, with no C
+compiler.)
 
 Hand-written C lives in ``.c`` files shipped as package data (:func:`package_source`);
 ``tests/test_c_sources.py`` compiles every one with ``-Wall -Wextra -Werror``.
@@ -108,7 +105,7 @@ def no_compiler(what: str, fallback: str) -> bool:
 
 def package_source(package: str, filename: str) -> bytes:
     """A C source shipped as package data: ``filename`` beside the modules of ``package``
-    (e.g. ``package_source("harness.estimation", "pipeline.c")``), as bytes."""
+    (e.g. ``package_source("controllers.autopilot", "autopilot.c")``), as bytes."""
     return (importlib.resources.files(package) / filename).read_bytes()
 
 

@@ -146,13 +146,13 @@ def test_estimated_knowledge_is_deterministic_per_seed(tmp_path):
 
 
 @pytest.mark.parametrize("controller, overrides, want", [
-    ("l1", [], {"guidance": "python", "autopilot": "numba", "estimation": "compiled"}),
+    ("l1", [], {"guidance": "python", "autopilot": "numba", "estimation": "numba"}),
     ("nmpc", ["knowledge=truth"], {"guidance": "nmpc rti native (generated C)", "autopilot": "numba",
                                     "estimation": "none"}),
     ("nmpc", ["plant=kinematic"], {"guidance": "nmpc rti native (generated C)", "autopilot": "none",
                                    "estimation": "none"}),
     ("nmpc", ["guidance.nmpc.codegen=false"], {"guidance": "nmpc rti conic (interpreted)",
-                                               "autopilot": "numba", "estimation": "compiled"}),
+                                               "autopilot": "numba", "estimation": "numba"}),
 ])
 def test_metrics_say_what_code_ran(controller, overrides, want):
     if native_build.compiler() is None:
@@ -169,9 +169,9 @@ def test_metrics_say_when_the_python_paths_ran(monkeypatch, tmp_path):
     without_compiler(monkeypatch, tmp_path)
     scn = load_scenario(resolve_scenario_path("line_crosswind"), [])
     r = simulate(scn, "nmpc", options=RunOptions(progress=False, duration_s=2.0))
-    # (numba compiles the autopilot without a C compiler)
+    # numba compiles the autopilot and the estimators with its own LLVM: they need no C compiler
     assert compute_metrics(r)["code_paths"] == {"guidance": "nmpc rti conic (interpreted)", "autopilot": "numba",
-                                                "estimation": "python"}
+                                                "estimation": "numba"}
 
 
 def test_metrics_say_when_the_autopilot_ran_interpreted(tmp_path):
