@@ -105,7 +105,7 @@ def no_compiler(what: str, fallback: str) -> bool:
 
 def package_source(package: str, filename: str) -> bytes:
     """A C source shipped as package data: ``filename`` beside the modules of ``package``
-    (e.g. ``package_source("controllers.autopilot", "autopilot.c")``), as bytes."""
+    (e.g. ``package_source("controllers.guidance.nmpc", "rti_driver.c")``), as bytes."""
     return (importlib.resources.files(package) / filename).read_bytes()
 
 
