@@ -11,4 +11,25 @@ __version__ = "0.1.0"
 # top-level folders): see harness/resources.py.
 from harness.resources import AIRCRAFT_ROOT, PROJECT_ROOT, SCENARIO_ROOT  # noqa: E402
 
-__all__ = ["AIRCRAFT_ROOT", "PROJECT_ROOT", "SCENARIO_ROOT", "__version__"]
+# The Python API (docs/api.md), imported on first use so that ``import harness`` stays cheap.
+# ``harness.compare`` is the module harness/compare.py, callable (its compare_controllers).
+_API = {"simulate": "harness.simulation", "sweep": "harness.api", "SimulationResult": "harness.simulation",
+        "ComparisonResult": "harness.compare", "SweepResult": "harness.api", "BadInput": "harness.errors",
+        "ScenarioError": "harness.scenario", "load_scenario": "harness.scenario"}
+
+__all__ = ["AIRCRAFT_ROOT", "PROJECT_ROOT", "SCENARIO_ROOT", "BadInput", "ComparisonResult", "ScenarioError",
+           "SimulationResult", "SweepResult", "__version__", "compare", "load_scenario", "simulate", "sweep"]
+
+
+def __getattr__(name: str):
+    import importlib
+
+    if name == "compare":
+        return importlib.import_module("harness.compare")
+    if name in _API:
+        return getattr(importlib.import_module(_API[name]), name)
+    raise AttributeError(f"module 'harness' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from harness import SCENARIO_ROOT
 from harness.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, BadInput  # noqa: F401 (re-exported)
-from harness.scenario import resolve_scenario_path  # re-exported: older callers import it from here
+from harness.scenario import resolve_scenario_path  # noqa: F401 (re-exported: older callers import it from here)
 
 log = logging.getLogger("harness")
 
@@ -135,9 +135,8 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _load(args, controller: str | None = None, trim: bool = True):
+def _check_connect(args) -> None:
     from harness.recording import check_connect_url
-    from harness.scenario import load_scenario
 
     if getattr(args, "connect", None):
         try:
@@ -145,34 +144,26 @@ def _load(args, controller: str | None = None, trim: bool = True):
         except ValueError as e:
             raise BadInput(str(e)) from None
 
-    overrides = list(args.overrides)
-    if controller:
-        overrides.append(f"guidance.controller={controller}")
-    if args.duration is not None:
-        overrides.append(f"duration_s={args.duration}")
-    if args.seed is not None:
-        overrides.append(f"seed={args.seed}")
-    path = resolve_scenario_path(args.scenario)
-    scn = load_scenario(path, overrides)
-    if trim:
-        from harness.preflight import check_mission_start, check_trim
 
-        check_mission_start(scn, str(path))  # a mission over before it starts is bad input
-        check_trim(scn, str(path))  # a state JSBSim cannot trim is bad input, found before anything exists
-    return scn
+def _load(args, controller: str | None = None, trim: bool = True):
+    from harness.simulation import load_run_scenario
+
+    _check_connect(args)
+    return load_run_scenario(args.scenario, controller=controller, seed=args.seed, duration_s=args.duration,
+                             overrides=list(args.overrides), trim=trim)
 
 
 def _cmd_run(args) -> int:
     from harness.compare import format_summary
     from harness.outputs import default_out_dir, prepare_out_dir, write_run_dir
-    from harness.runner import RunOptions, simulate
+    from harness.simulation import fly
 
     scn = _load(args, args.controller)
     controller = scn.guidance.controller
     _check_controller(controller)
     out = prepare_out_dir(args.out or default_out_dir(scn.name, controller), force=args.force, marker=True)
-    result = simulate(scn, options=RunOptions(progress=False if args.no_progress else None))
-    metrics = write_run_dir(result, scn, out, rrd=not args.no_rrd, spawn=args.spawn, connect_url=args.connect)
+    result = fly(scn, progress=False if args.no_progress else None)
+    metrics = write_run_dir(result.run, scn, out, rrd=not args.no_rrd, spawn=args.spawn, connect_url=args.connect)
     print(format_summary(metrics))
     print(f"run directory: {out}")
     return EXIT_OK if metrics["completed"] else EXIT_FAILED
@@ -180,16 +171,12 @@ def _cmd_run(args) -> int:
 
 def _cmd_compare(args) -> int:
     from harness.compare import run_comparison
+    from harness.simulation import load_compare_scenario
 
     controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
-    if not controllers:
-        raise BadInput("--controllers is empty")
-    for c in controllers:
-        _check_controller(c)
-        if controllers.count(c) > 1:  # its second run would find the first one's directory
-            raise BadInput(f"--controllers lists {c!r} twice")
-        _load(args, c, trim=False)  # what `harness run --controller c` refuses (e.g. nmpc without a mission)
-    scn = _load(args)
+    _check_connect(args)
+    scn = load_compare_scenario(args.scenario, controllers, seed=args.seed, duration_s=args.duration,
+                                overrides=list(args.overrides))
     return run_comparison(scn, controllers, args.out, force=args.force, rrd=not args.no_rrd,
                           spawn=args.spawn, connect_url=args.connect,
                           progress=False if args.no_progress else None)
@@ -244,10 +231,9 @@ def _cmd_tune(args) -> int:
 
 
 def _check_controller(name: str) -> None:
-    from controllers.registry import available
+    from harness.simulation import check_controller
 
-    if name not in available():
-        raise BadInput(f"unknown controller {name!r}; available: {', '.join(available())}")
+    check_controller(name)
 
 
 COMMANDS = {"run": _cmd_run, "compare": _cmd_compare, "sysid": _cmd_sysid,

@@ -9,11 +9,14 @@ read ``n/a`` and are not ranked.
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+import sys
+import types
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from datetime import datetime
+from functools import cached_property
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from harness.atomic import atomic_path, write_text_atomic
 from harness.estimation.knowledge import describe_knowledge
@@ -23,6 +26,11 @@ from harness.plots import plot_comparison
 from harness.recording import record_comparison
 from harness.runlog import RunResult
 from harness.scenario import Scenario
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from harness.simulation import Overrides, ScenarioLike, SimulationResult
 
 log = logging.getLogger(__name__)
 
@@ -131,6 +139,18 @@ def comparison_markdown(by_controller: Mapping[str, Mapping[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def comparison_frame(by_controller: Mapping[str, Mapping[str, Any]]):
+    """The comparison table as a DataFrame: index the key metrics' ``metrics.json`` keys
+    (:data:`KEY_METRICS`), a ``label`` column (with units), one float column per controller
+    (NaN where a metric has no data)."""
+    import pandas as pd
+
+    data: dict[str, list[Any]] = {"label": [km.label for km in KEY_METRICS]}
+    for c, m in by_controller.items():
+        data[c] = [float("nan") if (v := metric_value(m, km.key)) is None else v for km in KEY_METRICS]
+    return pd.DataFrame(data, index=pd.Index([km.key for km in KEY_METRICS], name="metric"))
+
+
 def comparison_text(by_controller: Mapping[str, Mapping[str, Any]]) -> str:
     """Fixed-width text table for the terminal (best value followed by ``*``)."""
     ctrls = list(by_controller)
@@ -170,10 +190,11 @@ def gains_text(metrics: Mapping[str, Any]) -> str:
     ``defaults``: they are the untuned ``NmpcSettings`` values, not PX4's."""
     g = metrics.get("guidance_gains") or {}
     parts = [fmt.format(g[k]) for k, fmt in GAINS_FORMATS.items() if g.get(k) is not None]
+    parts += [f"{k} {g[k]:g}" for k in g if k not in GAINS_FORMATS and k != "source" and g[k] is not None]
     if not parts:
         return "-"
     source = str(g.get("source", "?"))
-    if g.get("tracking_weight_scale") is not None:
+    if g.get("period_s") is None:  # not PX4's L1/NPFG: the reference defaults are the law's own
         source = source.replace("px4", "defaults")
     return f"{', '.join(parts)} ({source})"
 
@@ -247,6 +268,34 @@ def default_compare_dir(scenario_name: str, *, root: str | Path = DEFAULT_RUNS_R
     return Path(root) / f"compare-{scenario_name}-{utc_stamp(now)}"
 
 
+def fly_controllers(scn: Scenario, controllers: Sequence[str], *, progress: bool | None = None,
+                    before: Callable[[str], None] | None = None,
+                    after: Callable[[str, Scenario, RunResult], None] | None = None,
+                    ) -> dict[str, tuple[Scenario, RunResult]]:
+    """Fly ``scn`` once per controller (its ``guidance.controller`` replaced), in order;
+    ``before(c)`` is called before each flight, ``after(c, scenario, result)`` after it.
+    A stop request (:mod:`harness.interrupt`) ends the current run early and flies no
+    further controller. Returns controller -> (its scenario, its result)."""
+    from harness.runner import RunOptions, simulate, warnings_once  # imports JSBSim: load it only here
+
+    flown: dict[str, tuple[Scenario, RunResult]] = {}
+    stop = current_stop()
+    with warnings_once():
+        for c in controllers:
+            if stop.requested:
+                log.warning("interrupted: not flying %s", c)
+                break
+            scn_c = scn.model_copy(update={"guidance": scn.guidance.model_copy(update={"controller": c})})
+            if before is not None:
+                before(c)
+            result = simulate(scn_c, c, options=RunOptions(progress=progress))
+            flown[c] = (scn_c, result)
+            if after is not None:
+                after(c, scn_c, result)
+            log.info("%s: %s", c, "completed" if result.completed else f"failed: {result.failure}")
+    return flown
+
+
 def run_comparison(scn: Scenario, controllers: Sequence[str], out: str | Path | None = None, *,
                    force: bool = False, rrd: bool = True, spawn: bool = False, connect_url: str | None = None,
                    progress: bool | None = None) -> int:
@@ -262,21 +311,18 @@ def run_comparison(scn: Scenario, controllers: Sequence[str], out: str | Path | 
     further controller, writes the comparison of the runs flown so far and returns 130
     (SIGINT) or 143 (SIGTERM).
     """
-    from harness.runner import RunOptions, simulate, warnings_once  # imports JSBSim: load it only here
-
     out_dir = prepare_out_dir(out or default_compare_dir(scn.name), force, artifacts=COMPARE_ARTIFACTS)
     results: dict[str, tuple[RunResult, dict[str, Any]]] = {}
+    run_dirs: dict[str, Path] = {}
+
+    def before(c: str) -> None:
+        run_dirs[c] = prepare_out_dir(out_dir / c, force, marker=True)
+
+    def after(c: str, scn_c: Scenario, result: RunResult) -> None:
+        results[c] = (result, write_run_dir(result, scn_c, run_dirs[c], rrd=rrd))
+
+    fly_controllers(scn, controllers, progress=progress, before=before, after=after)
     stop = current_stop()
-    with warnings_once():
-        for c in controllers:
-            if stop.requested:
-                log.warning("interrupted: not flying %s", c)
-                break
-            scn_c = scn.model_copy(update={"guidance": scn.guidance.model_copy(update={"controller": c})})
-            run_dir = prepare_out_dir(out_dir / c, force, marker=True)
-            result = simulate(scn_c, c, options=RunOptions(progress=progress))
-            results[c] = (result, write_run_dir(result, scn_c, run_dir, rrd=rrd))
-            log.info("%s: %s", c, "completed" if result.completed else f"failed: {result.failure}")
     if results:
         write_comparison(results, out_dir, rrd=rrd, spawn=spawn, connect_url=connect_url)
         print(comparison_text({c: m for c, (_, m) in results.items()}))
@@ -284,3 +330,86 @@ def run_comparison(scn: Scenario, controllers: Sequence[str], out: str | Path | 
     if stop.requested:
         return stop.exit_status
     return 0 if all(r.completed for r, _ in results.values()) else 1
+
+
+# --------------------------------------------------------------------------- Python API (docs/api.md)
+@dataclass
+class ComparisonResult:
+    """Several controllers flown on one scenario.
+
+    Attributes
+    ----------
+    results : dict
+        Controller name -> its :class:`SimulationResult`, in the order asked for.
+    """
+
+    results: dict[str, SimulationResult] = field(default_factory=dict)
+
+    @cached_property
+    def table(self) -> pd.DataFrame:
+        """The comparison table of ``compare.md``: one row per key metric (index: the
+        ``metrics.json`` key, e.g. ``xtrack_rms_m``; column ``label`` with its unit), one
+        float column per controller (NaN where a metric has no data)."""
+        return comparison_frame({c: r.metrics for c, r in self.results.items()})
+
+    @property
+    def best(self) -> dict[str, list[str]]:
+        """Ranked metric key -> the controllers with its best value (ties included)."""
+        return best_controllers({c: r.metrics for c, r in self.results.items()})
+
+    def write(self, path: str | Path, *, rrd: bool = True, force: bool = False) -> Path:
+        """Write what ``harness compare --out PATH`` writes: ``PATH/<controller>/`` run
+        directories and ``compare.json``, ``compare.md``, ``compare.png`` (and with ``rrd``
+        the recordings). Returns ``path``."""
+        out = prepare_out_dir(path, force, artifacts=COMPARE_ARTIFACTS)
+        runs = {}
+        for c, r in self.results.items():
+            run_dir = prepare_out_dir(out / c, force, marker=True)
+            runs[c] = (r.run, write_run_dir(r.run, r.scenario, run_dir, rrd=rrd))
+        write_comparison(runs, out, rrd=rrd)
+        return out
+
+
+def compare_controllers(scenario: ScenarioLike, controllers: Sequence[str] = ("nmpc", "l1", "npfg"),
+                        seed: int | None = None, overrides: Overrides = None, *,
+                        progress: bool = False) -> ComparisonResult:
+    """Fly one scenario once per controller, as ``harness compare`` does.
+
+    Parameters
+    ----------
+    scenario : str, Path or mapping
+        As for :func:`harness.simulation.simulate`.
+    controllers : sequence of str
+        Registered guidance laws, each once (default ``nmpc``, ``l1``, ``npfg``).
+    seed, overrides, progress
+        As for :func:`harness.simulation.simulate` (the same for every controller).
+
+    Returns
+    -------
+    ComparisonResult
+        ``.results`` (controller -> :class:`SimulationResult`), ``.table`` (DataFrame),
+        ``.best``, ``.write(path)``.
+
+    Raises
+    ------
+    ScenarioError, BadInput
+        as :func:`harness.simulation.simulate`; also an empty or repeated controller.
+    """
+    from harness.simulation import SimulationResult, load_compare_scenario
+
+    controllers = [str(c) for c in controllers]
+    scn = load_compare_scenario(scenario, controllers, seed=seed, overrides=overrides)
+    flown = fly_controllers(scn, controllers, progress=progress)
+    return ComparisonResult({c: SimulationResult(scn_c, run) for c, (scn_c, run) in flown.items()})
+
+
+class _CallableModule(types.ModuleType):
+    """This module, callable as :func:`compare_controllers`: ``harness.compare`` is both the
+    module (``from harness.compare import ...``) and the API's function
+    (``harness.compare("loiter_strong_wind", ["nmpc", "l1"])``)."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> ComparisonResult:
+        return compare_controllers(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

@@ -48,6 +48,9 @@ from harness.resources import AircraftFileError, aircraft_dir, read_aircraft_yam
 #: Controllers whose gains ``harness tune`` searches, and the keys it tunes (exactly two each).
 TUNABLE: dict[str, tuple[str, ...]] = {"l1": ("period_s", "damping"), "npfg": ("period_s", "damping"),
                                        "nmpc": ("tracking_weight_scale", "disturbance_tau_s")}
+#: The tunable keys of the shipped laws (:data:`TUNABLE` also holds the tunable plug-ins',
+#: harness/guidance_laws.py): the ``guidance_gains`` keys every run's ``metrics.json`` has.
+SHIPPED_TUNABLE: dict[str, tuple[str, ...]] = dict(TUNABLE)
 #: What the reference defaults (``baseline_gains: px4``, the values a tuning is measured against) are, per
 #: controller, in words.
 REFERENCE_NAME: dict[str, str] = {"l1": "PX4's defaults", "npfg": "PX4's defaults", "nmpc": "the NmpcSettings defaults"}

@@ -186,10 +186,11 @@ def guidance_gains(gains: Any) -> dict[str, Any]:
     ``disturbance_tau_s``) and the source: the keys of the law that flew (L1/NPFG: period and
     damping; the NMPC: tracking weight scale and disturbance time constant) with their values, the
     others null; every key null and source ``none`` for a law without tuned keys (docs/tuning.md).
-    The same keys in every run, so a campaign table has a column for each."""
-    from harness.guidance_gains import TUNABLE
+    The same keys in every run, so a campaign table has a column for each (a tunable plug-in law's
+    keys are added in its own runs)."""
+    from harness.guidance_gains import SHIPPED_TUNABLE
 
-    out: dict[str, Any] = {k: None for keys in TUNABLE.values() for k in keys}
+    out: dict[str, Any] = {k: None for keys in SHIPPED_TUNABLE.values() for k in keys}
     if not gains:
         return {**out, "source": "none"}
     return {**out, **{k: float(v) for k, v in gains.items() if k != "source"}, "source": str(gains["source"])}

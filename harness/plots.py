@@ -46,14 +46,14 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 from PIL import Image
 
+from controllers.registry import SHIPPED_LAWS, laws
 from harness.estimation.knowledge import run_knowledge
 from harness.mission.geometry import Arc, Line, Segment
 from harness.runlog import RunResult
 
-#: Colours per controller (others cycle through the tab10 palette).
-CONTROLLER_COLORS: dict[str, str] = {
-    "nmpc": "#1f77b4", "l1": "#ff7f0e", "npfg": "#2ca02c", "scripted": "#7f7f7f",
-}
+#: Colours of the shipped controllers (a law's own :attr:`~controllers.registry.GuidanceLaw.color`;
+#: laws without one cycle through the tab10 palette).
+CONTROLLER_COLORS: dict[str, str] = {law.name: law.color for law in SHIPPED_LAWS if law.color}
 _CYCLE = ("#d62728", "#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#17becf")
 PATH_COLOR = "#444444"
 WIND_COLOR = "tab:red"
@@ -88,8 +88,9 @@ _GRID = {"left": 0.06, "right": 0.94, "bottom": 0.07, "top": 0.92, "wspace": 0.2
 
 
 def controller_color(name: str, index: int = 0) -> str:
-    """Hex colour of a controller: fixed for known names, cycling otherwise."""
-    return CONTROLLER_COLORS.get(name, _CYCLE[index % len(_CYCLE)])
+    """Colour of a controller: its registered law's (:mod:`controllers.registry`), cycling otherwise."""
+    law = laws().get(name)
+    return law.color if law is not None and law.color else _CYCLE[index % len(_CYCLE)]
 
 
 # --------------------------------------------------------------------------- data

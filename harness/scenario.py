@@ -25,6 +25,7 @@ from harness.atomic import write_text_atomic
 from harness.envelope import MAX_DURATION_S, altitude_problem, load_envelope
 from harness.frames import min_turn_radius_m, wind_from_speed_dir
 from harness.guidance_gains import FILLED_KEY, TUNABLE, GainsFileError, gains_source, resolve_gains, tunable_settings
+from harness.guidance_laws import PLUGIN_SECTIONS, extend_guidance_settings
 from harness.resources import (
     AircraftFileError,
     UniqueKeySafeLoader,
@@ -843,12 +844,20 @@ class ScriptedSettings(_Model):
     """Shaped inputs added on top of the steps."""
 
 
+def _registered_laws(schema: dict[str, Any]) -> None:
+    """``guidance.controller`` in the schema: one of the registered laws."""
+    from controllers.registry import available
+
+    schema["enum"] = available()
+
+
 class GuidanceSettings(_Model):
     """The outer loop: which guidance law commands the bank reference, how often, within which bound."""
 
-    controller: Literal["nmpc", "l1", "npfg", "scripted"] = "nmpc"
+    controller: Annotated[str, Field(json_schema_extra=_registered_laws)] = "nmpc"
     """Guidance law (`--controller` overrides): `nmpc` (the lateral NMPC), `l1` (PX4 L1), `npfg` (PX4 NPFG,
-    which also sets the airspeed reference), `scripted` (the bank schedule of `guidance.scripted`)."""
+    which also sets the airspeed reference), `scripted` (the bank schedule of `guidance.scripted`), or a
+    registered plug-in's (docs/guidance.md, "Writing a guidance law")."""
     rate_hz: Annotated[float, Field(gt=0, le=120)] = 20.0
     """Guidance rate, Hz; guidance runs every round(120 / rate_hz) plant steps of 1/120 s (20 Hz:
     every 6) and its bank reference is held in between."""
@@ -871,6 +880,15 @@ class GuidanceSettings(_Model):
     """Settings of the `npfg` controller."""
     scripted: ScriptedSettings = Field(default_factory=ScriptedSettings)
     """Settings of the `scripted` controller."""
+    @field_validator("controller")
+    @classmethod
+    def _registered(cls, v: str) -> str:
+        from controllers.registry import laws, unknown_message
+
+        if v not in laws():
+            raise ValueError(unknown_message(v))
+        return v
+
     @property
     def bank_limit_rad(self) -> float:
         return math.radians(self.bank_limit_deg)
@@ -901,6 +919,10 @@ class GuidanceSettings(_Model):
         filled = getattr(settings, FILLED_KEY)
         out["source"] = gains_source(filled.model_dump(exclude_none=True) if filled else None, controller)
         return out
+
+
+# a section per registered plug-in law (harness/guidance_laws.py)
+GuidanceSettings = extend_guidance_settings(GuidanceSettings, _Model, FILLED_TYPES)  # type: ignore[misc]
 
 
 class MetricsSettings(_Model):
@@ -1050,6 +1072,9 @@ class Scenario(_Model):
     def resolved_dict(self) -> dict[str, Any]:
         """Every default filled in, ready to write as ``scenario.yaml``."""
         d = self.model_dump(mode="json", exclude_none=False)
+        # a plug-in law's section only where it flies or was set: installing a plug-in changes no other file
+        for name in PLUGIN_SECTIONS - {self.guidance.controller} - self.guidance.model_fields_set:
+            d["guidance"].pop(name, None)
         d["roll_model"] = self.resolved_roll_model().model_dump(mode="json")
         return _strip_none(d)
 
@@ -1298,8 +1323,12 @@ def read_scenario_doc(path: str | Path) -> dict[str, Any]:
 def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
     """Read (:func:`read_scenario_doc`), override and validate a scenario file; anything wrong
     raises :class:`ScenarioError` naming the file and field."""
-    source = str(Path(path))
-    doc = read_scenario_doc(path)
+    return scenario_from_doc(read_scenario_doc(path), str(Path(path)), overrides)
+
+
+def scenario_from_doc(doc: dict[str, Any], source: str, overrides: list[str] | None = None) -> Scenario:
+    """Override (``--set`` texts, the mapping changed in place) and validate a raw scenario
+    mapping as :func:`load_scenario` does a file's; errors name ``source``."""
     if overrides:
         try:
             apply_overrides(doc, overrides)

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 from pydantic import Field
 
+from controllers.registry import PLUGINS_ENV
 from harness import SCENARIO_ROOT
 from harness.cli import main
 from harness.resources import shipped_scenarios
@@ -18,9 +22,12 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_checked_in_reference_is_current():
-    doc = ROOT / DOC_PATH
-    assert doc.read_text() == scenario_markdown(), (
-        f"{DOC_PATH} is stale: regenerate it with `harness schema --markdown > {DOC_PATH}`")
+    # the shipped laws only: an installed guidance-law plug-in adds its section to the schema
+    env = {**os.environ, PLUGINS_ENV: "0"}
+    printed = subprocess.run([sys.executable, "-m", "harness", "schema", "--markdown"], capture_output=True,
+                             text=True, check=True, env=env).stdout
+    assert (ROOT / DOC_PATH).read_text() == printed, (
+        f"{DOC_PATH} is stale: regenerate it with `{PLUGINS_ENV}=0 harness schema --markdown > {DOC_PATH}`")
 
 
 def _key_paths(obj, prefix=""):

@@ -15,7 +15,9 @@ import argparse
 import logging
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from harness.errors import EXIT_FAILED, EXIT_OK, BadInput
 
@@ -48,12 +50,12 @@ def add_sweep_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
 
 
-def _out_dir(args, name: str) -> Path:
+def _out_dir(out: Path | None, resume: bool, name: str) -> Path:
     from harness.outputs import DEFAULT_RUNS_ROOT, utc_stamp
 
-    if args.out is not None:
-        return args.out
-    if args.resume:
+    if out is not None:
+        return out
+    if resume:
         found = sorted(p for p in DEFAULT_RUNS_ROOT.glob(f"{SWEEP_PREFIX}-{name}-*") if p.is_dir())
         if not found:
             raise BadInput(f"--resume: no {DEFAULT_RUNS_ROOT}/{SWEEP_PREFIX}-{name}-*/ to resume; give --out DIR")
@@ -84,27 +86,49 @@ def make_backend(jobs: int | None, scheduler: str | None):
     return LocalBackend(jobs if jobs is not None else default_jobs(), execute_run, failed_outcome)
 
 
-def run_sweep(args) -> int:
-    """``harness sweep``; a bad campaign file raises :class:`~harness.scenario.ScenarioError`,
-    other bad input :class:`~harness.errors.BadInput` (both reported by the caller, exit 2)."""
+@dataclass
+class SweepDone:
+    """A flown campaign: its state, the run table, the summary, where it ran."""
+
+    cr: Any
+    runs: Any
+    summary: dict[str, Any]
+    out: Path
+    where: str
+
+
+def execute_sweep(campaign_arg: str | Path, out: Path | None, *, jobs: int | None, scheduler: str | None,
+                  resume: bool, progress: bool | None) -> SweepDone:
+    """Load, check and fly a campaign (``harness sweep`` and :func:`harness.api.sweep`); a bad
+    campaign file raises :class:`~harness.scenario.ScenarioError`, other bad input
+    :class:`~harness.errors.BadInput`, before anything is written."""
     from harness.campaign.backends import BackendError
-    from harness.campaign.execute import CampaignDirError, check_campaign_dir, finalize, run_campaign
+    from harness.campaign.execute import CampaignDirError, check_campaign_dir, finalize, run_campaign, run_table
     from harness.campaign.spec import load_campaign, resolve_campaign_path
 
-    campaign = load_campaign(resolve_campaign_path(args.campaign))
-    check_backend_choice(args.jobs, args.scheduler)
-    out = _out_dir(args, campaign.name)
+    campaign = load_campaign(resolve_campaign_path(str(campaign_arg)))
+    check_backend_choice(jobs, scheduler)
+    out = _out_dir(out, resume, campaign.name)
     try:
-        check_campaign_dir(out, campaign, must_exist=args.resume)
-        backend = make_backend(args.jobs, args.scheduler)
+        check_campaign_dir(out, campaign, must_exist=resume)
+        backend = make_backend(jobs, scheduler)
     except (CampaignDirError, BackendError) as e:
         raise BadInput(str(e)) from None
 
-    where = backend_text(backend, args.scheduler)
+    where = backend_text(backend, scheduler)
     log.info("campaign %s: %d runs on %s into %s", campaign.name, len(campaign.runs), where, out)
-    cr = run_campaign(campaign, out, backend, progress=False if args.no_progress else None)
-    doc = finalize(cr)
-    print(f"campaign {campaign.name}: {doc['runs']} of {doc['planned_runs']} runs, {doc['completed']} completed, "
+    cr = run_campaign(campaign, out, backend, progress=progress)
+    runs = run_table(cr)
+    return SweepDone(cr, runs, finalize(cr, runs), out, where)
+
+
+def run_sweep(args) -> int:
+    """``harness sweep``; a bad campaign file raises :class:`~harness.scenario.ScenarioError`,
+    other bad input :class:`~harness.errors.BadInput` (both reported by the caller, exit 2)."""
+    done = execute_sweep(args.campaign, args.out, jobs=args.jobs, scheduler=args.scheduler, resume=args.resume,
+                         progress=False if args.no_progress else None)
+    cr, doc, out, where = done.cr, done.summary, done.out, done.where
+    print(f"campaign {cr.campaign.name}: {doc['runs']} of {doc['planned_runs']} runs, {doc['completed']} completed, "
           f"{doc['failed']} failed, {doc['interrupted']} interrupted ({cr.resumed} from an earlier attempt); "
           f"{cr.elapsed_s:.1f} s on {where}")
     scenarios = {g["scenario"] for g in doc["pooled"]}
@@ -156,6 +180,7 @@ def run_tune(args) -> int:
         check_controller,
         check_tuning_campaign,
         choice_text,
+        default_campaign,
         existing_gains,
         write_tuning,
     )
@@ -164,7 +189,7 @@ def run_tune(args) -> int:
 
     ctrl = args.controller
     settings_type = check_controller(ctrl)
-    path = resolve_campaign_path(args.campaign or f"tune_{ctrl}")
+    path = resolve_campaign_path(args.campaign or default_campaign(ctrl))
     campaign = load_campaign(path)
     aircraft = check_tuning_campaign(campaign, ctrl, settings_type)
     target = guidance_file(aircraft)

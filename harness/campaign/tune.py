@@ -85,12 +85,26 @@ GENTLEST_TEXT: dict[str, str] = {
     "nmpc": "the smallest tracking_weight_scale is chosen, then the largest disturbance_tau_s, then the least J",
 }
 
+#: The choice among equally good candidates of a law without an entry above (a plug-in's): the least J.
+DEFAULT_CHOICE_ORDER: tuple[tuple[str, bool], ...] = (("objective", True),)
+DEFAULT_GENTLEST_TEXT = "the least J is chosen"
+
+
+def default_campaign(ctrl: str) -> str:
+    """The tuning campaign of ``harness tune CTRL`` without ``--campaign``: the law's own
+    (:attr:`~controllers.registry.GuidanceLaw.tune_campaign`, a plug-in's) or the shipped
+    ``tune_<ctrl>``."""
+    from controllers.registry import laws
+
+    law = laws().get(ctrl)
+    return (law.tune_campaign if law is not None else None) or f"tune_{ctrl}"
+
 
 def choice_text(ctrl: str) -> str:
     """The choice rule of a tuning of ``ctrl`` in words."""
     return (f"the candidates within {100 * TIE_RTOL:g} % of the least J count as equally good (one sensor-noise "
             f"seed moves J about that much); {REFERENCE_NAME[ctrl]} stay when they are among them, otherwise "
-            f"{GENTLEST_TEXT[ctrl]}")
+            f"{GENTLEST_TEXT.get(ctrl, DEFAULT_GENTLEST_TEXT)}")
 
 
 #: The choice rule of the baseline tunings (l1, npfg) in words (:func:`choice_text`).
@@ -114,9 +128,12 @@ def tunable_controllers() -> dict[str, type]:
 
 def check_controller(ctrl: str) -> type:
     """The settings model of a tunable controller; :class:`~harness.errors.BadInput` otherwise."""
+    from controllers.registry import registry, unknown_message
     from harness.errors import BadInput
 
     have = tunable_controllers()
+    if ctrl in registry().failed:  # a plug-in that did not load
+        raise BadInput(unknown_message(ctrl))
     if ctrl not in have:
         raise BadInput(f"controller {ctrl!r} cannot be tuned; tunable: {', '.join(have)}")
     return have[ctrl]
@@ -240,7 +257,7 @@ def choose(table: pd.DataFrame, px4: Mapping[str, float] | None = None, ctrl: st
         hit = near[_matches(near, px4)]
         if not hit.empty:
             near = hit
-    order = CHOICE_ORDER[ctrl]
+    order = CHOICE_ORDER.get(ctrl, DEFAULT_CHOICE_ORDER)
     best = near.sort_values([c for c, _ in order], ascending=[a for _, a in order]).iloc[0]
     return {k: (None if v is None or (isinstance(v, float) and math.isnan(v)) else v) for k, v in best.items()}
 
@@ -260,7 +277,9 @@ KEY_LABELS: dict[str, str] = {"period_s": "period [s]", "damping": "damping",
 
 def reference_label(ctrl: str) -> str:
     """How the tables and the figure name the reference candidate."""
-    return "PX4 defaults" if ctrl in ("l1", "npfg") else "NmpcSettings defaults"
+    if ctrl in ("l1", "npfg"):
+        return "PX4 defaults"
+    return "NmpcSettings defaults" if ctrl == "nmpc" else REFERENCE_NAME[ctrl].removeprefix("the ")
 
 
 def plot_objective(table: pd.DataFrame, chosen: Mapping[str, Any], px4: Mapping[str, Any], ctrl: str,
@@ -339,7 +358,7 @@ def values_text(rec: Mapping[str, Any], ctrl: str) -> str:
     """A candidate's tuned keys in words: ``period 14 s, damping 0.8``."""
     from harness.compare import GAINS_FORMATS
 
-    return ", ".join(GAINS_FORMATS[k].format(float(rec[k])) for k in TUNABLE[ctrl])
+    return ", ".join(GAINS_FORMATS.get(k, f"{k} {{:g}}").format(float(rec[k])) for k in TUNABLE[ctrl])
 
 
 def guidance_yaml_text(existing: Mapping[str, Any], ctrl: str, chosen: Mapping[str, Any],
