@@ -109,7 +109,8 @@ def tuned_gains(aircraft: str, settings_types: dict[str, type[BaseModel]]) -> di
     out: dict[str, dict[str, float]] = {}
     for ctrl, section in doc.items():
         if ctrl not in TUNABLE:
-            raise GainsFileError(f"{path}: {ctrl}: unknown controller section; tunable: {', '.join(TUNABLE)}")
+            raise GainsFileError(f"{path}: {ctrl}: unknown controller section (a guidance-law plug-in's that is not "
+                                 f"installed?); tunable: {', '.join(TUNABLE)}")
         if ctrl not in settings_types:
             continue  # a law the caller did not ask for
         if not isinstance(section, dict):

@@ -176,3 +176,13 @@ def without_compiler(monkeypatch, tmp_path: Path) -> None:
     monkeypatch.setenv(native_build.CACHE_ENV, str(tmp_path))
     monkeypatch.setattr(native_build, "_loaded", {})
     monkeypatch.setattr(native_build, "_WARNED_NO_COMPILER", set())
+
+
+def plugin_tunable_sections() -> dict[str, dict[str, float]]:
+    """``guidance.<law>`` sections giving every tunable key of each installed tunable plug-in law
+    its default (empty without one): with them a scenario sets every tunable key there is."""
+    from harness.guidance_gains import SHIPPED_TUNABLE, TUNABLE, px4_defaults
+    from harness.scenario import GuidanceSettings
+
+    return {c: px4_defaults(GuidanceSettings.model_fields[c].annotation, c) for c in TUNABLE
+            if c not in SHIPPED_TUNABLE}

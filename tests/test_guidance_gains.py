@@ -12,17 +12,11 @@ import pytest
 import yaml
 
 from harness.cli import main
-from harness.guidance_gains import (
-    GUIDANCE_FILE,
-    SHIPPED_TUNABLE,
-    TUNABLE,
-    gains_source,
-    guidance_file,
-    px4_defaults,
-    tuned_gains,
-)
+from harness.guidance_gains import GUIDANCE_FILE, gains_source, guidance_file, tuned_gains
 from harness.resources import AIRCRAFT_ROOT
-from harness.scenario import GuidanceSettings, L1Settings, ScenarioError, load_scenario, validate_scenario
+from harness.scenario import L1Settings, ScenarioError, load_scenario, validate_scenario
+
+from support import plugin_tunable_sections
 
 ROOT = Path(__file__).resolve().parent.parent
 PX4_L1 = {"period_s": 20.0, "damping": 0.75}
@@ -166,8 +160,7 @@ def test_a_bad_guidance_file_is_bad_input_naming_file_and_field(aircraft, tmp_pa
 def test_a_bad_guidance_file_is_not_read_when_every_key_is_given(aircraft):
     (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: -1, damping: 0.7}\n")
     # every key of every tunable law given, a tunable plug-in's too (when one is installed)
-    plugins = {c: px4_defaults(GuidanceSettings.model_fields[c].annotation, c) for c in TUNABLE
-               if c not in SHIPPED_TUNABLE}
+    plugins = plugin_tunable_sections()
     doc = _scn(aircraft, l1=dict(PX4_L1), npfg={"period_s": 10.0, "damping": 0.7},
                nmpc={"tracking_weight_scale": 1.0, "disturbance_tau_s": 1.0}, **plugins)
     g = validate_scenario(doc).guidance

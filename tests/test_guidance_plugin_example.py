@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from controllers.registry import PLUGINS_ENV
 from harness.cli import main
 
 DIST = "fw-pure-pursuit"
@@ -30,6 +31,8 @@ def _installed() -> bool:
 
 
 INSTALLED = _installed()
+if os.environ.get(PLUGINS_ENV) == "0":
+    pytest.skip(f"{PLUGINS_ENV}=0: no plug-in is loaded", allow_module_level=True)
 if not INSTALLED and os.environ.get("CI") != "1":
     pytest.skip(f"the example plug-in {DIST} is not installed (pip install ./examples/guidance-plugin; "
                 "CI installs it and sets CI=1, which turns this skip into a failure)", allow_module_level=True)

@@ -141,6 +141,12 @@ def test_a_broken_plugin_is_bad_input_naming_it_and_the_others_still_fly(plugin_
     assert "constant_bank" not in (tmp_path / "l1" / "scenario.yaml").read_text()
     p = _harness(plugin_path, "tune", "broken", cwd=tmp_path)
     assert p.returncode == 2 and "plug-in 'broken'" in p.stderr.splitlines()[-1]
+    campaign = tmp_path / "c.yaml"
+    campaign.write_text("name: c\nscenarios: [examples/line_crosswind]\ncontrollers: [l1, broken]\n")
+    p = _harness(plugin_path, "sweep", str(campaign), "--out", str(tmp_path / "sweep"), cwd=tmp_path)
+    err = p.stderr.splitlines()[-1]
+    assert p.returncode == 2 and "controllers.1" in err and "plug-in 'broken' from package fake-laws" in err
+    assert not (tmp_path / "sweep").exists()
 
 
 def test_plugins_can_be_switched_off(plugin_path, tmp_path):

@@ -23,6 +23,8 @@ from harness.guidance_gains import GUIDANCE_FILE, TUNABLE, px4_defaults, read_ga
 from harness.resources import AIRCRAFT_ROOT
 from harness.scenario import NmpcSettings, ScenarioError, load_scenario, validate_scenario
 
+from support import plugin_tunable_sections
+
 KEYS = ("tracking_weight_scale", "disturbance_tau_s")
 DEFAULTS = {k: float(NmpcSettings.model_fields[k].default) for k in KEYS}
 TUNED = {"tracking_weight_scale": 2.0, "disturbance_tau_s": 0.5}
@@ -222,7 +224,7 @@ def test_a_bad_nmpc_section_is_bad_input_naming_file_and_key(aircraft, tmp_path,
 def test_both_nmpc_keys_given_read_no_file(aircraft):
     _with_nmpc(aircraft, "nmpc: {tracking_weight_scale: -1, disturbance_tau_s: 0.5}\n")
     doc = _scn(aircraft, nmpc=dict(TUNED), l1={"period_s": 20.0, "damping": 0.75},
-               npfg={"period_s": 10.0, "damping": 0.7})
+               npfg={"period_s": 10.0, "damping": 0.7}, **plugin_tunable_sections())
     assert _gains(doc) == {**TUNED, "source": "scenario"}
 
 

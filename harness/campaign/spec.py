@@ -338,12 +338,12 @@ def load_campaign(path: str | Path) -> Campaign:
 
 
 def _expand(spec: CampaignFile, path: Path, text: str) -> Campaign:
-    from controllers.registry import available
+    from controllers.registry import available, unknown_message
 
     source = str(path)
     for i, c in enumerate(spec.controllers):
-        if c not in available():
-            raise _FieldProblem(f"controllers.{i}", f"unknown controller {c!r}; available: {', '.join(available())}")
+        if c not in available():  # a plug-in that failed to load is named with its error
+            raise _FieldProblem(f"controllers.{i}", unknown_message(c))
     if len(set(spec.controllers)) != len(spec.controllers):
         raise _FieldProblem("controllers", "a controller is listed twice")
     if spec.seeds is not None and len(set(spec.seeds)) != len(spec.seeds):
