@@ -204,7 +204,7 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
     options = options or RunOptions()
     name = guidance.name if guidance is not None else (controller or scn.guidance.controller)
     duration_s = options.duration_s or scn.duration_s
-    for warning in [*scn.feasibility_warnings(), *scn.guidance.gains_warnings(name)]:
+    for warning in [*scn.feasibility_warnings(), *scn.guidance.gains_warnings(name, scn.aircraft)]:
         log.warning("%s: %s", scn.name, warning)
     path: MissionPath | None = path_for_scenario(scn) if scn.mission is not None else None
     tracker = MissionTracker(path) if path is not None else None

@@ -893,14 +893,24 @@ class GuidanceSettings(_Model):
     def bank_limit_rad(self) -> float:
         return math.radians(self.bank_limit_deg)
 
-    def gains_warnings(self, controller: str) -> list[str]:
+    def gains_warnings(self, controller: str, aircraft: str | None = None) -> list[str]:
         """Why a tunable controller's gains may not be what ``baseline_gains`` suggests: a
         resolved file (a run directory's ``scenario.yaml``) keeps the values it recorded as
-        filled from another source (``filled``); ``baseline_gains`` fills only keys not set."""
+        filled from another source (``filled``); ``baseline_gains`` fills only keys not set.
+        Given the ``aircraft``, the reference defaults recorded where it has no tuned values
+        for the controller (what ``tuned`` falls back to) are no news."""
         settings = getattr(self, controller, None) if controller in TUNABLE else None
         filled = getattr(settings, FILLED_KEY, None) if settings is not None else None
         if filled is None or filled.source == self.baseline_gains:
             return []
+        if aircraft is not None and filled.source == "px4" and self.baseline_gains == "tuned":
+            from harness.guidance_gains import tuned_gains
+
+            try:
+                if controller not in tuned_gains(aircraft, {controller: type(settings)}):
+                    return []
+            except GainsFileError:
+                pass
         keys = [k for k in TUNABLE[controller] if getattr(filled, k) is not None]
         return [f"guidance.{controller}: {' and '.join(keys)} fly the values filled from '{filled.source}' when "
                 f"this file was resolved (guidance.{controller}.{FILLED_KEY}), not from guidance.baseline_gains: "

@@ -236,6 +236,19 @@ def test_switching_baseline_gains_in_a_resolved_file_warns_that_the_recorded_val
     assert px4.gains_of("l1") == {**PX4_L1, "source": "px4"} and px4.gains_warnings("l1") == []
 
 
+def test_an_aircraft_without_tuned_values_flies_the_defaults_without_a_warning(aircraft):
+    """``baseline_gains: tuned`` on an aircraft with no tuned values for a law fills the reference
+    defaults (source px4): no news for a run of that aircraft, for a fresh file or a resolved one."""
+    scn = validate_scenario(_scn(aircraft))
+    assert scn.guidance.gains_of("l1")["source"] == "px4"
+    assert scn.guidance.gains_warnings("l1", scn.aircraft) == []
+    again = validate_scenario(scn.resolved_dict())
+    assert again.guidance.gains_warnings("l1", again.aircraft) == []
+    (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: 13.5, damping: 0.82}\n")  # tuned since: the record is stale
+    [warning] = again.guidance.gains_warnings("l1", again.aircraft)
+    assert "fly the values filled from 'px4'" in warning
+
+
 def test_the_run_logs_the_gains_warning(aircraft, tmp_path, caplog):
     (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: 13.5, damping: 0.82}\n")
     resolved = validate_scenario(_scn(aircraft)).resolved_dict()
