@@ -16,6 +16,8 @@ from harness.guidance_gains import GUIDANCE_FILE, gains_source, guidance_file, t
 from harness.resources import AIRCRAFT_ROOT
 from harness.scenario import L1Settings, ScenarioError, load_scenario, validate_scenario
 
+from support import plugin_tunable_sections
+
 ROOT = Path(__file__).resolve().parent.parent
 PX4_L1 = {"period_s": 20.0, "damping": 0.75}
 #: The NMPC's tuned keys in a baseline run's metrics.json guidance_gains (null: not that law's)
@@ -157,8 +159,10 @@ def test_a_bad_guidance_file_is_bad_input_naming_file_and_field(aircraft, tmp_pa
 
 def test_a_bad_guidance_file_is_not_read_when_every_key_is_given(aircraft):
     (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: -1, damping: 0.7}\n")
+    # every key of every tunable law given, a tunable plug-in's too (when one is installed)
+    plugins = plugin_tunable_sections()
     doc = _scn(aircraft, l1=dict(PX4_L1), npfg={"period_s": 10.0, "damping": 0.7},
-               nmpc={"tracking_weight_scale": 1.0, "disturbance_tau_s": 1.0})
+               nmpc={"tracking_weight_scale": 1.0, "disturbance_tau_s": 1.0}, **plugins)
     g = validate_scenario(doc).guidance
     assert g.gains_of("l1")["source"] == "scenario" and g.gains_of("npfg")["source"] == "scenario"
 
@@ -230,6 +234,19 @@ def test_switching_baseline_gains_in_a_resolved_file_warns_that_the_recorded_val
     del resolved["guidance"]["l1"]["damping"]
     px4 = validate_scenario(resolved).guidance  # as the warning says: PX4's values, no warning
     assert px4.gains_of("l1") == {**PX4_L1, "source": "px4"} and px4.gains_warnings("l1") == []
+
+
+def test_an_aircraft_without_tuned_values_flies_the_defaults_without_a_warning(aircraft):
+    """``baseline_gains: tuned`` on an aircraft with no tuned values for a law fills the reference
+    defaults (source px4): no news for a run of that aircraft, for a fresh file or a resolved one."""
+    scn = validate_scenario(_scn(aircraft))
+    assert scn.guidance.gains_of("l1")["source"] == "px4"
+    assert scn.guidance.gains_warnings("l1", scn.aircraft) == []
+    again = validate_scenario(scn.resolved_dict())
+    assert again.guidance.gains_warnings("l1", again.aircraft) == []
+    (aircraft / GUIDANCE_FILE).write_text("l1: {period_s: 13.5, damping: 0.82}\n")  # tuned since: the record is stale
+    [warning] = again.guidance.gains_warnings("l1", again.aircraft)
+    assert "fly the values filled from 'px4'" in warning
 
 
 def test_the_run_logs_the_gains_warning(aircraft, tmp_path, caplog):
