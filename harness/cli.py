@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 from pathlib import Path
 
@@ -19,6 +20,45 @@ from harness.scenario import resolve_scenario_path  # re-exported: older callers
 
 log = logging.getLogger("harness")
 
+class PipeSafeStdout:
+    """``sys.stdout`` that survives its reader going away (``harness run ... | head -1``).
+
+    A write or flush that meets a closed pipe (:class:`BrokenPipeError`) points the file
+    descriptor at ``os.devnull`` (Python's documented recipe) and drops the text, so the
+    command carries on: a run still flies to its end and writes its run directory, and the
+    exit status stays the command's own (0, or 1 for a failed run) instead of a traceback.
+    Everything else is delegated to the wrapped stream.
+
+    Parameters
+    ----------
+    stream : the text stream to wrap (the process's ``sys.stdout``)
+    """
+
+    def __init__(self, stream) -> None:
+        self._stream = stream
+        self.reader_gone = False
+
+    def write(self, text: str) -> int:
+        """Write ``text``; a closed reader silences this and every later write."""
+        try:
+            return self._stream.write(text)
+        except BrokenPipeError:
+            self._silence()
+            return len(text)
+
+    def flush(self) -> None:
+        """Flush; a closed reader silences the stream."""
+        try:
+            self._stream.flush()
+        except BrokenPipeError:
+            self._silence()
+
+    def _silence(self) -> None:
+        self.reader_gone = True
+        _stdout_to_devnull(self._stream)  # what is still buffered goes there at the next flush
+
+    def __getattr__(self, name: str):
+        return getattr(self._stream, name)
 
 
 def _add_scenario_args(p: argparse.ArgumentParser) -> None:
@@ -265,13 +305,19 @@ def main(argv: list[str] | None = None) -> int:
     from harness.outputs import OutputExistsError, OutputNotWritableError
     from harness.scenario import ScenarioError
 
+    stdout = sys.stdout
+    sys.stdout = PipeSafeStdout(stdout)  # a reader that goes away must not end the command
     try:
         with graceful_interrupt() as stop:
             status = COMMANDS[args.command](args)
+        sys.stdout.flush()
         if stop.requested:
             print(f"harness {args.command}: interrupted; what was done so far is written", file=sys.stderr)
             return stop.exit_status
         return status
+    except BrokenPipeError:  # a pipe closed under a stream other than stdout's wrapper: the recipe
+        _stdout_to_devnull(stdout)
+        return EXIT_OK
     except (ScenarioError, BadInput, OutputExistsError, OutputNotWritableError, NotADirectoryError) as e:
         print(f"harness {args.command}: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -281,3 +327,16 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # a SIGINT outside the handler's reach
         print("interrupted", file=sys.stderr)
         return 130
+    finally:
+        sys.stdout = stdout
+
+
+def _stdout_to_devnull(stream) -> None:
+    """Point ``stream``'s descriptor at ``os.devnull`` so the flush at exit cannot fail
+    (nothing to do for a stream without a descriptor, e.g. a test's capture)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, stream.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass

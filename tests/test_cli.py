@@ -185,3 +185,35 @@ def test_a_directory_as_the_scenario_is_bad_input_with_a_hint(tmp_path, capsys):
     assert main(["run", str(empty)]) == 2
     err = capsys.readouterr().err
     assert "is a directory, not a scenario file" in err and "give its" not in err
+
+
+def _closed_pipe_run(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    """``harness ARGS`` with stdout a pipe whose reader is gone before the first line
+    (``harness ... | head -1`` at its worst): every write meets EPIPE."""
+    import os
+
+    r_fd, w_fd = os.pipe()
+    os.close(r_fd)
+    try:
+        return subprocess.run([sys.executable, "-m", "harness", *args], stdout=w_fd, stderr=subprocess.PIPE,
+                              text=True, cwd=cwd, timeout=300)
+    finally:
+        os.close(w_fd)
+
+
+def test_list_into_a_closed_pipe_exits_0_without_a_traceback(tmp_path):
+    """issue 22: `harness list | head -1` ended in a BrokenPipeError traceback, exit 1."""
+    r = _closed_pipe_run(["list"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "Traceback" not in r.stderr and "BrokenPipe" not in r.stderr
+
+
+def test_run_into_a_closed_pipe_still_flies_and_writes_its_run_directory(tmp_path):
+    """A reader that goes away does not stop the run: it completes, writes its outputs and
+    exits with the run's own status."""
+    scn = _write(tmp_path, BASE + "plant: kinematic\nguidance: {controller: l1}\n")
+    out = tmp_path / "out"
+    r = _closed_pipe_run(["run", str(scn), "--out", str(out), "--no-rrd", "--no-progress"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "Traceback" not in r.stderr
+    assert (out / "metrics.json").is_file() and not (out / "INCOMPLETE").exists()
