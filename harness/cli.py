@@ -20,6 +20,21 @@ from harness.scenario import resolve_scenario_path  # re-exported: older callers
 
 log = logging.getLogger("harness")
 
+#: The distribution whose metadata ``harness --version`` reports.
+DISTRIBUTION = "fw-nmpc-harness"
+
+
+def package_version() -> str:
+    """The installed version of :data:`DISTRIBUTION` (``importlib.metadata``), or
+    ``unknown`` when the package runs from a checkout that was never installed."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(DISTRIBUTION)
+    except PackageNotFoundError:
+        return "unknown"
+
+
 class PipeSafeStdout:
     """``sys.stdout`` that survives its reader going away (``harness run ... | head -1``).
 
@@ -87,6 +102,8 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="Exit status: 0 ok, 1 run failed (partial outputs written), 2 bad input, 130/143 stopped "
                "by SIGINT/SIGTERM (what was flown so far is written).")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}",
+                        help="print the installed version and exit")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("run", help="fly one scenario, write a run directory, print a summary",

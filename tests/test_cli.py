@@ -217,3 +217,12 @@ def test_run_into_a_closed_pipe_still_flies_and_writes_its_run_directory(tmp_pat
     assert r.returncode == 0, r.stderr
     assert "Traceback" not in r.stderr
     assert (out / "metrics.json").is_file() and not (out / "INCOMPLETE").exists()
+
+
+def test_version_is_the_package_metadata(capsys):
+    from importlib.metadata import version
+
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0
+    assert capsys.readouterr().out.strip() == f"harness {version('fw-nmpc-harness')}"
