@@ -12,6 +12,7 @@ import argparse
 import logging
 import os
 import sys
+import textwrap
 from pathlib import Path
 
 from harness import SCENARIO_ROOT
@@ -156,7 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-rrd", action="store_true", help="do not write rerun recordings")
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
 
-    sub.add_parser("list", help="list the shipped scenarios")
+    sub.add_parser("list", help="list the shipped scenarios and campaigns")
 
     p = sub.add_parser("schema", help="print the scenario file's JSON Schema (for an editor's YAML language server)",
                        description="Print the JSON Schema of scenario files, generated from the validating "
@@ -267,8 +268,8 @@ def _cmd_reproduce(args) -> int:
 
 
 def _cmd_list(args) -> int:  # noqa: ARG001
-    from harness.resources import shipped_scenarios
-    from harness.scenario import ScenarioError, load_scenario
+    from harness.resources import shipped_campaigns, shipped_scenarios
+    from harness.scenario import ScenarioError, load_scenario, read_yaml_file
 
     for path in shipped_scenarios():  # campaign files are not scenarios (harness sweep)
         rel = path.relative_to(SCENARIO_ROOT)
@@ -279,6 +280,16 @@ def _cmd_list(args) -> int:  # noqa: ARG001
         except ScenarioError as e:
             desc = f"INVALID: {e}"
         print(f"{str(rel):45s} {desc}")
+    campaigns = shipped_campaigns()
+    if campaigns:
+        print()
+        print("campaigns (harness sweep NAME):")
+    for path in campaigns:
+        try:
+            text = str((read_yaml_file(path, "campaign")[0] or {}).get("description", "")).strip()
+        except (ScenarioError, AttributeError):
+            text = "INVALID: not a campaign mapping"
+        print(f"{path.stem:45s} {textwrap.shorten(text, 100, placeholder=' ...')}")
     return EXIT_OK
 
 

@@ -62,6 +62,11 @@ def shipped_scenarios() -> list[Path]:
     return sorted(p for p in SCENARIO_ROOT.rglob("*.yaml") if not p.is_relative_to(CAMPAIGN_ROOT))
 
 
+def shipped_campaigns() -> list[Path]:
+    """Every shipped campaign file (``*.yaml`` in :data:`CAMPAIGN_ROOT`), sorted."""
+    return sorted(CAMPAIGN_ROOT.glob("*.yaml")) if CAMPAIGN_ROOT.is_dir() else []
+
+
 def is_aircraft_name(aircraft: str) -> bool:
     """True when ``aircraft`` names a shipped aircraft folder rather than giving a path."""
     return bool(AIRCRAFT_NAME_RE.fullmatch(aircraft))

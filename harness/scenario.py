@@ -1148,12 +1148,56 @@ def _short_repr(value: Any, limit: int = 80) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def validation_problem(error: ValidationError) -> tuple[str, str]:
+def _models_of(tp: Any) -> list[type[BaseModel]]:
+    """The pydantic models an annotation can hold (``Annotated``/unions/lists/dicts unwrapped)."""
+    origin, args = get_origin(tp), get_args(tp)
+    if origin is Annotated:
+        return _models_of(args[0])
+    if origin in (Union, types.UnionType, list, tuple, dict):
+        return [m for a in (args[1:] if origin is dict else args) for m in _models_of(a)]
+    return [tp] if isinstance(tp, type) and issubclass(tp, BaseModel) else []
+
+
+def known_keys_at(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
+    """The keys the mapping at ``loc`` (a pydantic error location under ``model``) accepts:
+    every field name of the models that can stand there (empty when none is found).
+
+    Parameters
+    ----------
+    model : the root model (:class:`Scenario`, a campaign file's model)
+    loc : the location of the mapping, e.g. ``("guidance", "nmpc")``; list indices,
+        discriminator tags (``box``) and pydantic's own tags are passed over
+    """
+    candidates: list[type[BaseModel]] = [model]
+    for part in loc:
+        step = [m for m in candidates if isinstance(part, str) and part in m.model_fields]
+        if step:
+            candidates = [t for m in step for t in _models_of(m.model_fields[part].annotation)]
+        # anything else (an index, a tag like ``box`` or ``function-after``) leaves the
+        # candidates; a union's members all stay, so their keys are offered together
+        if not candidates:
+            return []
+    return sorted({name for m in candidates for name in m.model_fields})
+
+
+def did_you_mean(word: str, known: list[str]) -> str:
+    """``; did you mean 'x'?`` for the closest of ``known`` (:func:`difflib.get_close_matches`),
+    or ``""`` when none is close."""
+    import difflib
+
+    close = difflib.get_close_matches(word, known, n=2, cutoff=0.6)
+    if not close:
+        return ""
+    return "; did you mean " + " or ".join(repr(c) for c in close) + "?"
+
+
+def validation_problem(error: ValidationError, model: type[BaseModel] | None = None) -> tuple[str, str]:
     """The dotted field path and the message of the first error pydantic reports, as a bad
     input message shows them (``mission.radius_m``, ``Input should be greater than 0 (got -1)``).
 
-    Unknown keys read ``unknown key``, missing ones ``required key is missing``, a value
-    where a section belongs ``expected a mapping of keys``; a refused
+    Unknown keys read ``unknown key`` (with ``model``, the root model validated, followed by
+    ``; did you mean 'x'?`` when a known key of that section is close), missing ones
+    ``required key is missing``, a value where a section belongs ``expected a mapping of keys``; a refused
     value is shown (cut short) unless it is a mapping; a validator's own field path
     (:class:`_FieldError`, :class:`_BoolForNumber`) takes the place of pydantic's.
     """
@@ -1167,6 +1211,8 @@ def validation_problem(error: ValidationError) -> tuple[str, str]:
     msg = err["msg"]
     if err["type"] == "extra_forbidden":
         msg = "unknown key"
+        if model is not None and err["loc"] and isinstance(err["loc"][-1], str):
+            msg += did_you_mean(err["loc"][-1], known_keys_at(model, tuple(err["loc"][:-1])))
     elif err["type"] == "missing":
         msg = "required key is missing"
     elif err["type"] in ("model_type", "model_attributes_type", "dict_type"):
@@ -1192,7 +1238,7 @@ def validate_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
     try:
         return Scenario.model_validate(doc)
     except ValidationError as e:
-        raise ScenarioError(source, *validation_problem(e)) from None
+        raise ScenarioError(source, *validation_problem(e, Scenario)) from None
 
 
 def resolve_scenario_path(text: str) -> Path:

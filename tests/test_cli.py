@@ -226,3 +226,36 @@ def test_version_is_the_package_metadata(capsys):
         main(["--version"])
     assert e.value.code == 0
     assert capsys.readouterr().out.strip() == f"harness {version('fw-nmpc-harness')}"
+
+
+def test_list_shows_the_shipped_campaigns(capsys):
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    assert "campaigns (harness sweep NAME):" in out
+    assert any(line.startswith("wind_rose ") for line in out.splitlines())
+
+
+def test_sweep_of_an_unknown_campaign_names_the_shipped_ones(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["sweep", "wind_ros"]) == 2
+    err = capsys.readouterr().err
+    assert "the shipped campaigns are" in err and "wind_rose" in err and "did you mean 'wind_rose'?" in err
+    assert not (tmp_path / "runs").exists()
+
+
+@pytest.mark.parametrize("where", ["file", "set"])
+def test_unknown_key_suggests_the_close_one(tmp_path, capsys, where):
+    text = BASE + ("guidance: {nmcp: {horizon: 40}}\n" if where == "file" else "")
+    scn = _write(tmp_path, text)
+    extra = ["--set", "guidance.nmcp.horizon=40"] if where == "set" else []
+    assert main(["run", str(scn), "--out", str(tmp_path / "o"), *extra]) == 2
+    err = capsys.readouterr().err
+    assert "guidance.nmcp: unknown key; did you mean 'nmpc'?" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_unknown_key_without_a_close_one_has_no_suggestion(tmp_path, capsys):
+    scn = _write(tmp_path, BASE + "zzzzqqq: 1\n")
+    assert main(["run", str(scn), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "zzzzqqq: unknown key" in err and "did you mean" not in err

@@ -43,13 +43,14 @@ from pydantic import ConfigDict, Field, ValidationError
 
 from harness.campaign import CAMPAIGN_ROOT
 from harness.preflight import check_mission_start
-from harness.resources import named_file
+from harness.resources import named_file, shipped_campaigns
 from harness.scenario import (
     DOTTED_KEY,
     NoBoolForNumbers,
     Scenario,
     ScenarioError,
     apply_overrides,
+    did_you_mean,
     read_scenario_doc,
     read_yaml_file,
     resolve_scenario_path,
@@ -254,7 +255,7 @@ def _grid_axis(key: str, raw: Any) -> _Axis:
         try:
             polar = PolarAxis.model_validate(raw).polar
         except ValidationError as e:
-            sub, message = validation_problem(e)
+            sub, message = validation_problem(e, PolarAxis)
             raise _FieldProblem(f"{origin}.{sub}" if sub else origin, message) from None
         values, columns = [], []
         for m, d in itertools.product(polar.magnitude, polar.toward_deg):
@@ -324,13 +325,17 @@ def load_campaign(path: str | Path) -> Campaign:
     """
     path = Path(path)
     source = str(path)
+    if not path.exists():
+        names = [p.stem for p in shipped_campaigns()]
+        raise ScenarioError(source, "", "no such campaign file; the shipped campaigns are "
+                            + (", ".join(names) or "none") + did_you_mean(path.stem, names))
     doc, text = read_yaml_file(path, "campaign")
     if not isinstance(doc, dict):
         raise ScenarioError(source, "", "a campaign must be a YAML mapping")
     try:
         spec = CampaignFile.model_validate(doc)
     except ValidationError as e:
-        raise ScenarioError(source, *validation_problem(e)) from None
+        raise ScenarioError(source, *validation_problem(e, CampaignFile)) from None
     try:
         return _expand(spec, path, text)
     except _FieldProblem as e:
@@ -429,5 +434,6 @@ def _validated(base_doc: dict[str, Any], base_path: Path, overrides: list[str], 
         origin = _blame(e.field, blame_keys) or scn_field
         if e.field == "initial" and origin == scn_field:  # a start past the end: the varied mission's fault
             origin = _blame("mission", blame_keys) or scn_field
-        what = "unknown scenario key" if e.message == "unknown key" else e.message
+        what = ("unknown scenario key" + e.message[len("unknown key"):] if e.message.startswith("unknown key")
+                else e.message)
         raise ScenarioError(source, origin, f"{what} ({base_path}: {e.field}{where})") from None
