@@ -148,7 +148,7 @@ def compute_metrics(result: RunResult) -> dict[str, Any]:
         "plant": str(result.plant),
         "knowledge": str(result.knowledge),
         "sensors": str(result.extras.get("sensors", "none")),
-        "latency_setting_ms": str(result.extras.get("latency_setting_ms", 0.0)),
+        "latency_setting_ms": latency_setting(result.extras.get("latency_setting_ms", 0.0)),
         "wind_error_ne_mps": [float(v) for v in result.extras.get("wind_error_ne_mps", (0.0, 0.0))],
         "guidance_gains": guidance_gains(result.extras.get("guidance_gains")),
         "code_paths": code_paths(result.extras.get("code_paths")),
@@ -172,6 +172,14 @@ def compute_metrics(result: RunResult) -> dict[str, Any]:
         "no_data": no_data,
     })
     return metrics
+
+
+def latency_setting(latency_ms: Any) -> float | str:
+    """``metrics.json``'s ``latency_setting_ms``: the scenario's fixed ``guidance.latency_ms``
+    as a number of ms (``0.0``, ``25.0``), or the text ``measured``."""
+    if isinstance(latency_ms, str) and latency_ms == "measured":
+        return "measured"
+    return float(latency_ms)
 
 
 def code_paths(paths: Any) -> dict[str, str]:

@@ -205,3 +205,12 @@ def test_the_airspeed_error_is_against_the_reference_tecs_tracked() -> None:
     want = math.sqrt(((t.size - n_after) * 0.4**2 + n_after * 1.6**2) / t.size)
     assert m["airspeed_err_rms_mps"] == pytest.approx(want, rel=1e-12)
     assert m["airspeed_ref_max_mps"] == pytest.approx(16.0)
+
+
+@pytest.mark.parametrize("setting, stored", [(0.0, 0.0), (25.0, 25.0), ("measured", "measured")])
+def test_latency_setting_is_a_number_unless_measured(setting, stored) -> None:
+    """issue 22: ``latency_setting_ms`` was the text "0.0"."""
+    r = circle_run(duration_s=5.0)
+    r.extras["latency_setting_ms"] = setting
+    m = compute_metrics(r)
+    assert m["latency_setting_ms"] == stored and type(m["latency_setting_ms"]) is type(stored)

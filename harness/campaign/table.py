@@ -32,7 +32,8 @@ STATUSES: tuple[str, ...] = ("completed", "failed", "interrupted")
 WALL_TIME_COLUMNS: tuple[str, ...] = ("wall_time_s", "realtime_factor", "solve_ms.mean", "solve_ms.p50",
                                       "solve_ms.p99", "solve_ms.max")
 #: Metrics whose empty-run value (``None``) does not show their type.
-_METRIC_DTYPE_OVERRIDES: dict[str, str] = {"failure": "string"}
+#: (``latency_setting_ms`` is a number in ``metrics.json`` or the text ``measured``)
+_METRIC_DTYPE_OVERRIDES: dict[str, str] = {"failure": "string", "latency_setting_ms": "string"}
 LIST_SEPARATOR = ";"
 
 
