@@ -212,7 +212,9 @@ def _load(args, controller: str | None = None, trim: bool = True):
         overrides.append(f"seed={args.seed}")
     path = resolve_scenario_path(args.scenario)
     scn = load_scenario(path, overrides)
-    if trim:
+    if trim:  # the last load of a command: its warnings are shown once
+        for warning in scn.late_wind_warnings():
+            log.warning("%s: %s", path, warning)
         from harness.preflight import check_mission_start, check_trim
 
         check_mission_start(scn, str(path))  # a mission over before it starts is bad input

@@ -1041,6 +1041,19 @@ class Scenario(_Model):
                 f"{self.guidance.bank_limit_deg:g} deg of bank; expect saturated bank and some "
                 f"cross-track error there" for path, r in self._arc_radii() if r < r_need]
 
+    def late_wind_warnings(self) -> list[str]:
+        """Wind events that start after the end of the run (``wind.schedule.N.at_s`` or
+        ``wind.gusts.N.start_s`` beyond ``duration_s``): never flown, so the run is not the
+        one the file describes. A warning rather than an error: a campaign or a ``--duration``
+        that shortens the run is allowed to leave the late part of a schedule unflown."""
+        out = [f"wind.schedule.{i}.at_s = {c.at_s:g} s is after the end of the run (duration_s = "
+               f"{self.duration_s:g} s): that wind change is never flown"
+               for i, c in enumerate(self.wind.schedule) if c.at_s > self.duration_s]
+        out += [f"wind.gusts.{i}.start_s = {g.start_s:g} s is after the end of the run (duration_s = "
+                f"{self.duration_s:g} s): that gust is never flown"
+                for i, g in enumerate(self.wind.gusts) if g.start_s > self.duration_s]
+        return out
+
     def resolved_roll_model(self) -> RollModel:
         """The scenario's roll model, else the aircraft's identified ``roll_model.yaml``."""
         if self.roll_model is not None:

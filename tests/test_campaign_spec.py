@@ -281,3 +281,15 @@ def test_campaign_file_is_read_like_a_scenario_file(tmp_path: Path, capsys: pyte
     assert rc == 2, err
     assert f"{camp}: {message}" in err
     assert not out.exists()
+
+
+def test_a_wind_change_after_the_end_is_warned_once_per_campaign(tmp_path: Path, caplog) -> None:
+    """issue 22: a campaign whose duration ends before a scheduled wind change flies it silently
+    without the change; the warning names the field, once for all the runs."""
+    text = CAMPAIGN_24.replace("set: {duration_s: 8,", "set: {duration_s: 8, wind.schedule: "
+                               "[{at_s: 20, steady: {north_mps: 2}}],")
+    with caplog.at_level("WARNING"):
+        c = load_campaign(_write(tmp_path, text))
+    assert len(c.runs) == 24
+    late = [r.getMessage() for r in caplog.records if "after the end of the run" in r.getMessage()]
+    assert len(late) == 1 and "wind.schedule.0.at_s = 20 s" in late[0] and "camp.yaml" in late[0]

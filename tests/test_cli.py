@@ -259,3 +259,19 @@ def test_unknown_key_without_a_close_one_has_no_suggestion(tmp_path, capsys):
     assert main(["run", str(scn), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "zzzzqqq: unknown key" in err and "did you mean" not in err
+
+
+def test_wind_change_after_the_end_is_warned_once_naming_the_field(tmp_path, capsys, caplog):
+    """issue 22: a wind change or gust scheduled after the end was accepted silently."""
+    scn = _write(tmp_path, BASE + "plant: kinematic\nwind:\n  schedule:\n"
+                 "    - {at_s: 2, steady: {north_mps: 1}}\n    - {at_s: 30, steady: {north_mps: 3}}\n"
+                 "  gusts: [{start_s: 40, duration_s: 2, east_mps: 3}]\n")
+    with caplog.at_level("WARNING"):
+        rc = main(["compare", str(scn), "--out", str(tmp_path / "o"), "--no-rrd", "--no-progress",
+                   "--controllers", "l1,npfg"])
+    assert rc == 0
+    late = [r.getMessage() for r in caplog.records if "after the end of the run" in r.getMessage()]
+    assert len(late) == 2, late  # once each, not once per controller
+    assert any("wind.schedule.1.at_s = 30 s" in m and str(scn) in m for m in late)
+    assert any("wind.gusts.0.start_s = 40 s" in m for m in late)
+    assert not any("wind.schedule.0" in m for m in late)

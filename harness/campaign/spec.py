@@ -31,6 +31,7 @@ import copy
 import hashlib
 import itertools
 import json
+import logging
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -57,6 +58,8 @@ from harness.scenario import (
     validate_scenario,
     validation_problem,
 )
+
+log = logging.getLogger(__name__)
 
 #: What each run leaves on disk besides its row in ``runs.csv``.
 Keep = Literal["metrics", "timeseries", "all"]
@@ -409,6 +412,9 @@ def _expand(spec: CampaignFile, path: Path, text: str) -> Campaign:
                                      condition=condition_label(cols), resolved=scn)
                     seen[rid] = run
                     runs.append(run)
+    late = {w: r for r in runs for w in r.resolved.late_wind_warnings()}
+    for warning, r in late.items():  # once per distinct message, not once per run
+        log.warning("%s: %s (%s, e.g. %s)", source, warning, r.base, r.condition)
     return Campaign(spec=spec, source=path, text=text, runs=runs, varied_columns=varied_columns,
                     conditions=list(dict.fromkeys(condition_label(c) for _, c in conditions)))
 
