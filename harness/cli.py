@@ -111,7 +111,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Fly one scenario and write a run directory: scenario.yaml (resolved), "
                                    "timeseries.csv, metrics.json, summary.png, run.rrd.")
     _add_scenario_args(p)
-    p.add_argument("--controller", help="guidance law (nmpc, l1, npfg, scripted); overrides guidance.controller")
+    p.add_argument("--controller", help="guidance law (nmpc, l1, npfg, scripted; any case); overrides "
+                                        "guidance.controller")
     p.add_argument("--out", type=Path, metavar="DIR",
                    help="run directory (default runs/<scenario>-<controller>-<UTC timestamp>/)")
 
@@ -227,10 +228,14 @@ def _cmd_run(args) -> int:
     from harness.outputs import default_out_dir, prepare_out_dir, write_run_dir
     from harness.runner import RunOptions, simulate
 
-    scn = _load(args, args.controller)
+    chosen = args.controller.strip().lower() if args.controller else None
+    if chosen is not None:
+        _check_controller(chosen)  # before the scenario, so the message names the option
+    scn = _load(args, chosen)
     controller = scn.guidance.controller
     _check_controller(controller)
     out = prepare_out_dir(args.out or default_out_dir(scn.name, controller), force=args.force, marker=True)
+    print(f"controller {controller} ({controller_source(args, chosen)})", flush=True)
     result = simulate(scn, options=RunOptions(progress=False if args.no_progress else None))
     metrics = write_run_dir(result, scn, out, rrd=not args.no_rrd, spawn=args.spawn, connect_url=args.connect)
     print(format_summary(metrics))
@@ -238,10 +243,28 @@ def _cmd_run(args) -> int:
     return EXIT_OK if metrics["completed"] else EXIT_FAILED
 
 
+def controller_source(args, chosen: str | None) -> str:
+    """Where ``harness run``'s controller came from, as its first output line says it:
+    ``from --controller``, ``from --set guidance.controller=X`` (the last such override),
+    ``from the scenario file NAME.yaml`` or ``default`` (``GuidanceSettings.controller``)."""
+    from harness.scenario import read_scenario_doc
+
+    if chosen is not None:
+        return "from --controller"
+    given = [o for o in args.overrides if o.split("=", 1)[0].strip() == "guidance.controller"]
+    if given:
+        return f"from --set {given[-1]}"
+    path = resolve_scenario_path(args.scenario)
+    guidance = read_scenario_doc(path).get("guidance")
+    if isinstance(guidance, dict) and guidance.get("controller") is not None:
+        return f"from the scenario file {path.name}"
+    return "default"
+
+
 def _cmd_compare(args) -> int:
     from harness.compare import run_comparison
 
-    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    controllers = [c.strip().lower() for c in args.controllers.split(",") if c.strip()]
     if not controllers:
         raise BadInput("--controllers is empty")
     for c in controllers:

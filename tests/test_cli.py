@@ -275,3 +275,27 @@ def test_wind_change_after_the_end_is_warned_once_naming_the_field(tmp_path, cap
     assert any("wind.schedule.1.at_s = 30 s" in m and str(scn) in m for m in late)
     assert any("wind.gusts.0.start_s = 40 s" in m for m in late)
     assert not any("wind.schedule.0" in m for m in late)
+
+
+@pytest.mark.parametrize("text, extra, said", [
+    (BASE + "plant: kinematic\nguidance: {controller: l1}\n", [], "controller l1 (from the scenario file scn.yaml)"),
+    (BASE + "plant: kinematic\n", ["--controller", "L1"], "controller l1 (from --controller)"),
+    (BASE + "plant: kinematic\n", ["--set", "guidance.controller=npfg"],
+     "controller npfg (from --set guidance.controller=npfg)"),
+    (BASE + "plant: kinematic\n", [], "controller nmpc (default)"),
+])
+def test_run_first_line_names_the_controller_and_its_source(tmp_path, capsys, text, extra, said):
+    """issue 22: nothing said where the controller came from; --controller NMPC was refused as
+    `(from --set guidance.controller=NMPC)`."""
+    scn = _write(tmp_path, text)
+    rc = main(["run", str(scn), "--out", str(tmp_path / "o"), "--no-rrd", "--no-progress",
+               "--duration", "1", *extra])
+    assert rc == 0
+    assert capsys.readouterr().out.splitlines()[0] == said
+
+
+def test_unknown_controller_names_the_option(tmp_path, capsys):
+    scn = _write(tmp_path, BASE)
+    assert main(["run", str(scn), "--out", str(tmp_path / "o"), "--controller", "pid"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown controller 'pid'" in err and "--set" not in err
