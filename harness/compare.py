@@ -2,7 +2,8 @@
 ``compare.png``, ``compare.rrd``, plus the text summaries the CLI prints.
 
 The best value of each ranked metric is marked (``**bold**`` in markdown, ``*`` in text);
-ties are all marked. Metrics without data (listed in ``metrics["no_data"]`` or ``None``)
+values are compared as printed, ties are all marked, and a metric on which every controller
+ties has no mark. Metrics without data (listed in ``metrics["no_data"]`` or ``None``)
 read ``n/a`` and are not ranked.
 """
 
@@ -83,18 +84,33 @@ def metric_value(metrics: Mapping[str, Any], key: str) -> float | None:
     return float(node)
 
 
+def shown_value(v: float, km: KeyMetric) -> float:
+    """``v`` as the tables print it (rounded to ``km.fmt``'s precision): values that print
+    alike are ties for "best"."""
+    return float(round(v)) if km.fmt == "d" else float(format(v, km.fmt))
+
+
 def best_controllers(by_controller: Mapping[str, Mapping[str, Any]]) -> dict[str, list[str]]:
-    """Ranked key -> controllers holding the best value (ties included)."""
+    """Ranked key -> controllers holding the best value.
+
+    Values are compared as printed (:func:`shown_value`; within :data:`TIE_RTOL` of each
+    other after that), so a difference below the table's precision is a tie and ties are
+    all marked. A metric on which every ranked controller ties (0 limit violations for
+    all, or a single controller) has no best and is left out.
+    """
     best: dict[str, list[str]] = {}
     for km in KEY_METRICS:
         if km.better is None:
             continue
-        vals = {c: v for c, m in by_controller.items() if (v := metric_value(m, km.key)) is not None}
+        vals = {c: shown_value(v, km) for c, m in by_controller.items()
+                if (v := metric_value(m, km.key)) is not None}
         if not vals:
             continue
         target = min(vals.values()) if km.better == "min" else max(vals.values())
         tol = TIE_RTOL * max(1.0, abs(target))
-        best[km.key] = [c for c, v in vals.items() if abs(v - target) <= tol]
+        winners = [c for c, v in vals.items() if abs(v - target) <= tol]
+        if len(winners) < len(by_controller):  # every controller best is no distinction
+            best[km.key] = winners
     return best
 
 

@@ -57,7 +57,7 @@ def test_json_holds_metrics_per_controller_and_best(compare_dir: tuple[Path, dic
     assert stored["metrics"]["l1"] == results["l1"][1]
     assert stored["best"]["xtrack_rms_settled_m"] == ["nmpc"]
     assert stored["best"]["realtime_factor"] == ["l1"]  # 0.1 s wall vs 0.5 s
-    assert stored["best"]["alt_err_rms_m"] == ["nmpc", "l1"]  # identical: a tie marks both
+    assert "alt_err_rms_m" not in stored["best"]  # identical for both: no best
     assert stored["best"]["solve_ms.mean"] == ["nmpc"]  # l1 has no solve times: not ranked
 
 
@@ -138,3 +138,22 @@ def test_run_comparison_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture
             in (out / "compare.md").read_text())
     with pytest.raises(OutputExistsError):
         run_comparison(scn, ["l1"], out)
+
+
+def test_best_is_not_marked_on_ties_or_below_the_printed_precision() -> None:
+    """issue 22: 0 violations for all three carry no mark; a difference in the fourth digit of a
+    value printed with two decimals is a tie, marked for both (and no mark when all tie)."""
+    base = {"xtrack_rms_m": 2.0, "bank_ref_limit_violations": 0, "alt_err_rms_m": 1.0}
+    by = {"nmpc": {**base, "xtrack_rms_m": 2.0001, "alt_err_rms_m": 1.0004},
+          "l1": {**base, "xtrack_rms_m": 2.0002, "alt_err_rms_m": 1.0},
+          "npfg": {**base, "xtrack_rms_m": 2.5, "alt_err_rms_m": 1.0003}}
+    best = best_controllers(by)
+    assert "bank_ref_limit_violations" not in best  # 0 / 0 / 0
+    assert "alt_err_rms_m" not in best  # 1.00 / 1.00 / 1.00 as printed
+    assert best["xtrack_rms_m"] == ["nmpc", "l1"]  # 2.00 and 2.00 beat 2.50
+    md = comparison_markdown(by)
+    row = next(x for x in md.splitlines() if x.startswith("| bank ref limit violations"))
+    assert "**" not in row
+    text = comparison_text(by)
+    row = next(x for x in text.splitlines() if x.startswith("altitude error rms"))
+    assert "*" not in row
