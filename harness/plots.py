@@ -3,8 +3,9 @@
 PNG writer the campaign and tuning figures use (:func:`new_figure`, :func:`save_figure`).
 
 The run figures share their panels: :func:`draw_map` (top-down map of path, tracks,
-start markers, NMPC horizons and the mean wind) and :func:`draw_series` (one column
-against time per run), with :func:`draw_bank_limits` and :func:`draw_wind_arrow`.
+start markers, NMPC horizons and the wind of each phase) and :func:`draw_series` (one column
+against time per run), with :func:`draw_bank_limits`, :func:`draw_wind_arrows` and
+:func:`draw_wind_events` (wind changes and gust starts as vertical lines).
 
 matplotlib's fast paths, measured on ``benchmarks/bench_outputs.py``:
 
@@ -257,22 +258,79 @@ def _place_axis_labels(ax: Axes) -> None:
 
 
 # --------------------------------------------------------------------------- panels
-def draw_wind_arrow(ax: Axes, wind_ne: tuple[float, float]) -> None:
-    """An arrow toward which the mean wind blows, upper left of a map, labelled with its speed
-    (``wind_ne``: north, east, m/s); nothing below 0.05 m/s."""
+#: Compass points of :func:`wind_text`.
+_COMPASS = ("N", "NE", "E", "SE", "S", "SW", "W", "NW")
+#: Most wind phases drawn as arrows on a map; a longer schedule shows its first and last.
+MAX_WIND_ARROWS = 4
+
+
+def wind_text(north_mps: float, east_mps: float) -> str:
+    """``from N 4.0 m/s``: where a horizontal wind (``north``, ``east``: the direction it
+    blows toward, m/s) comes FROM (compass point, meteorological) and its speed."""
+    speed = math.hypot(north_mps, east_mps)
+    if speed <= 0.05:
+        return "calm"
+    from_deg = math.degrees(math.atan2(-east_mps, -north_mps)) % 360.0
+    return f"from {_COMPASS[int((from_deg + 22.5) // 45.0) % 8]} ({from_deg:.0f} deg) {speed:.1f} m/s"
+
+
+def wind_phases(result: RunResult) -> list[tuple[float, float, float]]:
+    """The steady wind's phases of a run, ``(t_start_s, north, east)`` (m/s, blowing toward):
+    the scenario's start and scheduled changes (``result.extras["wind_phases"]``), else one
+    phase of the mean wind at the aircraft (a result built without them)."""
+    phases = result.extras.get("wind_phases")
+    if phases:
+        return [(float(t), float(n), float(e)) for t, n, e in phases]
+    n, e = mean_wind_ne(result)
+    return [(0.0, n, e)]
+
+
+def draw_wind_arrow(ax: Axes, wind_ne: tuple[float, float], *, slot: int = 0, label: str = "") -> None:
+    """An arrow pointing where the wind blows (``wind_ne``: north, east, m/s), upper left of a
+    map, ``slot`` places down, labelled ``label`` + :func:`wind_text`; calm (below 0.05 m/s)
+    is written without an arrow."""
     wn, we = wind_ne
     speed = math.hypot(wn, we)
-    if speed <= 0.05:
+    y = 0.9 - 0.13 * slot
+    if speed > 0.05:
+        ax.annotate("", xy=(0.08 + 0.05 * we / speed, y + 0.05 * wn / speed), xytext=(0.08, y),
+                    xycoords="axes fraction", arrowprops={"arrowstyle": "-|>", "color": WIND_COLOR, "lw": 2})
+    ax.text(0.15, y, f"{label}wind {wind_text(wn, we)}", transform=ax.transAxes, ha="left", va="center",
+            color=WIND_COLOR, fontsize=7)
+
+
+def draw_wind_arrows(ax: Axes, phases: Sequence[tuple[float, float, float]]) -> None:
+    """The wind of each phase (:func:`wind_phases`) as a labelled arrow blowing toward where
+    it goes; a steady wind is one arrow, a schedule one per phase (``t >= 40 s: ...``), at
+    most :data:`MAX_WIND_ARROWS` (else the initial and the final wind)."""
+    if len(phases) == 1:
+        draw_wind_arrow(ax, phases[0][1:])
         return
-    ax.annotate("", xy=(0.12 + 0.08 * we / speed, 0.88 + 0.08 * wn / speed), xytext=(0.12, 0.88),
-                xycoords="axes fraction", arrowprops={"arrowstyle": "-|>", "color": WIND_COLOR, "lw": 2})
-    ax.text(0.12, 0.81, f"wind {speed:.1f} m/s", transform=ax.transAxes, ha="center", color=WIND_COLOR, fontsize=8)
+    shown = list(phases) if len(phases) <= MAX_WIND_ARROWS else [phases[0], phases[-1]]
+    for slot, (t, n, e) in enumerate(shown):
+        tag = "final " if len(shown) < len(phases) and slot == len(shown) - 1 else ""
+        draw_wind_arrow(ax, (n, e), slot=slot, label=f"t >= {t:g} s: {tag}")
+
+
+def wind_event_times(runs: Mapping[str, RunResult]) -> list[float]:
+    """Times of the wind changes and gust starts of the runs (``extras["wind_events_s"]``), s."""
+    return sorted({float(t) for r in runs.values() for t in r.extras.get("wind_events_s", ())})
+
+
+def draw_wind_events(axes: Sequence[Axes], times: Sequence[float]) -> None:
+    """Vertical lines at the wind changes and gust starts on the time panels (labelled
+    ``wind change`` on the first panel's legend)."""
+    for k, ax in enumerate(axes):
+        for i, t in enumerate(times):
+            ax.axvline(t, color=WIND_COLOR, lw=0.8, ls="-.", alpha=0.7,
+                       label="wind change" if k == 0 and i == 0 else None)
 
 
 def draw_map(ax: Axes, runs: Mapping[str, RunResult], *, horizons: bool = False,
              title: str = "top-down map (north up), o = start") -> None:
     """Top-down map (east right, north up, equal aspect; the caller adds the grid): the path of the first run
-    (dashed), every run's track and start marker, the mean wind of the first run and,
+    (dashed), every run's track and start marker, the wind of the first run (an arrow per
+    phase, :func:`draw_wind_arrows`) and,
     with ``horizons``, every k-th NMPC predicted horizon (at most :data:`MAX_HORIZONS`)."""
     first = next(iter(runs.values()))
     for i, pts in enumerate(sample_path(first.path)):
@@ -295,7 +353,7 @@ def draw_map(ax: Axes, runs: Mapping[str, RunResult], *, horizons: bool = False,
         if len(n):
             ax.plot(e[0], n[0], marker="o", color=col, ms=6, mec="k", ls="none")
     ax.set_aspect("equal", adjustable="datalim")
-    draw_wind_arrow(ax, mean_wind_ne(first))
+    draw_wind_arrows(ax, wind_phases(first))
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
     ax.set_title(title, y=TITLE_Y)
@@ -415,6 +473,10 @@ def summary_pixels(result: RunResult, metrics: Mapping[str, Any]) -> np.ndarray:
 
     draw_series(ra.top, runs, "xtrack_m", ylabel="cross-track [m]")
     ra.top.axvline(result.settle_s, color="k", lw=0.6, ls=":")
+    events = wind_event_times(runs)
+    draw_wind_events((ra.top, ra.mid, ra.low), events)
+    if events:
+        ra.top.legend(loc="upper right", fontsize=7)
     ra.top.set_title(f"xtrack rms {metrics['xtrack_rms_m']:.2f} m, settled rms "
                      f"{metrics['xtrack_rms_settled_m']:.2f} m (settle_s: dotted)", fontsize=9, y=TITLE_Y)
 
@@ -454,6 +516,7 @@ def plot_comparison(runs: Mapping[str, RunResult], path: str | Path) -> Path:
     ra = _run_axes(summary=False)
     draw_map(ra.map, runs)
     draw_series(ra.top, runs, "xtrack_m", ylabel="cross-track [m]")
+    draw_wind_events((ra.top, ra.mid, ra.low), wind_event_times(runs))
     ra.top.legend(loc="upper right", fontsize=7)
     draw_series(ra.mid, runs, "bank_ref_rad", scale=math.degrees(1.0), ylabel="bank_ref [deg]")
     draw_bank_limits(ra.mid, first.bank_limit_rad)

@@ -352,6 +352,8 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                                "autopilot": "none" if ap is None else ("compiled" if ap_compiled else "python"),
                                "estimation": ("none" if knowledge.mode != "estimated"
                                               else "compiled" if knowledge.native else "python")},
+                "wind_phases": wind.phases(duration_s),
+                "wind_events_s": wind.event_times(duration_s),
                 "loop": bool(path.loop) if path is not None else False,
                 "mission_finished": bool(tracker.finished) if tracker is not None else False},
     )

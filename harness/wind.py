@@ -49,6 +49,17 @@ class WindField:
         self.constant: tuple[float, float, float] | None = (
             tuple(self._change_v[0]) if not wind.schedule and not self._gusts else None)
 
+    def phases(self, duration_s: float) -> tuple[tuple[float, float, float], ...]:
+        """The steady wind's phases flown in a run of ``duration_s``: ``(t_start_s, north,
+        east)`` (m/s, blowing toward) for the start and each scheduled change up to the end."""
+        return tuple((float(t), float(v[0]), float(v[1]))
+                     for t, v in zip(self._change_t, self._change_v) if t == 0.0 or t <= duration_s)
+
+    def event_times(self, duration_s: float) -> tuple[float, ...]:
+        """Times of the scheduled changes and gust starts within ``duration_s``, s, sorted."""
+        times = self._change_t[1:] + [g.start_s for g in self._gusts]
+        return tuple(sorted(float(t) for t in times if t <= duration_s))
+
     def steady_at(self, t_s: float) -> tuple[float, float, float]:
         """The scheduled steady wind in force at ``t_s``."""
         i = bisect.bisect_right(self._change_t, t_s) - 1

@@ -211,3 +211,38 @@ def test_write_pixels_reads_back_exactly(tmp_path) -> None:
     with Image.open(path) as im:
         assert im.size == (53, 37) and im.info["dpi"] == pytest.approx((72, 72), abs=0.01)
         np.testing.assert_array_equal(np.asarray(im), px)
+
+
+def test_wind_text_says_where_the_wind_comes_from() -> None:
+    assert plots.wind_text(-4.0, 0.0) == "from N (0 deg) 4.0 m/s"  # blowing toward the south
+    assert plots.wind_text(0.0, -9.0) == "from E (90 deg) 9.0 m/s"
+    assert plots.wind_text(0.0, 0.0) == "calm"
+
+
+def test_a_changing_wind_is_drawn_per_phase_and_its_changes_marked_on_the_time_panels() -> None:
+    """issue 22: 4 m/s from the north then 9 m/s from the east was one unlabelled arrow of the
+    mean, 5.3 m/s toward the south-west."""
+    r = circle_run(duration_s=30.0)
+    r.extras["wind_phases"] = ((0.0, -4.0, 0.0), (12.0, 0.0, -9.0))
+    r.extras["wind_events_s"] = (12.0, 20.0)
+    summary_pixels(r, compute_metrics(r))
+    ra = plots._THREAD.__dict__["summary"]
+    texts = [t.get_text() for t in ra.map.texts]
+    assert "t >= 0 s: wind from N (0 deg) 4.0 m/s" in texts
+    assert "t >= 12 s: wind from E (90 deg) 9.0 m/s" in texts
+    arrows = [a for a in ra.map.texts if hasattr(a, "xyann")]
+    (dx0, dy0), (dx1, dy1) = [np.subtract(a.xy, a.xyann) for a in arrows]
+    assert dy0 < 0 and abs(dx0) < 1e-9  # toward the south
+    assert dx1 < 0 and abs(dy1) < 1e-9  # toward the west
+    for ax in (ra.top, ra.mid, ra.low):
+        xs = sorted(ln.get_xdata()[0] for ln in ax.lines if ln.get_linestyle() == "-.")
+        assert xs == [12.0, 20.0]
+
+
+def test_a_steady_wind_is_one_labelled_arrow(tmp_path) -> None:
+    r = circle_run(duration_s=30.0)
+    r.extras["wind_phases"] = ((0.0, 0.0, -3.0),)
+    plot_comparison({"nmpc": r, "l1": circle_run(duration_s=30.0, controller="l1")}, tmp_path / "c.png")
+    ra = plots._THREAD.__dict__["compare"]
+    assert [t.get_text() for t in ra.map.texts] == ["", "wind from E (90 deg) 3.0 m/s"]
+    assert not [ln for ln in ra.top.lines if ln.get_linestyle() == "-."]

@@ -34,3 +34,15 @@ def test_a_steady_wind_alone_is_a_constant_and_a_schedule_or_gust_is_not():
     gusty = WindField(Wind.model_validate({"steady": {"north_mps": 1}, "gusts": [
         {"start_s": 10, "duration_s": 4, "east_mps": 6}]}))
     assert gusty.constant is None and gusty(0.0) == (1.0, 0.0, 0.0)
+
+
+def test_phases_and_event_times_are_what_a_run_of_that_length_flies() -> None:
+    w = WindField(Wind.model_validate({
+        "steady": {"speed_mps": 4, "from_deg": 0},
+        "schedule": [{"at_s": 10, "steady": {"north_mps": 0, "east_mps": -9}},
+                     {"at_s": 90, "steady": {"north_mps": 1}}],
+        "gusts": [{"start_s": 5, "duration_s": 2, "east_mps": 3}, {"start_s": 70, "duration_s": 2}]}))
+    phases = w.phases(60.0)
+    assert [p[0] for p in phases] == [0.0, 10.0] and phases[1][1:] == (0.0, -9.0)
+    assert abs(phases[0][1] + 4.0) < 1e-12 and abs(phases[0][2]) < 1e-12
+    assert w.event_times(60.0) == (5.0, 10.0)
