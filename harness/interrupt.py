@@ -49,6 +49,22 @@ class AbortNow(KeyboardInterrupt):
         self.exit_status = exit_status(signum)
 
 
+class StoppedBeforeWork(AbortNow):
+    """A stop signal honoured before any work was done (a campaign stopped while it was being
+    planned): nothing was written, the exit status is the signal's (:func:`exit_status`)."""
+
+    def __init__(self, signum: int, what: str) -> None:
+        super().__init__(signum)
+        self.args = (f"stopped by {signal.Signals(signum).name} while {what}; nothing was written",)
+
+
+def raise_if_stopped(what: str) -> None:
+    """Raise :class:`StoppedBeforeWork` when a stop was requested (:func:`stop_requested`);
+    for long preparation that has nothing to keep (``what`` says what was going on)."""
+    if _current.signum is not None:
+        raise StoppedBeforeWork(_current.signum, what)
+
+
 def exit_status(signum: int) -> int:
     """Process exit status for a stop by ``signum``: ``128 + signum`` (SIGINT 130, SIGTERM 143)."""
     return 128 + int(signum)

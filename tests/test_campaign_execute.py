@@ -370,3 +370,68 @@ def test_output_directory_checks(jobs1: Path, campaign_file: Path, tmp_path: Pat
     assert _sweep([str(campaign_file), "--resume", "--out", str(tmp_path / "none")]) == 2
     assert "holds no campaign to resume" in capsys.readouterr().err
     assert not (tmp_path / "none").exists()
+
+
+# --------------------------------------------------------------------------- size limit
+def _grid_campaign(tmp_path: Path, keys: int, values: int, seeds: int) -> Path:
+    axes = ["initial.heading_deg", "initial.north_m", "initial.east_m", "guidance.rate_hz", "metrics.settle_s",
+            "setpoints.alt_m", "initial.alt_m"][:keys]
+    grid = "".join(f"  {k}: [{', '.join(str(10 + i) for i in range(values))}]\n" for k in axes)
+    p = tmp_path / "grid.yaml"
+    p.write_text("name: grid\nscenarios: [examples/box]\ncontrollers: [nmpc, l1, npfg]\nset: {duration_s: 5}\n"
+                 f"grid:\n{grid}seeds: [{', '.join(str(s) for s in range(1, seeds + 1))}]\n")
+    return p
+
+
+def test_a_huge_grid_is_refused_by_its_count_before_it_is_expanded(tmp_path: Path, capsys) -> None:
+    """issue 22: seven keys of ten values x 3 controllers x 10 seeds was expanded in memory
+    (minutes of CPU, gigabytes); it is counted first and refused, nothing written."""
+    campaign = _grid_campaign(tmp_path, keys=7, values=10, seeds=10)
+    out = tmp_path / "out"
+    import controllers.registry  # noqa: F401 - imported before the clock starts (the CLI's own start-up)
+
+    t0 = time.monotonic()
+    assert _sweep([str(campaign), "--out", str(out)]) == 2
+    assert time.monotonic() - t0 < 5.0
+    err = capsys.readouterr().err
+    assert "300000000 runs" in err and "--max-runs" in err and str(campaign) in err
+    assert not out.exists()
+
+
+def test_max_runs_lowers_and_raises_the_limit(tmp_path: Path, capsys) -> None:
+    campaign = _grid_campaign(tmp_path, keys=1, values=2, seeds=1)  # 6 runs
+    assert _sweep([str(campaign), "--out", str(tmp_path / "o"), "--max-runs", "5"]) == 2
+    assert "6 runs" in capsys.readouterr().err
+    assert len(load_campaign(campaign, max_runs=6).runs) == 6
+
+
+def test_sigterm_while_a_large_campaign_is_planned_exits_143_at_once(tmp_path: Path) -> None:
+    """issue 22: the first SIGTERM during planning was ignored until the plan was done."""
+    campaign = _grid_campaign(tmp_path, keys=3, values=20, seeds=10)  # 240000 runs: minutes to plan
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    log_path = tmp_path / "stderr.txt"
+    with log_path.open("w") as log_file:  # a file, not a pipe: the log never blocks the process
+        proc = subprocess.Popen([sys.executable, "-m", "harness", "-v", "sweep", str(campaign), "--out", str(out),
+                                 "--no-progress", "--max-runs", "1000000"], cwd=ROOT, env=env,
+                                stdout=subprocess.DEVNULL, stderr=log_file, text=True)
+    try:
+        t_start = time.monotonic()
+        while "planning 240000 runs" not in log_path.read_text():  # the handlers are in place
+            assert proc.poll() is None and time.monotonic() - t_start < 60, log_path.read_text()
+            time.sleep(0.05)
+        time.sleep(1.0)
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGTERM)
+        t0 = time.monotonic()
+        proc.wait(timeout=10)
+        waited = time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    rest = log_path.read_text()
+    assert proc.returncode == 143, rest
+    assert waited < 2.0
+    assert "while planning the campaign" in rest and "Traceback" not in rest
+    assert not out.exists()

@@ -46,6 +46,16 @@ def add_sweep_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--resume", action="store_true",
                    help="finish an earlier attempt: the --out DIR, or the newest runs/sweep-<name>-*/")
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
+    add_max_runs_argument(p)
+
+
+def add_max_runs_argument(p: argparse.ArgumentParser) -> None:
+    """``--max-runs N``: the most runs a campaign may plan (counted before it is expanded)."""
+    from harness.campaign.spec import DEFAULT_MAX_RUNS
+
+    p.add_argument("--max-runs", type=int, default=DEFAULT_MAX_RUNS, metavar="N",
+                   help=f"refuse a campaign of more runs than this, counted before anything is planned "
+                        f"(default {DEFAULT_MAX_RUNS})")
 
 
 def _out_dir(args, name: str) -> Path:
@@ -91,7 +101,7 @@ def run_sweep(args) -> int:
     from harness.campaign.execute import CampaignDirError, check_campaign_dir, finalize, run_campaign
     from harness.campaign.spec import load_campaign, resolve_campaign_path
 
-    campaign = load_campaign(resolve_campaign_path(args.campaign))
+    campaign = load_campaign(resolve_campaign_path(args.campaign), max_runs=args.max_runs)
     check_backend_choice(args.jobs, args.scheduler)
     out = _out_dir(args, campaign.name)
     try:
@@ -138,6 +148,7 @@ def add_tune_arguments(p: argparse.ArgumentParser) -> None:
                    help="tuning directory (default runs/tune-<controller>-<UTC timestamp>/); one holding the "
                         "same tuning is resumed")
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
+    add_max_runs_argument(p)
 
 
 # --------------------------------------------------------------------------- harness tune
@@ -165,7 +176,7 @@ def run_tune(args) -> int:
     ctrl = args.controller
     settings_type = check_controller(ctrl)
     path = resolve_campaign_path(args.campaign or f"tune_{ctrl}")
-    campaign = load_campaign(path)
+    campaign = load_campaign(path, max_runs=args.max_runs)
     aircraft = check_tuning_campaign(campaign, ctrl, settings_type)
     target = guidance_file(aircraft)
     existing = existing_gains(target) if args.write else {}

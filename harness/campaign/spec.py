@@ -43,6 +43,7 @@ import yaml
 from pydantic import ConfigDict, Field, ValidationError
 
 from harness.campaign import CAMPAIGN_ROOT
+from harness.interrupt import raise_if_stopped
 from harness.preflight import check_mission_start
 from harness.resources import named_file, shipped_campaigns
 from harness.scenario import (
@@ -65,6 +66,9 @@ log = logging.getLogger(__name__)
 Keep = Literal["metrics", "timeseries", "all"]
 #: Scenario keys a campaign sets through its own fields (``seeds``, ``controllers``).
 RESERVED_KEYS: dict[str, str] = {"seed": "seeds", "guidance.controller": "controllers"}
+#: Most runs a campaign may plan unless ``--max-runs`` raises it (docs/campaigns.md): about a
+#: day of runs on a few dozen cores, and a plan that fits in memory.
+DEFAULT_MAX_RUNS: int = 100_000
 #: Polar grid components are rounded to this many decimals (so 90 deg gives exactly 0 north).
 POLAR_DECIMALS: int = 12
 
@@ -317,14 +321,44 @@ def _blame(scn_field: str, keys: Sequence[tuple[str, str]]) -> str | None:
 
 
 # --------------------------------------------------------------------------- loading
-def load_campaign(path: str | Path) -> Campaign:
+def planned_run_count(spec: CampaignFile) -> int:
+    """How many runs ``spec`` expands into, counted without expanding it: base scenarios x
+    grid levels (the product of the axis lengths, a polar axis's zero vector once) x random
+    draws x seeds x controllers. Raises the grid's own :class:`_FieldProblem` when an axis
+    is malformed."""
+    count = len(spec.scenarios) * len(spec.controllers) * (len(spec.seeds) if spec.seeds else 1)
+    count *= spec.random.n if spec.random is not None else 1
+    for key, raw in spec.grid.items():
+        count *= _axis_length(key, raw)
+    return count
+
+
+def _axis_length(key: str, raw: Any) -> int:
+    if isinstance(raw, Mapping):
+        return len(_grid_axis(key, raw).values)  # magnitude x direction levels: a few dozen at most
+    if not isinstance(raw, list) or not raw:
+        return len(_grid_axis(key, raw).values)  # raises the axis's own message
+    return len(raw)
+
+
+def load_campaign(path: str | Path, *, max_runs: int = DEFAULT_MAX_RUNS) -> Campaign:
     """Read a campaign file, expand it into runs and validate every one of them.
+
+    Parameters
+    ----------
+    path : the campaign file
+    max_runs : most runs a campaign may plan (``harness sweep --max-runs``); the count is
+        the product of the axis lengths (:func:`planned_run_count`), known before anything
+        is expanded
 
     Raises
     ------
     ScenarioError
         naming the campaign file and the campaign field (for a run the scenario schema
-        refuses, also the base scenario, its field and the offending combination)
+        refuses, also the base scenario, its field and the offending combination); a
+        campaign of more than ``max_runs`` runs, with the count
+    harness.interrupt.StoppedBeforeWork
+        a stop signal (SIGINT/SIGTERM under the CLI) arrived while the runs were planned
     """
     path = Path(path)
     source = str(path)
@@ -340,9 +374,27 @@ def load_campaign(path: str | Path) -> Campaign:
     except ValidationError as e:
         raise ScenarioError(source, *validation_problem(e, CampaignFile)) from None
     try:
+        count = planned_run_count(spec)
+        if count > max_runs:
+            raise _FieldProblem("grid" if spec.grid else "seeds",
+                                f"the campaign plans {count} runs ({_count_text(spec)}), more than the limit of "
+                                f"{max_runs}; shrink it, or raise the limit with --max-runs {count}")
+        log.info("campaign %s: planning %d runs", spec.name, count)
         return _expand(spec, path, text)
     except _FieldProblem as e:
         raise ScenarioError(source, e.field, str(e)) from None
+
+
+def _count_text(spec: CampaignFile) -> str:
+    """``2 scenarios x 3 controllers x 10 seeds x 10^7 grid levels`` for the limit's message."""
+    parts = [f"{len(spec.scenarios)} scenarios", f"{len(spec.controllers)} controllers"]
+    if spec.seeds:
+        parts.append(f"{len(spec.seeds)} seeds")
+    if spec.random is not None:
+        parts.append(f"{spec.random.n} random draws")
+    if spec.grid:
+        parts.append(" x ".join(f"{_axis_length(k, v)} {k}" for k, v in spec.grid.items()))
+    return " x ".join(parts)
 
 
 def _expand(spec: CampaignFile, path: Path, text: str) -> Campaign:
@@ -373,7 +425,9 @@ def _expand(spec: CampaignFile, path: Path, text: str) -> Campaign:
     fixed = [override_text(k, v) for k, v in spec.set.items()]
 
     conditions: list[tuple[list[str], dict[str, Any]]] = []
-    for combo in itertools.product(*(range(len(a.values)) for a in axes)):
+    for i, combo in enumerate(itertools.product(*(range(len(a.values)) for a in axes))):
+        if i % 1024 == 0:
+            raise_if_stopped("planning the campaign")
         grid_over = [override_text(a.key, a.values[j]) for a, j in zip(axes, combo)]
         grid_cols: dict[str, Any] = {}
         for a, j in zip(axes, combo):
@@ -394,6 +448,7 @@ def _expand(spec: CampaignFile, path: Path, text: str) -> Campaign:
         for overrides, cols in conditions:
             for seed in spec.seeds if spec.seeds is not None else [None]:
                 for controller in spec.controllers:
+                    raise_if_stopped("planning the campaign")  # validating a run takes a millisecond
                     tail = ([] if seed is None else [f"seed={seed}"]) + [f"guidance.controller={controller}"]
                     scn = _validated(base_doc, base_path, fixed + overrides + tail, source, f"scenarios.{si}",
                                      blame_keys, cols)
