@@ -435,3 +435,21 @@ def test_sigterm_while_a_large_campaign_is_planned_exits_143_at_once(tmp_path: P
     assert waited < 2.0
     assert "while planning the campaign" in rest and "Traceback" not in rest
     assert not out.exists()
+
+
+def test_combinations_that_fly_the_same_are_flown_and_counted_once(tmp_path: Path, capsys) -> None:
+    """A calm wind from three directions is one flight: one run per controller, one pair, and
+    the summary says how many combinations were collapsed."""
+    campaign = tmp_path / "rose.yaml"
+    campaign.write_text("name: rose\nscenarios: [examples/line_crosswind]\ncontrollers: [l1, npfg]\n"
+                        "set: {plant: kinematic, duration_s: 4, metrics.settle_s: 1}\n"
+                        "grid:\n  wind.steady: [{speed_mps: 0, from_deg: 0}, {speed_mps: 0, from_deg: 90},\n"
+                        "                {speed_mps: 0, from_deg: 180}, {speed_mps: 5, from_deg: 90}]\n")
+    out = tmp_path / "out"
+    assert _sweep([str(campaign), "--jobs", "1", "--out", str(out)]) == 0
+    assert "4 combinations flying the same as another were flown once" in capsys.readouterr().out
+    doc = json.loads((out / "summary.json").read_text())
+    assert doc["runs"] == doc["planned_runs"] == 4 and doc["collapsed_runs"] == 4  # 2 directions x 2 controllers
+    pair = doc["paired"][0]
+    assert pair["n_pairs"] == 2  # the calm flight and the 5 m/s one, not four pairs
+    assert "4 further combinations of the grid fly what one of these runs flies" in (out / "summary.md").read_text()

@@ -233,7 +233,9 @@ def test_shipped_wind_rose_expands() -> None:
     speeds = sorted({r.varied["wind.steady.speed_mps"] for r in c.runs})
     assert speeds[0] == 0 and speeds[-1] == 12
     assert len({r.varied["wind.steady.from_deg"] for r in c.runs}) == 8
-    assert len(c.runs) == 2 * len(speeds) * 8 * 3 * 3
+    # the calm case is one flight whatever its direction: flown once per scenario, seed and controller
+    assert len(c.runs) == 2 * ((len(speeds) - 1) * 8 + 1) * 3 * 3
+    assert c.collapsed == 2 * 7 * 3 * 3
     assert all(r.resolved.wind.turbulence is not None for r in c.runs)
 
 
@@ -293,3 +295,24 @@ def test_a_wind_change_after_the_end_is_warned_once_per_campaign(tmp_path: Path,
     assert len(c.runs) == 24
     late = [r.getMessage() for r in caplog.records if "after the end of the run" in r.getMessage()]
     assert len(late) == 1 and "wind.schedule.0.at_s = 20 s" in late[0] and "camp.yaml" in late[0]
+
+
+def test_flight_key_is_what_the_run_flies(tmp_path: Path) -> None:
+    """issue 22: the calm case of a wind rose, once per direction, counted as independent pairs."""
+    from harness.campaign.spec import flight_key
+
+    base = load_scenario(resolve_scenario_path("examples/box"))
+
+    def with_wind(steady: dict) -> object:
+        wind = base.wind.model_copy(update={"steady": type(base.wind.steady)(**steady)})
+        return base.model_copy(update={"wind": wind})
+
+    calm = [with_wind({"speed_mps": 0.0, "from_deg": d}) for d in (0.0, 45.0, 270.0)]
+    assert len({flight_key(s, "l1") for s in calm}) == 1
+    assert len({run_id_of(s, "l1") for s in calm}) == 3
+    assert flight_key(with_wind({"north_mps": 0.0, "east_mps": 0.0}), "l1") == flight_key(calm[0], "l1")
+    assert flight_key(with_wind({"speed_mps": 4.0, "from_deg": 360.0}), "l1") == \
+        flight_key(with_wind({"speed_mps": 4.0, "from_deg": 0.0}), "l1")
+    assert flight_key(with_wind({"speed_mps": 4.0, "from_deg": 90.0}), "l1") != \
+        flight_key(with_wind({"speed_mps": 4.0, "from_deg": 0.0}), "l1")
+    assert flight_key(calm[0], "l1") != flight_key(calm[0], "npfg")

@@ -116,7 +116,9 @@ def run_sweep(args) -> int:
     doc = finalize(cr)
     print(f"campaign {campaign.name}: {doc['runs']} of {doc['planned_runs']} runs, {doc['completed']} completed, "
           f"{doc['failed']} failed, {doc['interrupted']} interrupted ({cr.resumed} from an earlier attempt); "
-          f"{cr.elapsed_s:.1f} s on {where}")
+          f"{cr.elapsed_s:.1f} s on {where}"
+          + (f"; {campaign.collapsed} combinations flying the same as another were flown once"
+             if campaign.collapsed else ""))
     scenarios = {g["scenario"] for g in doc["pooled"]}
     for p in doc["paired"]:
         if p["median_ratio"] is None or (len(scenarios) > 1 and p["scenario"] != "all"):

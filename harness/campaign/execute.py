@@ -133,6 +133,7 @@ def row_cells(run: PlannedRun, outcome: RunOutcome) -> dict[str, str]:
 def plan_document(campaign: Campaign) -> dict[str, Any]:
     """``plan.json``: the campaign's runs and how to fly each one alone."""
     return {"campaign": campaign.name, "source": str(campaign.source), "keep": campaign.keep,
+            "collapsed_runs": campaign.collapsed,
             "runs": [{"run_id": r.run_id, "scenario": r.scenario, "base": str(r.base_path),
                       "controller": r.controller, "seed": r.seed, "set": list(r.overrides),
                       "condition": r.condition, "command": r.command()} for r in campaign.runs]}
@@ -315,7 +316,8 @@ def finalize(cr: CampaignRun, runs: pd.DataFrame | None = None) -> dict[str, Any
     df.to_parquet(out / table.RUNS_PARQUET, index=False)
     conditions = pd.Series([r.condition for r in planned], dtype="string")
     attempts = _previous_attempts(out / SUMMARY_JSON) + [cr.elapsed_s]
-    extra = {"planned_runs": len(campaign.runs), "wall_time_s": sum(attempts), "attempts_wall_time_s": attempts,
+    extra = {"planned_runs": len(campaign.runs), "collapsed_runs": campaign.collapsed,
+             "wall_time_s": sum(attempts), "attempts_wall_time_s": attempts,
              "resumed_runs": cr.resumed, "stopped_by_signal": cr.stopped_by.signum if cr.stopped_by else None}
     doc = stats.summarize(df, conditions, campaign.spec.controllers, campaign=campaign.name, extra=extra)
     write_json(doc, out / SUMMARY_JSON)

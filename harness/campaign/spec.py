@@ -159,7 +159,8 @@ class PlannedRun:
 @dataclass(eq=False)
 class Campaign:
     """A loaded campaign: the file, its source text and every planned run, in plan order
-    (base scenario, condition, seed, controller)."""
+    (base scenario, condition, seed, controller); ``collapsed`` counts the combinations not
+    planned because an earlier run flies the same (a calm wind from every direction)."""
 
     spec: CampaignFile
     source: Path
@@ -167,6 +168,8 @@ class Campaign:
     runs: list[PlannedRun]
     varied_columns: list[str]
     conditions: list[str] = field(default_factory=list)
+    #: Combinations left out because they fly what an earlier run flies (:func:`flight_key`).
+    collapsed: int = 0
 
     @property
     def name(self) -> str:
@@ -245,6 +248,37 @@ def run_id_of(resolved: Scenario, controller: str) -> str:
     the aircraft's roll model file is parsed once per version on disk) and the controller."""
     doc = {"scenario": resolved.resolved_dict(), "controller": controller}
     blob = json.dumps(doc, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _flown_wind(steady: Mapping[str, Any]) -> dict[str, float]:
+    """A resolved steady wind as the vector it blows (m/s, rounded to :data:`POLAR_DECIMALS`):
+    the same for every form and direction of one wind (a calm wind from anywhere)."""
+    from harness.frames import wind_from_speed_dir
+
+    if steady.get("speed_mps") is not None:
+        n, e = wind_from_speed_dir(float(steady["speed_mps"]), float(steady["from_deg"]))
+    else:
+        n, e = float(steady.get("north_mps") or 0.0), float(steady.get("east_mps") or 0.0)
+    d = float(steady.get("down_mps") or 0.0)
+    return {k: round(v, POLAR_DECIMALS) + 0.0 for k, v in (("north_mps", n), ("east_mps", e), ("down_mps", d))}
+
+
+def flight_key(resolved: Scenario, controller: str) -> str:
+    """16 hex digits of the SHA-256 of what a run flies: the resolved scenario with every
+    steady wind (``wind.steady``, each ``wind.schedule`` entry) as the vector it blows and
+    the free-text ``description`` left out, and the controller. Two runs with equal keys fly
+    the same flight (a wind of speed 0 from 0 and from 90 deg, or 4 m/s given as a vector and
+    as speed and direction), whatever their :func:`run_id_of`."""
+    doc = resolved.resolved_dict()
+    doc.pop("description", None)
+    wind = doc.get("wind") or {}
+    if "steady" in wind:
+        wind["steady"] = _flown_wind(wind["steady"])
+    for change in wind.get("schedule") or []:
+        change["steady"] = _flown_wind(change["steady"])
+    blob = json.dumps({"scenario": doc, "controller": controller}, sort_keys=True, separators=(",", ":"),
+                      allow_nan=False)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -438,6 +472,8 @@ def _expand(spec: CampaignFile, path: Path, text: str) -> Campaign:
 
     runs: list[PlannedRun] = []
     seen: dict[str, PlannedRun] = {}
+    flights: set[str] = set()
+    collapsed = 0
     names: dict[str, str] = {}
     for si, ref in enumerate(spec.scenarios):
         base_path = _resolve_base(ref, path)
@@ -461,6 +497,11 @@ def _expand(spec: CampaignFile, path: Path, text: str) -> Campaign:
                         raise _FieldProblem(f"scenarios.{si}", f"two runs resolve to the same scenario "
                                             f"({seen[rid].condition} and {condition_label(cols)}); "
                                             "remove the duplicate value")
+                    flight = flight_key(scn, controller)
+                    if flight in flights:  # physically an earlier run (a calm wind from another direction)
+                        collapsed += 1
+                        continue
+                    flights.add(flight)
                     run = PlannedRun(run_id=rid, scenario=scn.name, base=ref, base_path=base_path,
                                      controller=controller, seed=scn.seed, overrides=tuple(fixed + overrides),
                                      varied={c: cols.get(c) for c in varied_columns},
@@ -470,8 +511,10 @@ def _expand(spec: CampaignFile, path: Path, text: str) -> Campaign:
     late = {w: r for r in runs for w in r.resolved.late_wind_warnings()}
     for warning, r in late.items():  # once per distinct message, not once per run
         log.warning("%s: %s (%s, e.g. %s)", source, warning, r.base, r.condition)
+    if collapsed:
+        log.info("campaign %s: %d combinations fly what an earlier run flies; each flown once", spec.name, collapsed)
     return Campaign(spec=spec, source=path, text=text, runs=runs, varied_columns=varied_columns,
-                    conditions=list(dict.fromkeys(condition_label(c) for _, c in conditions)))
+                    conditions=list(dict.fromkeys(r.condition for r in runs)), collapsed=collapsed)
 
 
 def _resolve_base(ref: str, campaign_path: Path) -> Path:

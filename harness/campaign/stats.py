@@ -193,6 +193,9 @@ def summary_markdown(doc: Mapping[str, Any], *, max_failures: int = 50) -> str:
     if doc.get("wall_time_s") is not None:
         n_att = len(doc.get("attempts_wall_time_s") or [1])
         lines[-1] += f" Wall time {doc['wall_time_s']:.1f} s" + (f" over {n_att} attempts." if n_att > 1 else ".")
+    if doc.get("collapsed_runs"):
+        lines += ["", (f"{doc['collapsed_runs']} further combinations of the grid fly what one of these runs flies "
+                       "(e.g. a calm wind from every direction): flown once, counted once.")]
     lines += ["", "Metrics in metres over completed runs; definitions in docs/campaigns.md.", ""]
     lines += ["## Paired comparisons", "",
               "Same scenario, condition and seed, both completed. Ratio a/b < 1: a has the smaller error.", "",

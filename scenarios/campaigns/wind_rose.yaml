@@ -3,7 +3,7 @@ description: >
   Steady wind 0-12 m/s from 8 directions, 3 turbulence seeds (light Dryden turbulence), on
   the paper's strong-wind loiter (R = 60 m, 14 m/s) and the 300 m x 200 m box, with every
   controller listed. 4 speeds x 8 directions x 3 seeds x 2 missions x 3 controllers = 576
-  runs. The zero-speed directions repeat the calm case (8 labels of one wind).
+  combinations; the zero-speed directions are one calm flight, flown once: 450 runs.
 scenarios: [paper/loiter_strong_wind, examples/box]
 controllers: [nmpc, l1, npfg]
 set:
