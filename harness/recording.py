@@ -6,8 +6,9 @@ stream writes an ``.rrd`` file and, when asked, also streams live to a viewer sp
 loopback (``spawn``) or to a running viewer/server (``connect_url``), both sinks at once.
 
 World frame of the map entities: ``x = east_m``, ``y = north_m``, ``z = alt_m`` (ENU,
-``ViewCoordinates.RFU`` at ``/``), so the default top-down camera shows north up and east
-right. Entities (under an optional ``prefix``, e.g. ``nmpc/world/path``):
+``ViewCoordinates.RFU`` at ``/``); the default top-down camera (:func:`map_eye`) shows north
+up and east right, the picture of ``summary.png``/``compare.png``. Entities (under an
+optional ``prefix``, e.g. ``nmpc/world/path``):
 
 - ``world/path``: static line strips of the sampled mission segments, at the altitude setpoint
 - ``world/trajectory``: one point per guidance step (the map shows all points up to the cursor)
@@ -18,9 +19,11 @@ right. Entities (under an optional ``prefix``, e.g. ``nmpc/world/path``):
   when the law returns one, ``RunResult.lookahead``)
 - ``world/estimate``: the position guidance was given (what it knew), one point per step
 - ``world/wind_estimate``: arrow of the wind guidance was given, beside the true ``world/wind``
-- ``info/knowledge``: a text naming what guidance knew (truth or estimated, sensors, latency)
+- ``info/knowledge``: a text naming what guidance knew (truth or estimated, sensors, latency),
+  shown in a text view under the map
 - ``errors/xtrack_m``, ``errors/est_xtrack_m`` (cross-track of the position guidance was
-  given), ``estimate/pos_err_m``, ``estimate/wind_err_mps``, ``errors/course_err_rad``,
+  given), ``estimate/pos_err_m``, ``estimate/wind_err_mps``, ``errors/course_err_deg`` (wrapped
+  to [-180, 180) deg, the line broken where it wraps),
   ``bank/bank_rad``, ``bank/bank_ref_rad``,
   ``bank/limit_pos_rad``, ``bank/limit_neg_rad``, ``energy/airspeed_mps``, ``energy/alt_m``,
   ``energy/airspeed_setpoint_mps``, ``energy/airspeed_ref_mps`` (what TECS was asked to hold),
@@ -38,6 +41,7 @@ import socket
 import uuid
 from collections.abc import Mapping, Sequence
 from contextlib import ExitStack
+from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import urlsplit
 
@@ -71,7 +75,6 @@ _URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
 SCALAR_SERIES: tuple[tuple[str, str, str, float], ...] = (
     ("errors/xtrack_m", "xtrack_m", "cross-track [m]", 0.0),
     ("errors/est_xtrack_m", "est_xtrack_m", "cross-track, as guidance knew it [m]", 0.55),
-    ("errors/course_err_rad", "course_err_rad", "course error [rad]", 0.0),
     ("bank/bank_rad", "bank_rad", "bank [rad]", 0.0),
     ("bank/bank_ref_rad", "bank_ref_rad", "bank ref [rad]", 0.55),
     ("energy/airspeed_mps", "airspeed_mps", "airspeed [m/s]", 0.0),
@@ -183,6 +186,9 @@ def log_run(rec: rr.RecordingStream, result: RunResult, *, prefix: str = "", col
     for path, column, name, lighten in SCALAR_SERIES:
         shade = [round(v + lighten * (255 - v)) for v in rgb]
         _send_scalar(rec, entity(prefix, path), t, c[column], f"{label}{name}", shade)
+    chi_t, chi_deg = course_error_deg(t, c["course_err_rad"])
+    _send_scalar(rec, entity(prefix, "errors/course_err_deg"), chi_t, chi_deg, f"{label}course error [deg]", rgb,
+                 gaps=True)
     lim = float(result.bank_limit_rad)
     span = np.array([t[0], t[-1]])
     for path, value in (("bank/limit_pos_rad", lim), ("bank/limit_neg_rad", -lim)):
@@ -231,20 +237,62 @@ def _log_knowledge(rec: rr.RecordingStream, result: RunResult, prefix: str, rgb:
     rec.log(entity(prefix, "info/knowledge"), rr.TextDocument(knowledge_label(result)), static=True)
 
 
+def course_error_deg(t: np.ndarray, course_err_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The course error wrapped to [-180, 180) deg, a NaN sample (a gap in rerun's line)
+    inserted between two samples where the wrap jumps, so no vertical line joins +180 to
+    -180. Returns ``(t, degrees)``; the gap sample's time is the mean of its neighbours'."""
+    t = np.asarray(t, dtype=float)
+    deg = (np.degrees(np.asarray(course_err_rad, dtype=float)) + 180.0) % 360.0 - 180.0
+    jumps = np.flatnonzero(np.abs(np.diff(deg)) > 180.0)
+    if not len(jumps):
+        return t, deg
+    return (np.insert(t, jumps + 1, (t[jumps] + t[jumps + 1]) / 2.0),
+            np.insert(deg, jumps + 1, np.nan))
+
+
 def _send_scalar(rec: rr.RecordingStream, path: str, t: np.ndarray, values: np.ndarray,
-                 name: str, rgb: list[int]) -> None:
+                 name: str, rgb: list[int], *, gaps: bool = False) -> None:
+    """One scalar series; non-finite samples are left out, or with ``gaps`` sent as NaN
+    (the line is broken there)."""
     v = np.asarray(values, dtype=float)
-    ok = np.isfinite(v)
-    if not ok.any():
+    finite = np.isfinite(v)
+    if not finite.any():
         return
+    ok = np.isfinite(t) & (np.ones_like(finite) if gaps else finite)
     rec.log(path, rr.SeriesLines(colors=rgb, names=name, widths=1.5), static=True)
     rec.send_columns(path, indexes=[sim_time(t[ok])],
                      columns=rr.Scalars.columns(scalars=v[ok]))
 
 
 # --------------------------------------------------------------------------- blueprint
+#: Horizontal offset of the map's eye to the south of its target, as a fraction of its height
+#: (:func:`map_eye`; 0.15: 8.5 degrees off the vertical).
+MAP_TILT: float = 0.15
+#: Height of a time-series plot in the default layout (two stacked tab groups beside the map
+#: in a 1000 px tall window), px: sets the room kept free above the data for the legend.
+PLOT_HEIGHT_PX: float = 300.0
+#: Height of one legend entry, px (and the legend's margins, :data:`LEGEND_PAD_PX`).
+LEGEND_ROW_PX: float = 19.0
+LEGEND_PAD_PX: float = 14.0
+#: Most of a plot's height the legend room may take.
+MAX_LEGEND_FRACTION: float = 0.55
+
+
+def map_eye(center_en: tuple[float, float], alt_m: float, height_m: float) -> rrb.EyeControls3D:
+    """The map's camera: ``height_m`` above ``center_en`` (east, north) looking straight down,
+    so the picture is the map of ``summary.png``/``compare.png``: north up, east right.
+
+    rerun's orbit camera cannot look exactly along its up axis (``+z``): the eye is put
+    :data:`MAP_TILT` of the height to the south of the target, looking north and down. An
+    eye a hair (1 %) off the vertical was taken as on it and drawn turned 180 degrees
+    (north down, east left) in rerun's web viewer."""
+    cx, cy = center_en
+    return rrb.EyeControls3D(position=(cx, cy - MAP_TILT * height_m, alt_m + height_m), look_target=(cx, cy, alt_m),
+                             eye_up=(0.0, 0.0, 1.0))
+
+
 def _map_view(runs: Mapping[str, RunResult]) -> rrb.Spatial3DView:
-    """Top-down map over every run's path and track, north up (camera above, z up)."""
+    """Top-down map over every run's path and track, north up, east right (:func:`map_eye`)."""
     pts = [np.column_stack([r.columns["east_m"], r.columns["north_m"]]) for r in runs.values()]
     pts += [p[:, ::-1] for r in runs.values() for p in sample_path(r.path)]
     xy = np.vstack([np.zeros((0, 2))] + pts)
@@ -258,41 +306,108 @@ def _map_view(runs: Mapping[str, RunResult]) -> rrb.Spatial3DView:
     alt = float(np.nanmedian(np.concatenate(alts))) if sum(a.size for a in alts) else 0.0
     alt = alt if math.isfinite(alt) else 0.0
     prefixes = list(runs)
-    # A tiny southern offset keeps the orbit camera off its singular straight-down pose.
-    eye = rrb.EyeControls3D(position=(cx, cy - 0.01 * height, alt + height), look_target=(cx, cy, alt),
-                            eye_up=(0.0, 0.0, 1.0))
     upto_cursor = rrb.VisibleTimeRanges(timeline=TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
                                         end=rrb.TimeRangeBoundary.cursor_relative())
     return rrb.Spatial3DView(
         name="map (top-down, north up)", origin="/",
         contents=[f"+ /{entity(p, 'world')}/**" for p in prefixes],
-        eye_controls=eye,
+        eye_controls=map_eye((float(cx), float(cy)), alt, height),
         overrides={"/" + entity(p, "world/trajectory"): upto_cursor for p in prefixes},
     )
 
 
-def _series_view(name: str, paths: Sequence[str], prefixes: Sequence[str]) -> rrb.TimeSeriesView:
-    return rrb.TimeSeriesView(name=name, origin="/",
-                              contents=[f"+ /{entity(p, path)}" for p in prefixes for path in paths])
+@dataclass(frozen=True)
+class SeriesView:
+    """A time-series view of the default layout: its title, the entities of every run (below
+    the prefix) and the entities shown for the first run only (limits and setpoints, the
+    same for every run of a scenario; :func:`_series_values` gives what each one plots)."""
+
+    name: str
+    paths: tuple[str, ...]
+    first_only: tuple[str, ...] = ()
+
+
+#: The two tab groups of time series beside the map (each tab one plot, half the height).
+SERIES_TABS: tuple[tuple[SeriesView, ...], ...] = (
+    (SeriesView("cross-track: truth, as guidance knew it [m]", ("errors/xtrack_m", "errors/est_xtrack_m")),
+     SeriesView("course error [deg]", ("errors/course_err_deg",)),
+     SeriesView("estimate errors [m, m/s]", ("estimate/pos_err_m", "estimate/wind_err_mps"))),
+    (SeriesView("bank, bank ref, limits [rad]", ("bank/bank_rad", "bank/bank_ref_rad"),
+                ("bank/limit_pos_rad", "bank/limit_neg_rad")),
+     SeriesView("airspeed [m/s]", ("energy/airspeed_mps", "energy/airspeed_ref_mps"),
+                ("energy/airspeed_setpoint_mps",)),
+     SeriesView("altitude [m]", ("energy/alt_m",), ("energy/alt_setpoint_m",)),
+     SeriesView("solve time [ms]", ("solver/solve_ms",))),
+)
+
+
+def _series_values(r: RunResult, path: str) -> np.ndarray | None:
+    """What the entity ``path`` of run ``r`` plots (None when the run logs nothing there)."""
+    c = r.columns
+    column = {p: col for p, col, _, _ in SCALAR_SERIES}.get(path)
+    if column is not None:
+        v = np.asarray(c[column], dtype=float)
+    elif path == "errors/course_err_deg":
+        v = course_error_deg(c["t_s"], c["course_err_rad"])[1]
+    elif path.startswith("estimate/"):
+        v = estimate_errors(c)[0 if path.endswith("pos_err_m") else 1]
+    elif path.startswith("bank/limit"):
+        v = np.array([1.0, -1.0]) * float(r.bank_limit_rad) if len(c["t_s"]) else np.zeros(0)
+    elif path == "energy/airspeed_setpoint_mps" and "airspeed_mps" in r.setpoints:
+        v = np.array([float(r.setpoints["airspeed_mps"])])
+    elif path == "energy/alt_setpoint_m" and "alt_m" in r.setpoints:
+        v = np.array([float(r.setpoints["alt_m"])])
+    else:
+        return None
+    return v if np.isfinite(v).any() else None
+
+
+def legend_room_axis(values: Sequence[np.ndarray], entries: int,
+                     plot_height_px: float = PLOT_HEIGHT_PX) -> rrb.ScalarAxis | None:
+    """A y range that holds ``values`` in the lower part of the plot and keeps the top free
+    for a legend of ``entries`` rows (drawn in the top-right corner), so the legend covers no
+    data; None without finite values (rerun then fits the range itself)."""
+    v = np.concatenate([np.asarray(a, dtype=float).ravel() for a in values]) if values else np.zeros(0)
+    v = v[np.isfinite(v)]
+    if not len(v):
+        return None
+    lo, hi = float(v.min()), float(v.max())
+    span = hi - lo if hi > lo else max(1.0, abs(hi)) * 0.1
+    bottom, top = lo - 0.05 * span, hi + 0.05 * span
+    room = min(MAX_LEGEND_FRACTION, (LEGEND_ROW_PX * entries + LEGEND_PAD_PX) / plot_height_px)
+    return rrb.ScalarAxis(range=(bottom, bottom + (top - bottom) / (1.0 - room)))
+
+
+def _series_view(view: SeriesView, runs: Mapping[str, RunResult]) -> rrb.TimeSeriesView:
+    prefixes = list(runs)
+    shown = [(p, path) for p in prefixes for path in view.paths] + [(prefixes[0], path) for path in view.first_only]
+    data = [(p, path, v) for p, path in shown if (v := _series_values(runs[p], path)) is not None]
+    t_end = max((float(r.columns["t_s"][-1]) for r in runs.values() if len(r.columns["t_s"])), default=0.0)
+    whole_run = rrb.TimeRange(start=rrb.TimeRangeBoundary.absolute(seconds=0.0),
+                              end=rrb.TimeRangeBoundary.absolute(seconds=max(t_end, 1.0)))
+    return rrb.TimeSeriesView(name=view.name, origin="/",
+                              contents=[f"+ /{entity(p, path)}" for p, path in shown],
+                              axis_x=rrb.TimeAxis(view_range=whole_run),
+                              axis_y=legend_room_axis([v for _, _, v in data], len(data)),
+                              plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop, visible=True))
+
+
+def _knowledge_views(runs: Mapping[str, RunResult]) -> list[rrb.TextDocumentView]:
+    """``info/knowledge`` of each run as a text view (what guidance knew)."""
+    return [rrb.TextDocumentView(name=f"{p} guidance knew" if p else "guidance knew", origin="/",
+                                 contents=[f"+ /{entity(p, 'info/knowledge')}"]) for p in runs]
 
 
 def build_blueprint(runs: Mapping[str, RunResult]) -> rrb.Blueprint:
-    """Default layout: the top-down map beside stacked time series (cross-track, course
-    error, bank with reference and limits, airspeed, altitude, solve time).
+    """Default layout: the top-down map over what guidance knew (a text view per run), beside
+    two stacked tab groups of time series (:data:`SERIES_TABS`: cross-track / course error in
+    degrees / estimate errors over bank / airspeed / altitude / solve time), each plot half
+    the height with its legend in a corner kept free of data (:func:`legend_room_axis`).
 
     ``runs`` maps entity prefix (``""`` for a single run) -> result."""
-    p = list(runs)
-    series = rrb.Vertical(
-        _series_view("cross-track: truth, as guidance knew it [m]", ["errors/xtrack_m", "errors/est_xtrack_m"], p),
-        _series_view("estimate errors [m, m/s]", ["estimate/**"], p),
-        _series_view("course error [rad]", ["errors/course_err_rad"], p),
-        _series_view("bank, bank ref, limits [rad]", ["bank/**"], p),
-        _series_view("airspeed [m/s]", ["energy/airspeed_mps", "energy/airspeed_setpoint_mps",
-                                        "energy/airspeed_ref_mps"], p),
-        _series_view("altitude [m]", ["energy/alt_m", "energy/alt_setpoint_m"], p),
-        _series_view("solve time [ms]", ["solver/solve_ms"], p),
-    )
-    return rrb.Blueprint(rrb.Horizontal(_map_view(runs), series, column_shares=[1.2, 1.0]),
+    tabs = [rrb.Tabs(*(_series_view(v, runs) for v in group), active_tab=0) for group in SERIES_TABS]
+    left = rrb.Vertical(_map_view(runs), rrb.Horizontal(*_knowledge_views(runs)), row_shares=[9.0, 1.0])
+    return rrb.Blueprint(rrb.Horizontal(left, rrb.Vertical(*tabs), column_shares=[1.1, 1.0]),
                          collapse_panels=False)
 
 

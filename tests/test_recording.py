@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rerun as rr
+import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
 from harness.recording import (
@@ -40,7 +41,7 @@ from harness.runlog import RunResult
 from test_metrics import circle_run
 
 REQUIRED = ("world/path", "world/trajectory", "world/aircraft", "world/wind", "world/nmpc/horizon",
-            "errors/xtrack_m", "errors/course_err_rad", "bank/bank_rad", "bank/bank_ref_rad",
+            "errors/xtrack_m", "errors/course_err_deg", "bank/bank_rad", "bank/bank_ref_rad",
             "energy/airspeed_mps", "energy/alt_m", "solver/solve_ms")
 
 
@@ -92,7 +93,7 @@ def test_entities_and_row_counts(run_rrd: Path, nmpc_run: RunResult) -> None:
     for e in REQUIRED:
         assert e in ents, e
     assert ents["world/path"]["temporal"] == [] and len(ents["world/path"]["static"]) == 1
-    for e in ("world/trajectory", "world/aircraft", "world/wind", "errors/xtrack_m", "errors/course_err_rad",
+    for e in ("world/trajectory", "world/aircraft", "world/wind", "errors/xtrack_m", "errors/course_err_deg",
               "bank/bank_rad", "bank/bank_ref_rad", "energy/airspeed_mps", "energy/alt_m", "solver/solve_ms"):
         assert temporal_rows(ents[e]) == n, e
     assert temporal_rows(ents["world/nmpc/horizon"]) == len(nmpc_run.horizons_ne)
@@ -140,7 +141,7 @@ def test_recording_identity_and_blueprint(run_rrd: Path) -> None:
     classes = [c[0] for c in classes]
     names = [n[0] for n in column(views, "ViewBlueprint:display_name")]
     assert classes.count("3D") == 1 and "map (top-down, north up)" in names
-    for view in ("cross-track: truth, as guidance knew it [m]", "estimate errors [m, m/s]", "course error [rad]",
+    for view in ("cross-track: truth, as guidance knew it [m]", "estimate errors [m, m/s]", "course error [deg]",
                  "bank, bank ref, limits [rad]", "airspeed [m/s]",
                  "altitude [m]", "solve time [ms]"):
         assert classes[names.index(view)] == "TimeSeries", view
@@ -314,3 +315,89 @@ def test_horizon_strips_of_equal_and_unequal_lengths() -> None:
     mixed = _horizon_strips([*block[:3], rng.normal(size=(3, 2))], alt)
     assert isinstance(mixed, list) and [m.shape for m in mixed] == [(5, 3)] * 3 + [(3, 3)]
     np.testing.assert_array_equal(mixed[1], fast[1])
+
+
+def _blueprint_chunks(rrd: Path) -> list:
+    reader = RrdReader(rrd)
+    (bp,) = reader.blueprints()
+    return list(reader.stream(store=bp).to_chunks())
+
+
+def _view_component(chunks: list, view_id: str, archetype: str, field: str):
+    (c,) = [c for c in chunks if c.entity_path == f"{view_id}/{archetype}"]
+    return column([c], f"{archetype}:{field}")[0]
+
+
+def test_the_map_is_north_up_east_right(run_rrd: Path, nmpc_run: RunResult) -> None:
+    """issue 22: rerun's map showed north down and east left (compare.png turned 180 degrees).
+    The map's coordinates are x = east, y = north, z = up, and its camera is above the
+    track, off the vertical to the south by a clear angle, looking north and down with +z up:
+    the pose rerun's web viewer draws north up and east right (an eye a hair off the vertical
+    was drawn turned 180 degrees)."""
+    ents = read_rrd(run_rrd)
+    c = nmpc_run.columns
+    pos = np.array([p[0] for p in column(ents["world/trajectory"]["temporal"], "Points3D:positions")])
+    np.testing.assert_allclose(pos[:, 0], c["east_m"], atol=1e-4)  # x: east
+    np.testing.assert_allclose(pos[:, 1], c["north_m"], atol=1e-4)  # y: north
+    (coords,) = column(ents[""]["static"] if "" in ents else ents["/"]["static"], "ViewCoordinates:xyz")
+    assert coords == rr.ViewCoordinates.RFU.as_arrow_array().to_pylist()  # x right, y forward, z up
+    chunks = _blueprint_chunks(run_rrd)
+    (eye_chunk,) = [ch for ch in chunks if ch.entity_path.endswith("/EyeControls3D")]
+    view_id = eye_chunk.entity_path.rsplit("/", 1)[0]
+    eye = np.array(_view_component(chunks, view_id, "EyeControls3D", "position")[0])
+    target = np.array(_view_component(chunks, view_id, "EyeControls3D", "look_target")[0])
+    up = np.array(_view_component(chunks, view_id, "EyeControls3D", "eye_up")[0])
+    np.testing.assert_allclose(up, [0.0, 0.0, 1.0])
+    height = eye[2] - target[2]
+    assert height > 0  # above, looking down
+    assert eye[0] == pytest.approx(target[0])  # no east-west offset: east stays right
+    south = target[1] - eye[1]
+    assert 0.05 * height < south < 0.3 * height  # south of the target, clearly off the vertical
+
+
+def test_course_error_is_wrapped_degrees_with_gaps_at_the_wrap() -> None:
+    from harness.recording import course_error_deg
+
+    t = np.arange(6.0)
+    chi = np.radians([170.0, 179.0, -179.0, -170.0, 190.0, 10.0])  # 190 deg is -170
+    tt, deg = course_error_deg(t, chi)
+    np.testing.assert_allclose(deg[~np.isnan(deg)], [170, 179, -179, -170, -170, 10], atol=1e-9)
+    assert np.isnan(deg[2]) and tt[2] == 1.5  # the jump 179 -> -179 is a gap, not a line
+    assert np.all(np.abs(np.diff(deg[~np.isnan(deg)][2:])) <= 180)
+    assert len(deg) == 7
+
+
+def test_every_view_is_legible_and_what_guidance_knew_is_shown(tmp_path: Path) -> None:
+    """issue 22: seven stacked plots of ~90 px with legends over the data, info/knowledge in no
+    view. Time series sit in two tab groups (half the height each); each plot's y range
+    leaves its top free for the legend (top-right corner); a text view per run shows
+    info/knowledge."""
+    from harness.recording import LEGEND_ROW_PX, PLOT_HEIGHT_PX
+
+    runs = {"nmpc": circle_run(duration_s=6.0), "l1": circle_run(duration_s=6.0, controller="l1", horizons=False),
+            "npfg": circle_run(duration_s=6.0, controller="npfg", horizons=False)}
+    rrd = record_comparison(runs, tmp_path / "compare.rrd")
+    chunks = _blueprint_chunks(rrd)
+    views = [ch for ch in chunks if "ViewBlueprint:class_identifier" in ch.to_record_batch().schema.names]
+    kinds = {ch.entity_path: column([ch], "ViewBlueprint:class_identifier")[0][0] for ch in views}
+    names = {ch.entity_path: column([ch], "ViewBlueprint:display_name")[0][0] for ch in views}
+    contents = {ch.entity_path.rsplit("/", 1)[0]: " ".join(str(q) for q in column([ch], "ViewContents:query"))
+                for ch in chunks if ch.entity_path.endswith("/ViewContents")}
+    text_views = [v for v, k in kinds.items() if k == "TextDocument"]
+    assert sorted(contents[v] for v in text_views) == sorted(f"['+ /{p}/info/knowledge']" for p in runs)
+    tabs = [ch for ch in chunks if "ContainerBlueprint:active_tab" in ch.to_record_batch().schema.names]
+    assert len(tabs) == 2
+    series = [v for v, k in kinds.items() if k == "TimeSeries"]
+    assert len(series) == 7
+    ents = read_rrd(rrd)
+    for v in series:
+        assert _view_component(chunks, v, "PlotLegend", "corner") == [rrb.Corner2D.RightTop.value]
+        (lo, hi), = _view_component(chunks, v, "ScalarAxis", "range")
+        shown = [q.strip("'+ /[]") for q in contents[v].split(",")]
+        data = [np.array(column(ents[e]["temporal"], "Scalars:scalars"), dtype=float).ravel()
+                for e in shown if e in ents and ents[e]["temporal"]]
+        top = max(np.nanmax(d) for d in data)
+        entries = len(data)
+        free = (hi - top) / (hi - lo)  # the share of the plot above the highest sample
+        assert free >= min(0.55, (LEGEND_ROW_PX * entries) / PLOT_HEIGHT_PX), names[v]
+        assert lo <= min(np.nanmin(d) for d in data), names[v]
