@@ -39,6 +39,20 @@ def _fsync(path: Path) -> None:
         os.close(fd)
 
 
+class OutputWriteError(OSError):
+    """A file could not be written (full disk, quota, I/O error): ``path`` is the file's final
+    name (not its temporary one), ``reason`` the operating system's error; ``errno`` and
+    ``strerror`` are the reason's."""
+
+    def __init__(self, path: str | Path, reason: OSError) -> None:
+        super().__init__(reason.errno, reason.strerror or str(reason))
+        self.path = Path(path)
+        self.reason = reason
+
+    def __str__(self) -> str:
+        return f"could not write {self.path}: {self.strerror}"
+
+
 @contextmanager
 def atomic_path(path: str | Path, *, fsync: bool = True) -> Iterator[Path]:
     """Yield a temporary path to write; on success it replaces ``path`` atomically.
@@ -50,7 +64,8 @@ def atomic_path(path: str | Path, *, fsync: bool = True) -> Iterator[Path]:
         empty file under the final name)
 
     On an exception (``KeyboardInterrupt`` included) the temporary file is removed and
-    ``path`` is left as it was.
+    ``path`` is left as it was; an ``OSError`` of the write (a full disk) is raised as
+    :class:`OutputWriteError` naming ``path``.
     """
     final = Path(path)
     tmp = partial_path(final)
@@ -59,6 +74,12 @@ def atomic_path(path: str | Path, *, fsync: bool = True) -> Iterator[Path]:
         if fsync:
             _fsync(tmp)
         os.replace(tmp, final)
+    except OutputWriteError:
+        tmp.unlink(missing_ok=True)
+        raise
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        raise OutputWriteError(final, e) from e
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

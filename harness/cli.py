@@ -354,6 +354,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    from harness.atomic import OutputWriteError
     from harness.interrupt import AbortNow, graceful_interrupt
     from harness.outputs import OutputExistsError, OutputNotWritableError
     from harness.scenario import ScenarioError
@@ -374,6 +375,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ScenarioError, BadInput, OutputExistsError, OutputNotWritableError, NotADirectoryError) as e:
         print(f"harness {args.command}: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except OutputWriteError as e:  # a full disk after the work: one line, what was kept, exit 1
+        print(f"harness {args.command}: {e}", file=sys.stderr)
+        return EXIT_FAILED
     except AbortNow as e:
         print(f"harness {args.command}: {e}", file=sys.stderr)
         return e.exit_status

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from harness.atomic import atomic_path, is_partial, write_text_atomic
+from harness.atomic import OutputWriteError, atomic_path, is_partial, write_text_atomic
 from harness.metrics import compute_metrics
 from harness.plots import DPI, summary_pixels, write_pixels
 from harness.recording import record_run
@@ -59,6 +59,7 @@ class OutputNotWritableError(OSError):
     def __init__(self, path: Path, reason: OSError) -> None:
         self.path = path
         super().__init__(f"output directory {path} is not writable: {reason.strerror or reason}")
+        self.errno = reason.errno  # a full disk stays recognisable (ENOSPC)
 
 
 class OutputExistsError(FileExistsError):
@@ -68,6 +69,32 @@ class OutputExistsError(FileExistsError):
         self.path = path
         super().__init__(f"output directory {path} exists and is not empty; "
                          f"use --force to overwrite it or choose another --out")
+
+
+class RunDirWriteError(OutputWriteError):
+    """A run directory could not be written in full after its run: ``path`` the file that
+    failed, ``kept`` the files written before it (the :data:`INCOMPLETE_MARKER` says so)."""
+
+    def __init__(self, error: OutputWriteError, kept: list[str], outcome: str) -> None:
+        super().__init__(error.path, error.reason)
+        self.kept = kept
+        self.outcome = outcome
+
+    def __str__(self) -> str:
+        kept = ", ".join(self.kept) if self.kept else "nothing"
+        return (f"could not write {self.path}: {self.strerror}; the run {self.outcome}, kept: {kept} "
+                f"(see {self.path.parent / INCOMPLETE_MARKER})")
+
+
+def _write_failed_marker(marker: Path, error: OutputWriteError, kept: list[str], outcome: str) -> None:
+    """Rewrite the :data:`INCOMPLETE_MARKER` to say which file failed and what was kept (best
+    effort: the failed file's temporary copy is gone, so its space is free again)."""
+    missing = [f for f in RUN_ARTIFACTS if f not in kept]
+    text = (f"This run directory is incomplete: the run {outcome}, but {error.path.name} could not be "
+            f"written ({error.strerror}).\nKept: {', '.join(kept) if kept else 'nothing'}. "
+            f"Missing: {', '.join(missing)}.\n")
+    with contextlib.suppress(OSError):
+        marker.write_text(text)
 
 
 def utc_stamp(now: datetime | None = None) -> str:
@@ -204,16 +231,40 @@ def write_run_dir(result: RunResult, scenario: Scenario, out_dir: str | Path, *,
     the :data:`INCOMPLETE_MARKER` is removed last, after both have finished.
     ``rrd=False`` skips ``run.rrd``; ``spawn``/``connect_url`` stream the recording live as
     well (also without a file).
+
+    Raises
+    ------
+    RunDirWriteError
+        a file could not be written (a full disk): it names the file and the files kept,
+        and the marker is rewritten to say the same (it stays)
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     marker = out / INCOMPLETE_MARKER
     if not marker.exists():
         marker.write_text(_MARKER_TEXT)
+    kept: list[str] = []
+    outcome = "flew to its end" if result.completed else f"ended early ({result.failure})"
+    try:
+        metrics = _write_run_files(result, scenario, out, kept, rrd=rrd, spawn=spawn, connect_url=connect_url)
+    except OutputWriteError as e:
+        _write_failed_marker(marker, e, kept, outcome)
+        raise RunDirWriteError(e, kept, outcome) from e.reason
+    marker.unlink()
+    log.info("wrote run directory %s", out)
+    return metrics
+
+
+def _write_run_files(result: RunResult, scenario: Scenario, out: Path, kept: list[str], *, rrd: bool,
+                     spawn: bool, connect_url: str | None) -> dict[str, Any]:
+    """The files of :func:`write_run_dir`, in order; each name joins ``kept`` once written."""
     dump_scenario(scenario, out / SCENARIO_FILE)
+    kept.append(SCENARIO_FILE)
     write_timeseries_csv(result, out / TIMESERIES_FILE)
+    kept.append(TIMESERIES_FILE)
     metrics = compute_metrics(result)
     write_json(metrics, out / METRICS_FILE)
+    kept.append(METRICS_FILE)
     # the figure is drawn here (Python and the GIL throughout), then encoded and written in
     # a worker thread while the recording is written: the zlib pass, the file I/O and
     # rerun's encoding run outside the GIL and overlap. A drawing thread beside the
@@ -229,11 +280,13 @@ def write_run_dir(result: RunResult, scenario: Scenario, out_dir: str | Path, *,
         try:
             if rrd or spawn or connect_url:
                 record_run(result, out / RRD_FILE if rrd else None, spawn=spawn, connect_url=connect_url)
+                if rrd:
+                    kept.append(RRD_FILE)
         finally:
             if png is not None:
                 png_error = png.exception()
+                if png_error is None:
+                    kept.append(SUMMARY_FILE)
     if png_error is not None:
         raise png_error
-    marker.unlink()
-    log.info("wrote run directory %s", out)
     return metrics

@@ -509,6 +509,9 @@ def record_runs(runs: Mapping[str, RunResult], rrd_path: str | Path | None, *, s
         raise ValueError("record_runs needs at least one run")
     first = next(iter(runs.values()))
     name = f"{first.scenario_name}: " + " vs ".join(r.controller for r in runs.values())
+    if rrd_path is not None and not spawn and connect_url is None:
+        _record_to_file(runs, Path(rrd_path), recording_id=recording_id, name=name)
+        return Path(rrd_path)
     with ExitStack() as stack:
         # the file is written under a temporary name and moved into place once closed
         tmp = None if rrd_path is None else stack.enter_context(atomic_path(rrd_path))
@@ -522,6 +525,32 @@ def record_runs(runs: Mapping[str, RunResult], rrd_path: str | Path | None, *, s
         finally:
             close_recording(rec)
     return None if rrd_path is None else Path(rrd_path)
+
+
+def _record_to_file(runs: Mapping[str, RunResult], rrd_path: Path, *, recording_id: str | None, name: str) -> None:
+    """The ``.rrd`` file alone: rerun encodes into its binary stream, and the bytes are
+    written here once the recording is closed (atomically, :func:`harness.atomic.atomic_path`).
+
+    rerun's own file sink only logs a failed write and then never finishes closing (a full
+    disk left ``harness run`` waiting for ever); written here, a full disk is an ``OSError``
+    of this write, naming the file (:class:`harness.atomic.OutputWriteError`). The encoded
+    recording is held in memory until then (rerun 0.41 writes a corrupt file when its binary
+    stream is read before it is closed), about the size of the ``.rrd``."""
+    rec = rr.RecordingStream(APP_ID, recording_id=recording_id or uuid.uuid4().hex)
+    stream = rec.binary_stream()
+    try:
+        # active as well as default: the recording store comes first in the stream, and a viewer
+        # that saw it before the blueprint would otherwise keep its own heuristic layout
+        rec.send_blueprint(build_blueprint(runs), make_active=True, make_default=True)
+        rec.send_recording_name(name)
+        rec.log("/", rr.ViewCoordinates.RFU, static=True)
+        for i, (prefix, r) in enumerate(runs.items()):
+            log_run(rec, r, prefix=prefix, color=controller_color(r.controller, i))
+    finally:
+        rec.disconnect()
+    data = stream.read(flush=False) or b""
+    with atomic_path(rrd_path) as tmp, tmp.open("wb") as f:
+        f.write(data)
 
 
 def record_run(result: RunResult, rrd_path: str | Path | None, *, spawn: bool = False,

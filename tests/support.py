@@ -176,3 +176,31 @@ def without_compiler(monkeypatch, tmp_path: Path) -> None:
     monkeypatch.setenv(native_build.CACHE_ENV, str(tmp_path))
     monkeypatch.setattr(native_build, "_loaded", {})
     monkeypatch.setattr(native_build, "_WARNED_NO_COMPILER", set())
+
+
+@contextlib.contextmanager
+def small_tmpfs(path: Path, size_kib: int):
+    """A tmpfs of ``size_kib`` KiB mounted at ``path`` (a full disk on demand); the test is
+    skipped where it cannot be mounted (not root, no mount permission)."""
+    import subprocess
+
+    import pytest
+
+    path.mkdir(parents=True, exist_ok=True)
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size_kib}k", "tmpfs", str(path)],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {r.stderr.strip() or r.returncode}")
+    try:
+        yield path
+    finally:
+        subprocess.run(["umount", "-l", str(path)], capture_output=True)
+
+
+def fill_to(path: Path, free_bytes: int) -> Path:
+    """Write a ballast file into the file system of ``path`` until about ``free_bytes`` are free."""
+    ballast = path / "ballast"
+    free = os.statvfs(path).f_bavail * os.statvfs(path).f_frsize
+    with ballast.open("wb") as f:
+        f.write(b"\0" * max(0, free - free_bytes))
+    return ballast

@@ -453,3 +453,34 @@ def test_combinations_that_fly_the_same_are_flown_and_counted_once(tmp_path: Pat
     pair = doc["paired"][0]
     assert pair["n_pairs"] == 2  # the calm flight and the 5 m/s one, not four pairs
     assert "4 further combinations of the grid fly what one of these runs flies" in (out / "summary.md").read_text()
+
+
+def test_a_full_disk_stops_the_campaign_cleanly_and_a_resume_finishes_it(tmp_path: Path, capsys) -> None:
+    """issue 22: a campaign that meets a full disk stops with one line (exit 1) saying how to
+    finish; once there is room, --resume flies the rest."""
+    from support import fill_to, small_tmpfs
+
+    campaign = tmp_path / "disk.yaml"
+    campaign.write_text("name: disk\nscenarios: [examples/circle_calm]\ncontrollers: [l1]\n"
+                        "set: {plant: kinematic, knowledge: truth, duration_s: 10, metrics.settle_s: 2}\n"
+                        "grid:\n  initial.heading_deg: [0, 60, 120, 180, 240, 300]\nkeep: timeseries\n")
+    ref = tmp_path / "ref"
+    assert _sweep([str(campaign), "--jobs", "1", "--out", str(ref)]) == 0
+    run_bytes = max(sum(f.stat().st_size for f in d.iterdir()) for d in (ref / "runs").iterdir())
+    capsys.readouterr()
+    with small_tmpfs(tmp_path / "disk", 8192) as disk:
+        ballast = fill_to(disk, int(2.5 * run_bytes) + 40_000)  # the tables and about two runs
+        out = disk / "camp"
+        assert _sweep([str(campaign), "--jobs", "1", "--out", str(out)]) == 1
+        err = capsys.readouterr().err
+        (line,) = [x for x in err.splitlines() if x.startswith("harness sweep:")]
+        assert "disk full" in line and "No space left on device" in line and f"--resume --out {out}" in line
+        assert "Traceback" not in err
+        _, rows = read_rows(out / RUNS_CSV)
+        finished = [r for r in rows if r["status"] == "completed"]
+        assert 0 < len(finished) < 6
+        ballast.unlink()  # room again
+        assert _sweep([str(campaign), "--jobs", "1", "--out", str(out), "--resume"]) == 0
+        _, rows = read_rows(out / RUNS_CSV)
+        assert sorted(r["status"] for r in rows) == ["completed"] * 6
+        assert {r["run_id"] for r in rows} == {r.run_id for r in load_campaign(campaign).runs}

@@ -216,3 +216,53 @@ def test_forced_rerun_clears_marker_and_temporary_files(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == [INCOMPLETE_MARKER]
     write_run_dir(circle_run(), circle_scenario(), out, rrd=False)
     assert run_dir_complete(out)
+
+
+# --------------------------------------------------------------------------- full disk
+_FULL_DISK_SCN = """name: full
+duration_s: 30
+plant: kinematic
+knowledge: truth
+mission: {type: circle, radius_m: 80}
+guidance: {controller: l1}
+"""
+
+
+def _harness_run(scn: Path, out: Path, *extra: str):
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parent.parent
+    return subprocess.run([sys.executable, "-m", "harness", "run", str(scn), "--out", str(out), "--no-progress",
+                           *extra], capture_output=True, text=True, cwd=root, timeout=300)
+
+
+@pytest.mark.parametrize("fails", ["timeseries.csv", "run.rrd"])
+def test_a_full_disk_is_one_line_naming_the_file_and_what_was_kept(tmp_path: Path, fails: str) -> None:
+    """issue 22: a full disk while the run directory was written ended in an OSError traceback
+    after the whole flight, the marker saying the run "is still going, or it was killed"."""
+    from support import fill_to, small_tmpfs
+
+    scn = tmp_path / "full.yaml"
+    scn.write_text(_FULL_DISK_SCN)
+    ref = tmp_path / "ref"
+    assert _harness_run(scn, ref).returncode == 0
+    sizes = {p.name: p.stat().st_size for p in ref.iterdir()}
+    page = 4096
+    room = {"timeseries.csv": sizes["scenario.yaml"] + 2 * page,  # the marker and scenario.yaml fit
+            "run.rrd": sum(-(-v // page) * page for k, v in sizes.items() if k != "run.rrd") + 4 * page}[fails]
+    assert sizes["run.rrd"] > 8 * page and sizes["timeseries.csv"] > 8 * page
+    with small_tmpfs(tmp_path / "disk", 8192) as disk:
+        fill_to(disk, room)
+        out = disk / "run"
+        r = _harness_run(scn, out)
+        assert r.returncode == 1, r.stderr
+        assert "Traceback" not in r.stderr
+        (line,) = [x for x in r.stderr.splitlines() if x.startswith("harness run:")]
+        assert f"could not write {out / fails}: No space left on device" in line
+        kept = [k for k in ("scenario.yaml", "timeseries.csv", "metrics.json", "summary.png") if (out / k).is_file()]
+        assert kept and f"kept: {', '.join(kept)}" in line
+        assert not (out / fails).exists() and not [p for p in out.iterdir() if ".partial-" in p.name]
+        marker = (out / "INCOMPLETE").read_text()
+        assert f"the run flew to its end, but {fails} could not be written (No space left on device)" in marker
+        assert "still going" not in marker

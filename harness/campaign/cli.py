@@ -12,6 +12,7 @@ or SIGTERM (143) after the tables of the finished runs were written.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import os
 import sys
@@ -113,6 +114,8 @@ def run_sweep(args) -> int:
     where = backend_text(backend, args.scheduler)
     log.info("campaign %s: %d runs on %s into %s", campaign.name, len(campaign.runs), where, out)
     cr = run_campaign(campaign, out, backend, progress=False if args.no_progress else None)
+    if cr.disk_full is not None:
+        return _stopped_by_full_disk(cr, args.campaign, out)
     doc = finalize(cr)
     print(f"campaign {campaign.name}: {doc['runs']} of {doc['planned_runs']} runs, {doc['completed']} completed, "
           f"{doc['failed']} failed, {doc['interrupted']} interrupted ({cr.resumed} from an earlier attempt); "
@@ -132,6 +135,20 @@ def run_sweep(args) -> int:
               f"run again with --resume --out {out} to finish", file=sys.stderr)
         return cr.stopped_by.exit_status
     return EXIT_OK if doc["failed"] == 0 else EXIT_FAILED
+
+
+def _stopped_by_full_disk(cr, campaign_arg: str, out: Path) -> int:
+    """A campaign stopped by a full disk: the tables if they still fit, one line saying what
+    happened and how to finish, exit 1."""
+    from harness.campaign.execute import finalize
+
+    with contextlib.suppress(OSError):  # no room for the tables either: runs.csv holds the finished runs
+        finalize(cr)
+    done = sum(1 for r in cr.rows.values() if r["status"] != "interrupted")
+    print(f"harness sweep: {cr.disk_full}; stopped with {done} of {len(cr.campaign.runs)} runs finished "
+          f"(their rows are in {out / 'runs.csv'}); free some space and run `harness sweep {campaign_arg} "
+          f"--resume --out {out}` to fly the rest", file=sys.stderr)
+    return EXIT_FAILED
 
 
 def add_tune_arguments(p: argparse.ArgumentParser) -> None:
@@ -198,6 +215,10 @@ def run_tune(args) -> int:
     print(f"objective: {OBJECTIVE_TEXT}")
     print(f"choice: {choice_text(ctrl)}")
     cr = run_campaign(campaign, out, backend, progress=False if args.no_progress else None)
+    if cr.disk_full is not None:
+        print(f"harness tune: {cr.disk_full}; free some space and run again with --out {out} to finish",
+              file=sys.stderr)
+        return EXIT_FAILED
     runs = run_table(cr)
     summary = finalize(cr, runs)
     if cr.stopped_by is not None:

@@ -14,6 +14,7 @@ Running a campaign into a directory that holds the same campaign resumes it: run
 
 from __future__ import annotations
 
+import errno
 import json
 import logging
 import time
@@ -39,6 +40,16 @@ PLAN_JSON = "plan.json"
 RUNS_SUBDIR = "runs"
 #: Seconds between checks for a stop request while waiting for runs.
 POLL_S: float = 0.2
+
+
+#: The start of the ``failure`` of a run that could not be written for a full disk: the
+#: campaign stops, the run's row is ``interrupted`` and a resume flies it again.
+DISK_FULL = "disk full"
+
+
+def is_disk_full(exc: BaseException) -> bool:
+    """True for an ``OSError`` of a full disk or an exhausted quota (ENOSPC, EDQUOT)."""
+    return isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT)
 
 
 class CampaignDirError(ValueError):
@@ -100,6 +111,8 @@ def execute_run(task: RunTask) -> RunOutcome:
                 write_timeseries_csv(result, out / TIMESERIES_FILE)
                 write_json(metrics, out / METRICS_FILE)
     except Exception as exc:  # a crashing run is a row, not a lost campaign
+        if is_disk_full(exc):  # not the run's fault: it is flown again once there is room
+            return RunOutcome(task.run_id, "interrupted", None, f"{DISK_FULL}: {exc}")
         log.warning("run %s raised %s: %s", task.run_id, type(exc).__name__, exc,
                     exc_info=log.isEnabledFor(logging.DEBUG))
         return RunOutcome(task.run_id, "failed", None, f"{type(exc).__name__}: {exc}")
@@ -187,6 +200,8 @@ class CampaignRun:
     stopped_by: StopRequest | None
     elapsed_s: float
     resumed: int
+    #: Why the campaign stopped for a full disk (``disk full: could not write ...``), else None.
+    disk_full: str | None = None
 
 
 def _previous_rows(out: Path, campaign: Campaign) -> dict[str, dict[str, str]]:
@@ -234,13 +249,23 @@ def run_campaign(campaign: Campaign, out: Path, backend: Backend, *, progress: b
     bar = progress_bar(progress, len(todo), campaign.name, unit="run")
     failures = sum(1 for r in rows.values() if r["status"] == "failed")
     in_flight = 0
+    disk_full: str | None = None
 
     def record(outcome: RunOutcome) -> None:
-        nonlocal failures
+        nonlocal failures, disk_full
         cells = row_cells(by_id[outcome.run_id], outcome)
+        if outcome.status == "interrupted" and (outcome.failure or "").startswith(DISK_FULL):
+            disk_full = disk_full or outcome.failure
+        if outcome.status != "interrupted" and disk_full is None:
+            try:
+                csv_file.append(cells)
+            except OSError as e:
+                if not is_disk_full(e):
+                    raise
+                disk_full = f"{DISK_FULL}: could not write {csv_file.path}: {e.strerror}"
+        if disk_full is not None and outcome.status != "interrupted":  # not on disk: flown again on resume
+            cells = row_cells(by_id[outcome.run_id], RunOutcome(outcome.run_id, "interrupted", None, disk_full))
         rows[outcome.run_id] = cells
-        if outcome.status != "interrupted":
-            csv_file.append(cells)
         if outcome.status == "failed":
             failures += 1
             log.warning("run %s failed: %s", outcome.run_id, outcome.failure)
@@ -253,7 +278,7 @@ def run_campaign(campaign: Campaign, out: Path, backend: Backend, *, progress: b
     stop = StopRequest()  # replaced by the active request below; idle if the loop never starts
     try:
         with graceful_interrupt() as stop:
-            while (todo or in_flight) and not stop.requested:
+            while (todo or in_flight) and not stop.requested and disk_full is None:
                 while todo and in_flight < backend.capacity:
                     backend.submit(todo.popleft())
                     in_flight += 1
@@ -263,8 +288,8 @@ def run_campaign(campaign: Campaign, out: Path, backend: Backend, *, progress: b
                         outcome = RunOutcome(outcome.run_id, "interrupted", None, f"interrupted ({outcome.failure})")
                     in_flight -= 1
                     record(outcome)
-            if stop.requested:
-                name = f"signal {stop.signum}"
+            if stop.requested or disk_full is not None:
+                name = f"signal {stop.signum}" if stop.requested else DISK_FULL
                 started, queued = backend.stop()
                 for task in started:
                     record(interrupted_outcome(task, f"interrupted ({name})"))
@@ -276,7 +301,10 @@ def run_campaign(campaign: Campaign, out: Path, backend: Backend, *, progress: b
         if bar is not None:
             bar.close()
         backend.close()
-    return CampaignRun(campaign, out, rows, stop if stop.requested else None, time.perf_counter() - t0, resumed)
+    if disk_full is not None:
+        log.warning("campaign %s stopped: %s", campaign.name, disk_full)
+    return CampaignRun(campaign, out, rows, stop if stop.requested else None, time.perf_counter() - t0, resumed,
+                       disk_full)
 
 
 # --------------------------------------------------------------------------- final tables

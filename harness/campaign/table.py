@@ -11,6 +11,7 @@ floats with Python's shortest round-trip repr (so a cell reads back bit for bit)
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 from collections.abc import Iterable, Mapping, Sequence
@@ -136,9 +137,12 @@ class RunsCsv:
         self._f.flush()
 
     def close(self) -> None:
+        """Close the file; a line that cannot be flushed any more (a full disk) is dropped
+        (:func:`read_rows` drops a line cut short)."""
         if self._f is not None:
-            self._f.close()
-            self._f = None
+            f, self._f = self._f, None
+            with contextlib.suppress(OSError):
+                f.close()
 
 
 def read_rows(path: Path) -> tuple[list[str], list[dict[str, str]]]:
