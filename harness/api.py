@@ -13,6 +13,7 @@ prints after ``harness <command>: error:``.
 
 from __future__ import annotations
 
+import errno
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -79,9 +80,15 @@ def sweep(campaign: str | Path, out: str | Path | None = None, *, jobs: int | No
         the campaign file (or a run it expands to) cannot be flown.
     BadInput
         the output directory cannot hold the campaign.
+    OSError
+        the disk filled while the campaign flew (ENOSPC): the finished runs are kept and a
+        call with ``resume=True`` flies the rest.
     """
     from harness.campaign.cli import execute_sweep
 
     done = execute_sweep(campaign, None if out is None else Path(out), jobs=jobs, scheduler=None,
                          resume=resume, progress=progress)
+    if done.cr.disk_full is not None:
+        raise OSError(errno.ENOSPC, f"{done.cr.disk_full}; the finished runs' rows are in {done.out / 'runs.csv'}; "
+                      f"free some space and call sweep(..., out={str(done.out)!r}, resume=True) to fly the rest")
     return SweepResult(done.runs, done.summary, done.out)

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
+import textwrap
 from pathlib import Path
 
 from harness import SCENARIO_ROOT
@@ -19,6 +21,60 @@ from harness.scenario import resolve_scenario_path  # noqa: F401 (re-exported: o
 
 log = logging.getLogger("harness")
 
+#: The distribution whose metadata ``harness --version`` reports.
+DISTRIBUTION = "fw-nmpc-harness"
+
+
+def package_version() -> str:
+    """The installed version of :data:`DISTRIBUTION` (``importlib.metadata``), or
+    ``unknown`` when the package runs from a checkout that was never installed."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(DISTRIBUTION)
+    except PackageNotFoundError:
+        return "unknown"
+
+
+class PipeSafeStdout:
+    """``sys.stdout`` that survives its reader going away (``harness run ... | head -1``).
+
+    A write or flush that meets a closed pipe (:class:`BrokenPipeError`) points the file
+    descriptor at ``os.devnull`` (Python's documented recipe) and drops the text, so the
+    command carries on: a run still flies to its end and writes its run directory, and the
+    exit status stays the command's own (0, or 1 for a failed run) instead of a traceback.
+    Everything else is delegated to the wrapped stream.
+
+    Parameters
+    ----------
+    stream : the text stream to wrap (the process's ``sys.stdout``)
+    """
+
+    def __init__(self, stream) -> None:
+        self._stream = stream
+        self.reader_gone = False
+
+    def write(self, text: str) -> int:
+        """Write ``text``; a closed reader silences this and every later write."""
+        try:
+            return self._stream.write(text)
+        except BrokenPipeError:
+            self._silence()
+            return len(text)
+
+    def flush(self) -> None:
+        """Flush; a closed reader silences the stream."""
+        try:
+            self._stream.flush()
+        except BrokenPipeError:
+            self._silence()
+
+    def _silence(self) -> None:
+        self.reader_gone = True
+        _stdout_to_devnull(self._stream)  # what is still buffered goes there at the next flush
+
+    def __getattr__(self, name: str):
+        return getattr(self._stream, name)
 
 
 def _add_scenario_args(p: argparse.ArgumentParser) -> None:
@@ -47,13 +103,16 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="Exit status: 0 ok, 1 run failed (partial outputs written), 2 bad input, 130/143 stopped "
                "by SIGINT/SIGTERM (what was flown so far is written).")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}",
+                        help="print the installed version and exit")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("run", help="fly one scenario, write a run directory, print a summary",
                        description="Fly one scenario and write a run directory: scenario.yaml (resolved), "
                                    "timeseries.csv, metrics.json, summary.png, run.rrd.")
     _add_scenario_args(p)
-    p.add_argument("--controller", help="guidance law (nmpc, l1, npfg, scripted); overrides guidance.controller")
+    p.add_argument("--controller", help="guidance law (nmpc, l1, npfg, scripted; any case); overrides "
+                                        "guidance.controller")
     p.add_argument("--out", type=Path, metavar="DIR",
                    help="run directory (default runs/<scenario>-<controller>-<UTC timestamp>/)")
 
@@ -99,7 +158,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-rrd", action="store_true", help="do not write rerun recordings")
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
 
-    sub.add_parser("list", help="list the shipped scenarios")
+    sub.add_parser("list", help="list the shipped scenarios and campaigns")
 
     p = sub.add_parser("schema", help="print the scenario file's JSON Schema (for an editor's YAML language server)",
                        description="Print the JSON Schema of scenario files, generated from the validating "
@@ -158,10 +217,14 @@ def _cmd_run(args) -> int:
     from harness.outputs import default_out_dir, prepare_out_dir, write_run_dir
     from harness.simulation import fly
 
-    scn = _load(args, args.controller)
+    chosen = args.controller.strip().lower() if args.controller else None
+    if chosen is not None:
+        _check_controller(chosen)  # before the scenario, so the message names the option
+    scn = _load(args, chosen)
     controller = scn.guidance.controller
     _check_controller(controller)
     out = prepare_out_dir(args.out or default_out_dir(scn.name, controller), force=args.force, marker=True)
+    print(f"controller {controller} ({controller_source(args, chosen)})", flush=True)
     result = fly(scn, progress=False if args.no_progress else None)
     metrics = write_run_dir(result.run, scn, out, rrd=not args.no_rrd, spawn=args.spawn, connect_url=args.connect)
     print(format_summary(metrics))
@@ -169,11 +232,29 @@ def _cmd_run(args) -> int:
     return EXIT_OK if metrics["completed"] else EXIT_FAILED
 
 
+def controller_source(args, chosen: str | None) -> str:
+    """Where ``harness run``'s controller came from, as its first output line says it:
+    ``from --controller``, ``from --set guidance.controller=X`` (the last such override),
+    ``from the scenario file NAME.yaml`` or ``default`` (``GuidanceSettings.controller``)."""
+    from harness.scenario import read_scenario_doc
+
+    if chosen is not None:
+        return "from --controller"
+    given = [o for o in args.overrides if o.split("=", 1)[0].strip() == "guidance.controller"]
+    if given:
+        return f"from --set {given[-1]}"
+    path = resolve_scenario_path(args.scenario)
+    guidance = read_scenario_doc(path).get("guidance")
+    if isinstance(guidance, dict) and guidance.get("controller") is not None:
+        return f"from the scenario file {path.name}"
+    return "default"
+
+
 def _cmd_compare(args) -> int:
     from harness.compare import run_comparison
     from harness.simulation import load_compare_scenario
 
-    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    controllers = [c.strip().lower() for c in args.controllers.split(",") if c.strip()]
     _check_connect(args)
     scn = load_compare_scenario(args.scenario, controllers, seed=args.seed, duration_s=args.duration,
                                 overrides=list(args.overrides))
@@ -197,8 +278,8 @@ def _cmd_reproduce(args) -> int:
 
 
 def _cmd_list(args) -> int:  # noqa: ARG001
-    from harness.resources import shipped_scenarios
-    from harness.scenario import ScenarioError, load_scenario
+    from harness.resources import shipped_campaigns, shipped_scenarios
+    from harness.scenario import ScenarioError, load_scenario, read_yaml_file
 
     for path in shipped_scenarios():  # campaign files are not scenarios (harness sweep)
         rel = path.relative_to(SCENARIO_ROOT)
@@ -209,6 +290,16 @@ def _cmd_list(args) -> int:  # noqa: ARG001
         except ScenarioError as e:
             desc = f"INVALID: {e}"
         print(f"{str(rel):45s} {desc}")
+    campaigns = shipped_campaigns()
+    if campaigns:
+        print()
+        print("campaigns (harness sweep NAME):")
+    for path in campaigns:
+        try:
+            text = str((read_yaml_file(path, "campaign")[0] or {}).get("description", "")).strip()
+        except (ScenarioError, AttributeError):
+            text = "INVALID: not a campaign mapping"
+        print(f"{path.stem:45s} {textwrap.shorten(text, 100, placeholder=' ...')}")
     return EXIT_OK
 
 
@@ -247,23 +338,46 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    from harness.atomic import OutputWriteError
     from harness.interrupt import AbortNow, graceful_interrupt
     from harness.outputs import OutputExistsError, OutputNotWritableError
     from harness.scenario import ScenarioError
 
+    stdout = sys.stdout
+    sys.stdout = PipeSafeStdout(stdout)  # a reader that goes away must not end the command
     try:
         with graceful_interrupt() as stop:
             status = COMMANDS[args.command](args)
+        sys.stdout.flush()
         if stop.requested:
             print(f"harness {args.command}: interrupted; what was done so far is written", file=sys.stderr)
             return stop.exit_status
         return status
+    except BrokenPipeError:  # a pipe closed under a stream other than stdout's wrapper: the recipe
+        _stdout_to_devnull(stdout)
+        return EXIT_OK
     except (ScenarioError, BadInput, OutputExistsError, OutputNotWritableError, NotADirectoryError) as e:
         print(f"harness {args.command}: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except OutputWriteError as e:  # a full disk after the work: one line, what was kept, exit 1
+        print(f"harness {args.command}: {e}", file=sys.stderr)
+        return EXIT_FAILED
     except AbortNow as e:
         print(f"harness {args.command}: {e}", file=sys.stderr)
         return e.exit_status
     except KeyboardInterrupt:  # a SIGINT outside the handler's reach
         print("interrupted", file=sys.stderr)
         return 130
+    finally:
+        sys.stdout = stdout
+
+
+def _stdout_to_devnull(stream) -> None:
+    """Point ``stream``'s descriptor at ``os.devnull`` so the flush at exit cannot fail
+    (nothing to do for a stream without a descriptor, e.g. a test's capture)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, stream.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass

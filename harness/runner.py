@@ -351,6 +351,8 @@ def simulate(scn: Scenario, controller: str | None = None, *, guidance: Guidance
                 "code_paths": {"guidance": guid.implementation,
                                "autopilot": ap_implementation,
                                "estimation": knowledge.implementation},
+                "wind_phases": wind.phases(duration_s),
+                "wind_events_s": wind.event_times(duration_s),
                 "loop": bool(path.loop) if path is not None else False,
                 "mission_finished": bool(tracker.finished) if tracker is not None else False},
     )

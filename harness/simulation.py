@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import copy
 import json
+import logging
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -25,6 +26,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Union
 
 from harness.errors import BadInput
+
+log = logging.getLogger(__name__)
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -130,7 +133,9 @@ def load_run_scenario(scenario: ScenarioLike, *, controller: str | None = None, 
     else:
         raise BadInput(f"scenario: expected a path, a shipped scenario's name or a mapping, "
                        f"not {type(scenario).__name__}")
-    if trim:
+    if trim:  # the last load of a command: its warnings are shown once
+        for warning in scn.late_wind_warnings():
+            log.warning("%s: %s", source, warning)
         from harness.preflight import check_mission_start, check_trim
 
         check_mission_start(scn, source)  # a mission over before it starts is bad input

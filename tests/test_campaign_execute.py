@@ -370,3 +370,117 @@ def test_output_directory_checks(jobs1: Path, campaign_file: Path, tmp_path: Pat
     assert _sweep([str(campaign_file), "--resume", "--out", str(tmp_path / "none")]) == 2
     assert "holds no campaign to resume" in capsys.readouterr().err
     assert not (tmp_path / "none").exists()
+
+
+# --------------------------------------------------------------------------- size limit
+def _grid_campaign(tmp_path: Path, keys: int, values: int, seeds: int) -> Path:
+    axes = ["initial.heading_deg", "initial.north_m", "initial.east_m", "guidance.rate_hz", "metrics.settle_s",
+            "setpoints.alt_m", "initial.alt_m"][:keys]
+    grid = "".join(f"  {k}: [{', '.join(str(10 + i) for i in range(values))}]\n" for k in axes)
+    p = tmp_path / "grid.yaml"
+    p.write_text("name: grid\nscenarios: [examples/box]\ncontrollers: [nmpc, l1, npfg]\nset: {duration_s: 5}\n"
+                 f"grid:\n{grid}seeds: [{', '.join(str(s) for s in range(1, seeds + 1))}]\n")
+    return p
+
+
+def test_a_huge_grid_is_refused_by_its_count_before_it_is_expanded(tmp_path: Path, capsys) -> None:
+    """issue 22: seven keys of ten values x 3 controllers x 10 seeds was expanded in memory
+    (minutes of CPU, gigabytes); it is counted first and refused, nothing written."""
+    campaign = _grid_campaign(tmp_path, keys=7, values=10, seeds=10)
+    out = tmp_path / "out"
+    import controllers.registry  # noqa: F401 - imported before the clock starts (the CLI's own start-up)
+
+    t0 = time.monotonic()
+    assert _sweep([str(campaign), "--out", str(out)]) == 2
+    assert time.monotonic() - t0 < 5.0
+    err = capsys.readouterr().err
+    assert "300000000 runs" in err and "--max-runs" in err and str(campaign) in err
+    assert not out.exists()
+
+
+def test_max_runs_lowers_and_raises_the_limit(tmp_path: Path, capsys) -> None:
+    campaign = _grid_campaign(tmp_path, keys=1, values=2, seeds=1)  # 6 runs
+    assert _sweep([str(campaign), "--out", str(tmp_path / "o"), "--max-runs", "5"]) == 2
+    assert "6 runs" in capsys.readouterr().err
+    assert len(load_campaign(campaign, max_runs=6).runs) == 6
+
+
+def test_sigterm_while_a_large_campaign_is_planned_exits_143_at_once(tmp_path: Path) -> None:
+    """issue 22: the first SIGTERM during planning was ignored until the plan was done."""
+    campaign = _grid_campaign(tmp_path, keys=3, values=20, seeds=10)  # 240000 runs: minutes to plan
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    log_path = tmp_path / "stderr.txt"
+    with log_path.open("w") as log_file:  # a file, not a pipe: the log never blocks the process
+        proc = subprocess.Popen([sys.executable, "-m", "harness", "-v", "sweep", str(campaign), "--out", str(out),
+                                 "--no-progress", "--max-runs", "1000000"], cwd=ROOT, env=env,
+                                stdout=subprocess.DEVNULL, stderr=log_file, text=True)
+    try:
+        t_start = time.monotonic()
+        while "planning 240000 runs" not in log_path.read_text():  # the handlers are in place
+            assert proc.poll() is None and time.monotonic() - t_start < 60, log_path.read_text()
+            time.sleep(0.05)
+        time.sleep(1.0)
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGTERM)
+        t0 = time.monotonic()
+        proc.wait(timeout=10)
+        waited = time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    rest = log_path.read_text()
+    assert proc.returncode == 143, rest
+    assert waited < 2.0
+    assert "while planning the campaign" in rest and "Traceback" not in rest
+    assert not out.exists()
+
+
+def test_combinations_that_fly_the_same_are_flown_and_counted_once(tmp_path: Path, capsys) -> None:
+    """A calm wind from three directions is one flight: one run per controller, one pair, and
+    the summary says how many combinations were collapsed."""
+    campaign = tmp_path / "rose.yaml"
+    campaign.write_text("name: rose\nscenarios: [examples/line_crosswind]\ncontrollers: [l1, npfg]\n"
+                        "set: {plant: kinematic, duration_s: 4, metrics.settle_s: 1}\n"
+                        "grid:\n  wind.steady: [{speed_mps: 0, from_deg: 0}, {speed_mps: 0, from_deg: 90},\n"
+                        "                {speed_mps: 0, from_deg: 180}, {speed_mps: 5, from_deg: 90}]\n")
+    out = tmp_path / "out"
+    assert _sweep([str(campaign), "--jobs", "1", "--out", str(out)]) == 0
+    assert "4 combinations flying the same as another were flown once" in capsys.readouterr().out
+    doc = json.loads((out / "summary.json").read_text())
+    assert doc["runs"] == doc["planned_runs"] == 4 and doc["collapsed_runs"] == 4  # 2 directions x 2 controllers
+    pair = doc["paired"][0]
+    assert pair["n_pairs"] == 2  # the calm flight and the 5 m/s one, not four pairs
+    assert "4 further combinations of the grid fly what one of these runs flies" in (out / "summary.md").read_text()
+
+
+def test_a_full_disk_stops_the_campaign_cleanly_and_a_resume_finishes_it(tmp_path: Path, capsys) -> None:
+    """issue 22: a campaign that meets a full disk stops with one line (exit 1) saying how to
+    finish; once there is room, --resume flies the rest."""
+    from support import fill_to, small_tmpfs
+
+    campaign = tmp_path / "disk.yaml"
+    campaign.write_text("name: disk\nscenarios: [examples/circle_calm]\ncontrollers: [l1]\n"
+                        "set: {plant: kinematic, knowledge: truth, duration_s: 10, metrics.settle_s: 2}\n"
+                        "grid:\n  initial.heading_deg: [0, 60, 120, 180, 240, 300]\nkeep: timeseries\n")
+    ref = tmp_path / "ref"
+    assert _sweep([str(campaign), "--jobs", "1", "--out", str(ref)]) == 0
+    run_bytes = max(sum(f.stat().st_size for f in d.iterdir()) for d in (ref / "runs").iterdir())
+    capsys.readouterr()
+    with small_tmpfs(tmp_path / "disk", 8192) as disk:
+        ballast = fill_to(disk, int(2.5 * run_bytes) + 40_000)  # the tables and about two runs
+        out = disk / "camp"
+        assert _sweep([str(campaign), "--jobs", "1", "--out", str(out)]) == 1
+        err = capsys.readouterr().err
+        (line,) = [x for x in err.splitlines() if x.startswith("harness sweep:")]
+        assert "disk full" in line and "No space left on device" in line and f"--resume --out {out}" in line
+        assert "Traceback" not in err
+        _, rows = read_rows(out / RUNS_CSV)
+        finished = [r for r in rows if r["status"] == "completed"]
+        assert 0 < len(finished) < 6
+        ballast.unlink()  # room again
+        assert _sweep([str(campaign), "--jobs", "1", "--out", str(out), "--resume"]) == 0
+        _, rows = read_rows(out / RUNS_CSV)
+        assert sorted(r["status"] for r in rows) == ["completed"] * 6
+        assert {r["run_id"] for r in rows} == {r.run_id for r in load_campaign(campaign).runs}

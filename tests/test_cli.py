@@ -185,3 +185,117 @@ def test_a_directory_as_the_scenario_is_bad_input_with_a_hint(tmp_path, capsys):
     assert main(["run", str(empty)]) == 2
     err = capsys.readouterr().err
     assert "is a directory, not a scenario file" in err and "give its" not in err
+
+
+def _closed_pipe_run(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    """``harness ARGS`` with stdout a pipe whose reader is gone before the first line
+    (``harness ... | head -1`` at its worst): every write meets EPIPE."""
+    import os
+
+    r_fd, w_fd = os.pipe()
+    os.close(r_fd)
+    try:
+        return subprocess.run([sys.executable, "-m", "harness", *args], stdout=w_fd, stderr=subprocess.PIPE,
+                              text=True, cwd=cwd, timeout=300)
+    finally:
+        os.close(w_fd)
+
+
+def test_list_into_a_closed_pipe_exits_0_without_a_traceback(tmp_path):
+    """issue 22: `harness list | head -1` ended in a BrokenPipeError traceback, exit 1."""
+    r = _closed_pipe_run(["list"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "Traceback" not in r.stderr and "BrokenPipe" not in r.stderr
+
+
+def test_run_into_a_closed_pipe_still_flies_and_writes_its_run_directory(tmp_path):
+    """A reader that goes away does not stop the run: it completes, writes its outputs and
+    exits with the run's own status."""
+    scn = _write(tmp_path, BASE + "plant: kinematic\nguidance: {controller: l1}\n")
+    out = tmp_path / "out"
+    r = _closed_pipe_run(["run", str(scn), "--out", str(out), "--no-rrd", "--no-progress"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "Traceback" not in r.stderr
+    assert (out / "metrics.json").is_file() and not (out / "INCOMPLETE").exists()
+
+
+def test_version_is_the_package_metadata(capsys):
+    from importlib.metadata import version
+
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0
+    assert capsys.readouterr().out.strip() == f"harness {version('fw-nmpc-harness')}"
+
+
+def test_list_shows_the_shipped_campaigns(capsys):
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    assert "campaigns (harness sweep NAME):" in out
+    assert any(line.startswith("wind_rose ") for line in out.splitlines())
+
+
+def test_sweep_of_an_unknown_campaign_names_the_shipped_ones(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["sweep", "wind_ros"]) == 2
+    err = capsys.readouterr().err
+    assert "the shipped campaigns are" in err and "wind_rose" in err and "did you mean 'wind_rose'?" in err
+    assert not (tmp_path / "runs").exists()
+
+
+@pytest.mark.parametrize("where", ["file", "set"])
+def test_unknown_key_suggests_the_close_one(tmp_path, capsys, where):
+    text = BASE + ("guidance: {nmcp: {horizon: 40}}\n" if where == "file" else "")
+    scn = _write(tmp_path, text)
+    extra = ["--set", "guidance.nmcp.horizon=40"] if where == "set" else []
+    assert main(["run", str(scn), "--out", str(tmp_path / "o"), *extra]) == 2
+    err = capsys.readouterr().err
+    assert "guidance.nmcp: unknown key; did you mean 'nmpc'?" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_unknown_key_without_a_close_one_has_no_suggestion(tmp_path, capsys):
+    scn = _write(tmp_path, BASE + "zzzzqqq: 1\n")
+    assert main(["run", str(scn), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "zzzzqqq: unknown key" in err and "did you mean" not in err
+
+
+def test_wind_change_after_the_end_is_warned_once_naming_the_field(tmp_path, capsys, caplog):
+    """issue 22: a wind change or gust scheduled after the end was accepted silently."""
+    scn = _write(tmp_path, BASE + "plant: kinematic\nwind:\n  schedule:\n"
+                 "    - {at_s: 2, steady: {north_mps: 1}}\n    - {at_s: 30, steady: {north_mps: 3}}\n"
+                 "  gusts: [{start_s: 40, duration_s: 2, east_mps: 3}]\n")
+    with caplog.at_level("WARNING"):
+        rc = main(["compare", str(scn), "--out", str(tmp_path / "o"), "--no-rrd", "--no-progress",
+                   "--controllers", "l1,npfg"])
+    assert rc == 0
+    late = [r.getMessage() for r in caplog.records if "after the end of the run" in r.getMessage()]
+    assert len(late) == 2, late  # once each, not once per controller
+    assert any("wind.schedule.1.at_s = 30 s" in m and str(scn) in m for m in late)
+    assert any("wind.gusts.0.start_s = 40 s" in m for m in late)
+    assert not any("wind.schedule.0" in m for m in late)
+
+
+@pytest.mark.parametrize("text, extra, said", [
+    (BASE + "plant: kinematic\nguidance: {controller: l1}\n", [], "controller l1 (from the scenario file scn.yaml)"),
+    (BASE + "plant: kinematic\n", ["--controller", "L1"], "controller l1 (from --controller)"),
+    (BASE + "plant: kinematic\n", ["--set", "guidance.controller=npfg"],
+     "controller npfg (from --set guidance.controller=npfg)"),
+    (BASE + "plant: kinematic\n", [], "controller nmpc (default)"),
+])
+def test_run_first_line_names_the_controller_and_its_source(tmp_path, capsys, text, extra, said):
+    """issue 22: nothing said where the controller came from; --controller NMPC was refused as
+    `(from --set guidance.controller=NMPC)`."""
+    scn = _write(tmp_path, text)
+    rc = main(["run", str(scn), "--out", str(tmp_path / "o"), "--no-rrd", "--no-progress",
+               "--duration", "1", *extra])
+    assert rc == 0
+    assert capsys.readouterr().out.splitlines()[0] == said
+
+
+def test_unknown_controller_names_the_option(tmp_path, capsys):
+    scn = _write(tmp_path, BASE)
+    assert main(["run", str(scn), "--out", str(tmp_path / "o"), "--controller", "pid"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown controller 'pid'" in err and "--set" not in err

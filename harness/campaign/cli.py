@@ -12,6 +12,7 @@ or SIGTERM (143) after the tables of the finished runs were written.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import os
 import sys
@@ -48,6 +49,16 @@ def add_sweep_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--resume", action="store_true",
                    help="finish an earlier attempt: the --out DIR, or the newest runs/sweep-<name>-*/")
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
+    add_max_runs_argument(p)
+
+
+def add_max_runs_argument(p: argparse.ArgumentParser) -> None:
+    """``--max-runs N``: the most runs a campaign may plan (counted before it is expanded)."""
+    from harness.campaign.spec import DEFAULT_MAX_RUNS
+
+    p.add_argument("--max-runs", type=int, default=DEFAULT_MAX_RUNS, metavar="N",
+                   help=f"refuse a campaign of more runs than this, counted before anything is planned "
+                        f"(default {DEFAULT_MAX_RUNS})")
 
 
 def _out_dir(out: Path | None, resume: bool, name: str) -> Path:
@@ -98,7 +109,7 @@ class SweepDone:
 
 
 def execute_sweep(campaign_arg: str | Path, out: Path | None, *, jobs: int | None, scheduler: str | None,
-                  resume: bool, progress: bool | None) -> SweepDone:
+                  resume: bool, progress: bool | None, max_runs: int | None = None) -> SweepDone:
     """Load, check and fly a campaign (``harness sweep`` and :func:`harness.api.sweep`); a bad
     campaign file raises :class:`~harness.scenario.ScenarioError`, other bad input
     :class:`~harness.errors.BadInput`, before anything is written."""
@@ -106,7 +117,8 @@ def execute_sweep(campaign_arg: str | Path, out: Path | None, *, jobs: int | Non
     from harness.campaign.execute import CampaignDirError, check_campaign_dir, finalize, run_campaign, run_table
     from harness.campaign.spec import load_campaign, resolve_campaign_path
 
-    campaign = load_campaign(resolve_campaign_path(str(campaign_arg)))
+    campaign = load_campaign(resolve_campaign_path(str(campaign_arg)),
+                             **({} if max_runs is None else {"max_runs": max_runs}))
     check_backend_choice(jobs, scheduler)
     out = _out_dir(out, resume, campaign.name)
     try:
@@ -118,6 +130,8 @@ def execute_sweep(campaign_arg: str | Path, out: Path | None, *, jobs: int | Non
     where = backend_text(backend, scheduler)
     log.info("campaign %s: %d runs on %s into %s", campaign.name, len(campaign.runs), where, out)
     cr = run_campaign(campaign, out, backend, progress=progress)
+    if cr.disk_full is not None:  # the caller says what happened (tables of what fits are kept)
+        return SweepDone(cr, None, None, out, where)
     runs = run_table(cr)
     return SweepDone(cr, runs, finalize(cr, runs), out, where)
 
@@ -126,11 +140,16 @@ def run_sweep(args) -> int:
     """``harness sweep``; a bad campaign file raises :class:`~harness.scenario.ScenarioError`,
     other bad input :class:`~harness.errors.BadInput` (both reported by the caller, exit 2)."""
     done = execute_sweep(args.campaign, args.out, jobs=args.jobs, scheduler=args.scheduler, resume=args.resume,
-                         progress=False if args.no_progress else None)
+                         progress=False if args.no_progress else None, max_runs=args.max_runs)
     cr, doc, out, where = done.cr, done.summary, done.out, done.where
-    print(f"campaign {cr.campaign.name}: {doc['runs']} of {doc['planned_runs']} runs, {doc['completed']} completed, "
+    if cr.disk_full is not None:
+        return _stopped_by_full_disk(cr, args.campaign, out)
+    campaign = cr.campaign
+    print(f"campaign {campaign.name}: {doc['runs']} of {doc['planned_runs']} runs, {doc['completed']} completed, "
           f"{doc['failed']} failed, {doc['interrupted']} interrupted ({cr.resumed} from an earlier attempt); "
-          f"{cr.elapsed_s:.1f} s on {where}")
+          f"{cr.elapsed_s:.1f} s on {where}"
+          + (f"; {campaign.collapsed} combinations flying the same as another were flown once"
+             if campaign.collapsed else ""))
     scenarios = {g["scenario"] for g in doc["pooled"]}
     for p in doc["paired"]:
         if p["median_ratio"] is None or (len(scenarios) > 1 and p["scenario"] != "all"):
@@ -144,6 +163,20 @@ def run_sweep(args) -> int:
               f"run again with --resume --out {out} to finish", file=sys.stderr)
         return cr.stopped_by.exit_status
     return EXIT_OK if doc["failed"] == 0 else EXIT_FAILED
+
+
+def _stopped_by_full_disk(cr, campaign_arg: str, out: Path) -> int:
+    """A campaign stopped by a full disk: the tables if they still fit, one line saying what
+    happened and how to finish, exit 1."""
+    from harness.campaign.execute import finalize
+
+    with contextlib.suppress(OSError):  # no room for the tables either: runs.csv holds the finished runs
+        finalize(cr)
+    done = sum(1 for r in cr.rows.values() if r["status"] != "interrupted")
+    print(f"harness sweep: {cr.disk_full}; stopped with {done} of {len(cr.campaign.runs)} runs finished "
+          f"(their rows are in {out / 'runs.csv'}); free some space and run `harness sweep {campaign_arg} "
+          f"--resume --out {out}` to fly the rest", file=sys.stderr)
+    return EXIT_FAILED
 
 
 def add_tune_arguments(p: argparse.ArgumentParser) -> None:
@@ -162,6 +195,7 @@ def add_tune_arguments(p: argparse.ArgumentParser) -> None:
                    help="tuning directory (default runs/tune-<controller>-<UTC timestamp>/); one holding the "
                         "same tuning is resumed")
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
+    add_max_runs_argument(p)
 
 
 # --------------------------------------------------------------------------- harness tune
@@ -190,7 +224,7 @@ def run_tune(args) -> int:
     ctrl = args.controller
     settings_type = check_controller(ctrl)
     path = resolve_campaign_path(args.campaign or default_campaign(ctrl))
-    campaign = load_campaign(path)
+    campaign = load_campaign(path, max_runs=args.max_runs)
     aircraft = check_tuning_campaign(campaign, ctrl, settings_type)
     target = guidance_file(aircraft)
     existing = existing_gains(target) if args.write else {}
@@ -210,6 +244,10 @@ def run_tune(args) -> int:
     print(f"objective: {OBJECTIVE_TEXT}")
     print(f"choice: {choice_text(ctrl)}")
     cr = run_campaign(campaign, out, backend, progress=False if args.no_progress else None)
+    if cr.disk_full is not None:
+        print(f"harness tune: {cr.disk_full}; free some space and run again with --out {out} to finish",
+              file=sys.stderr)
+        return EXIT_FAILED
     runs = run_table(cr)
     summary = finalize(cr, runs)
     if cr.stopped_by is not None:

@@ -14,6 +14,7 @@ Running a campaign into a directory that holds the same campaign resumes it: run
 
 from __future__ import annotations
 
+import errno
 import json
 import logging
 import time
@@ -39,6 +40,16 @@ PLAN_JSON = "plan.json"
 RUNS_SUBDIR = "runs"
 #: Seconds between checks for a stop request while waiting for runs.
 POLL_S: float = 0.2
+
+
+#: The start of the ``failure`` of a run that could not be written for a full disk: the
+#: campaign stops, the run's row is ``interrupted`` and a resume flies it again.
+DISK_FULL = "disk full"
+
+
+def is_disk_full(exc: BaseException) -> bool:
+    """True for an ``OSError`` of a full disk or an exhausted quota (ENOSPC, EDQUOT)."""
+    return isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT)
 
 
 class CampaignDirError(ValueError):
@@ -100,6 +111,8 @@ def execute_run(task: RunTask) -> RunOutcome:
                 write_timeseries_csv(result, out / TIMESERIES_FILE)
                 write_json(metrics, out / METRICS_FILE)
     except Exception as exc:  # a crashing run is a row, not a lost campaign
+        if is_disk_full(exc):  # not the run's fault: it is flown again once there is room
+            return RunOutcome(task.run_id, "interrupted", None, f"{DISK_FULL}: {exc}")
         log.warning("run %s raised %s: %s", task.run_id, type(exc).__name__, exc,
                     exc_info=log.isEnabledFor(logging.DEBUG))
         return RunOutcome(task.run_id, "failed", None, f"{type(exc).__name__}: {exc}")
@@ -133,6 +146,7 @@ def row_cells(run: PlannedRun, outcome: RunOutcome) -> dict[str, str]:
 def plan_document(campaign: Campaign) -> dict[str, Any]:
     """``plan.json``: the campaign's runs and how to fly each one alone."""
     return {"campaign": campaign.name, "source": str(campaign.source), "keep": campaign.keep,
+            "collapsed_runs": campaign.collapsed,
             "runs": [{"run_id": r.run_id, "scenario": r.scenario, "base": str(r.base_path),
                       "controller": r.controller, "seed": r.seed, "set": list(r.overrides),
                       "condition": r.condition, "command": r.command()} for r in campaign.runs]}
@@ -186,6 +200,8 @@ class CampaignRun:
     stopped_by: StopRequest | None
     elapsed_s: float
     resumed: int
+    #: Why the campaign stopped for a full disk (``disk full: could not write ...``), else None.
+    disk_full: str | None = None
 
 
 def _previous_rows(out: Path, campaign: Campaign) -> dict[str, dict[str, str]]:
@@ -233,13 +249,23 @@ def run_campaign(campaign: Campaign, out: Path, backend: Backend, *, progress: b
     bar = progress_bar(progress, len(todo), campaign.name, unit="run")
     failures = sum(1 for r in rows.values() if r["status"] == "failed")
     in_flight = 0
+    disk_full: str | None = None
 
     def record(outcome: RunOutcome) -> None:
-        nonlocal failures
+        nonlocal failures, disk_full
         cells = row_cells(by_id[outcome.run_id], outcome)
+        if outcome.status == "interrupted" and (outcome.failure or "").startswith(DISK_FULL):
+            disk_full = disk_full or outcome.failure
+        if outcome.status != "interrupted" and disk_full is None:
+            try:
+                csv_file.append(cells)
+            except OSError as e:
+                if not is_disk_full(e):
+                    raise
+                disk_full = f"{DISK_FULL}: could not write {csv_file.path}: {e.strerror}"
+        if disk_full is not None and outcome.status != "interrupted":  # not on disk: flown again on resume
+            cells = row_cells(by_id[outcome.run_id], RunOutcome(outcome.run_id, "interrupted", None, disk_full))
         rows[outcome.run_id] = cells
-        if outcome.status != "interrupted":
-            csv_file.append(cells)
         if outcome.status == "failed":
             failures += 1
             log.warning("run %s failed: %s", outcome.run_id, outcome.failure)
@@ -252,7 +278,7 @@ def run_campaign(campaign: Campaign, out: Path, backend: Backend, *, progress: b
     stop = StopRequest()  # replaced by the active request below; idle if the loop never starts
     try:
         with graceful_interrupt() as stop:
-            while (todo or in_flight) and not stop.requested:
+            while (todo or in_flight) and not stop.requested and disk_full is None:
                 while todo and in_flight < backend.capacity:
                     backend.submit(todo.popleft())
                     in_flight += 1
@@ -262,8 +288,8 @@ def run_campaign(campaign: Campaign, out: Path, backend: Backend, *, progress: b
                         outcome = RunOutcome(outcome.run_id, "interrupted", None, f"interrupted ({outcome.failure})")
                     in_flight -= 1
                     record(outcome)
-            if stop.requested:
-                name = f"signal {stop.signum}"
+            if stop.requested or disk_full is not None:
+                name = f"signal {stop.signum}" if stop.requested else DISK_FULL
                 started, queued = backend.stop()
                 for task in started:
                     record(interrupted_outcome(task, f"interrupted ({name})"))
@@ -275,7 +301,10 @@ def run_campaign(campaign: Campaign, out: Path, backend: Backend, *, progress: b
         if bar is not None:
             bar.close()
         backend.close()
-    return CampaignRun(campaign, out, rows, stop if stop.requested else None, time.perf_counter() - t0, resumed)
+    if disk_full is not None:
+        log.warning("campaign %s stopped: %s", campaign.name, disk_full)
+    return CampaignRun(campaign, out, rows, stop if stop.requested else None, time.perf_counter() - t0, resumed,
+                       disk_full)
 
 
 # --------------------------------------------------------------------------- final tables
@@ -315,7 +344,8 @@ def finalize(cr: CampaignRun, runs: pd.DataFrame | None = None) -> dict[str, Any
     df.to_parquet(out / table.RUNS_PARQUET, index=False)
     conditions = pd.Series([r.condition for r in planned], dtype="string")
     attempts = _previous_attempts(out / SUMMARY_JSON) + [cr.elapsed_s]
-    extra = {"planned_runs": len(campaign.runs), "wall_time_s": sum(attempts), "attempts_wall_time_s": attempts,
+    extra = {"planned_runs": len(campaign.runs), "collapsed_runs": campaign.collapsed,
+             "wall_time_s": sum(attempts), "attempts_wall_time_s": attempts,
              "resumed_runs": cr.resumed, "stopped_by_signal": cr.stopped_by.signum if cr.stopped_by else None}
     doc = stats.summarize(df, conditions, campaign.spec.controllers, campaign=campaign.name, extra=extra)
     write_json(doc, out / SUMMARY_JSON)

@@ -31,6 +31,7 @@ import copy
 import hashlib
 import itertools
 import json
+import logging
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -42,14 +43,16 @@ import yaml
 from pydantic import ConfigDict, Field, ValidationError
 
 from harness.campaign import CAMPAIGN_ROOT
+from harness.interrupt import raise_if_stopped
 from harness.preflight import check_mission_start
-from harness.resources import named_file
+from harness.resources import named_file, shipped_campaigns
 from harness.scenario import (
     DOTTED_KEY,
     NoBoolForNumbers,
     Scenario,
     ScenarioError,
     apply_overrides,
+    did_you_mean,
     read_scenario_doc,
     read_yaml_file,
     resolve_scenario_path,
@@ -57,10 +60,15 @@ from harness.scenario import (
     validation_problem,
 )
 
+log = logging.getLogger(__name__)
+
 #: What each run leaves on disk besides its row in ``runs.csv``.
 Keep = Literal["metrics", "timeseries", "all"]
 #: Scenario keys a campaign sets through its own fields (``seeds``, ``controllers``).
 RESERVED_KEYS: dict[str, str] = {"seed": "seeds", "guidance.controller": "controllers"}
+#: Most runs a campaign may plan unless ``--max-runs`` raises it (docs/campaigns.md): about a
+#: day of runs on a few dozen cores, and a plan that fits in memory.
+DEFAULT_MAX_RUNS: int = 100_000
 #: Polar grid components are rounded to this many decimals (so 90 deg gives exactly 0 north).
 POLAR_DECIMALS: int = 12
 
@@ -151,7 +159,8 @@ class PlannedRun:
 @dataclass(eq=False)
 class Campaign:
     """A loaded campaign: the file, its source text and every planned run, in plan order
-    (base scenario, condition, seed, controller)."""
+    (base scenario, condition, seed, controller); ``collapsed`` counts the combinations not
+    planned because an earlier run flies the same (a calm wind from every direction)."""
 
     spec: CampaignFile
     source: Path
@@ -159,6 +168,8 @@ class Campaign:
     runs: list[PlannedRun]
     varied_columns: list[str]
     conditions: list[str] = field(default_factory=list)
+    #: Combinations left out because they fly what an earlier run flies (:func:`flight_key`).
+    collapsed: int = 0
 
     @property
     def name(self) -> str:
@@ -240,6 +251,37 @@ def run_id_of(resolved: Scenario, controller: str) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
+def _flown_wind(steady: Mapping[str, Any]) -> dict[str, float]:
+    """A resolved steady wind as the vector it blows (m/s, rounded to :data:`POLAR_DECIMALS`):
+    the same for every form and direction of one wind (a calm wind from anywhere)."""
+    from harness.frames import wind_from_speed_dir
+
+    if steady.get("speed_mps") is not None:
+        n, e = wind_from_speed_dir(float(steady["speed_mps"]), float(steady["from_deg"]))
+    else:
+        n, e = float(steady.get("north_mps") or 0.0), float(steady.get("east_mps") or 0.0)
+    d = float(steady.get("down_mps") or 0.0)
+    return {k: round(v, POLAR_DECIMALS) + 0.0 for k, v in (("north_mps", n), ("east_mps", e), ("down_mps", d))}
+
+
+def flight_key(resolved: Scenario, controller: str) -> str:
+    """16 hex digits of the SHA-256 of what a run flies: the resolved scenario with every
+    steady wind (``wind.steady``, each ``wind.schedule`` entry) as the vector it blows and
+    the free-text ``description`` left out, and the controller. Two runs with equal keys fly
+    the same flight (a wind of speed 0 from 0 and from 90 deg, or 4 m/s given as a vector and
+    as speed and direction), whatever their :func:`run_id_of`."""
+    doc = resolved.resolved_dict()
+    doc.pop("description", None)
+    wind = doc.get("wind") or {}
+    if "steady" in wind:
+        wind["steady"] = _flown_wind(wind["steady"])
+    for change in wind.get("schedule") or []:
+        change["steady"] = _flown_wind(change["steady"])
+    blob = json.dumps({"scenario": doc, "controller": controller}, sort_keys=True, separators=(",", ":"),
+                      allow_nan=False)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
 def _check_key(origin: str, key: str) -> None:
     if not DOTTED_KEY.fullmatch(key):
         raise _FieldProblem(origin, "not a dotted scenario key")
@@ -254,7 +296,7 @@ def _grid_axis(key: str, raw: Any) -> _Axis:
         try:
             polar = PolarAxis.model_validate(raw).polar
         except ValidationError as e:
-            sub, message = validation_problem(e)
+            sub, message = validation_problem(e, PolarAxis)
             raise _FieldProblem(f"{origin}.{sub}" if sub else origin, message) from None
         values, columns = [], []
         for m, d in itertools.product(polar.magnitude, polar.toward_deg):
@@ -313,28 +355,80 @@ def _blame(scn_field: str, keys: Sequence[tuple[str, str]]) -> str | None:
 
 
 # --------------------------------------------------------------------------- loading
-def load_campaign(path: str | Path) -> Campaign:
+def planned_run_count(spec: CampaignFile) -> int:
+    """How many runs ``spec`` expands into, counted without expanding it: base scenarios x
+    grid levels (the product of the axis lengths, a polar axis's zero vector once) x random
+    draws x seeds x controllers. Raises the grid's own :class:`_FieldProblem` when an axis
+    is malformed."""
+    count = len(spec.scenarios) * len(spec.controllers) * (len(spec.seeds) if spec.seeds else 1)
+    count *= spec.random.n if spec.random is not None else 1
+    for key, raw in spec.grid.items():
+        count *= _axis_length(key, raw)
+    return count
+
+
+def _axis_length(key: str, raw: Any) -> int:
+    if isinstance(raw, Mapping):
+        return len(_grid_axis(key, raw).values)  # magnitude x direction levels: a few dozen at most
+    if not isinstance(raw, list) or not raw:
+        return len(_grid_axis(key, raw).values)  # raises the axis's own message
+    return len(raw)
+
+
+def load_campaign(path: str | Path, *, max_runs: int = DEFAULT_MAX_RUNS) -> Campaign:
     """Read a campaign file, expand it into runs and validate every one of them.
+
+    Parameters
+    ----------
+    path : the campaign file
+    max_runs : most runs a campaign may plan (``harness sweep --max-runs``); the count is
+        the product of the axis lengths (:func:`planned_run_count`), known before anything
+        is expanded
 
     Raises
     ------
     ScenarioError
         naming the campaign file and the campaign field (for a run the scenario schema
-        refuses, also the base scenario, its field and the offending combination)
+        refuses, also the base scenario, its field and the offending combination); a
+        campaign of more than ``max_runs`` runs, with the count
+    harness.interrupt.StoppedBeforeWork
+        a stop signal (SIGINT/SIGTERM under the CLI) arrived while the runs were planned
     """
     path = Path(path)
     source = str(path)
+    if not path.exists():
+        names = [p.stem for p in shipped_campaigns()]
+        raise ScenarioError(source, "", "no such campaign file; the shipped campaigns are "
+                            + (", ".join(names) or "none") + did_you_mean(path.stem, names))
     doc, text = read_yaml_file(path, "campaign")
     if not isinstance(doc, dict):
         raise ScenarioError(source, "", "a campaign must be a YAML mapping")
     try:
         spec = CampaignFile.model_validate(doc)
     except ValidationError as e:
-        raise ScenarioError(source, *validation_problem(e)) from None
+        raise ScenarioError(source, *validation_problem(e, CampaignFile)) from None
     try:
+        count = planned_run_count(spec)
+        if count > max_runs:
+            raise _FieldProblem("grid" if spec.grid else "seeds",
+                                f"the campaign plans {count} runs ({_count_text(spec)}), more than the limit of "
+                                f"{max_runs}; shrink it, or raise the limit with --max-runs {count}")
+        log.info("campaign %s: planning %d runs", spec.name, count)
         return _expand(spec, path, text)
     except _FieldProblem as e:
         raise ScenarioError(source, e.field, str(e)) from None
+
+
+def _count_text(spec: CampaignFile) -> str:
+    """``2 scenarios x 3 controllers x 10 seeds x 10^7 grid levels`` for the limit's message."""
+    parts = [f"{len(spec.scenarios)} scenarios", f"{len(spec.controllers)} controllers"]
+    if spec.seeds:
+        parts.append(f"{len(spec.seeds)} seeds")
+    if spec.random is not None:
+        parts.append(f"{spec.random.n} random draws")
+    if spec.grid:
+        parts.append(" x ".join(f"{_axis_length(k, v)} {k}" for k, v in spec.grid.items()))
+    return " x ".join(parts)
 
 
 def _expand(spec: CampaignFile, path: Path, text: str) -> Campaign:
@@ -365,7 +459,9 @@ def _expand(spec: CampaignFile, path: Path, text: str) -> Campaign:
     fixed = [override_text(k, v) for k, v in spec.set.items()]
 
     conditions: list[tuple[list[str], dict[str, Any]]] = []
-    for combo in itertools.product(*(range(len(a.values)) for a in axes)):
+    for i, combo in enumerate(itertools.product(*(range(len(a.values)) for a in axes))):
+        if i % 1024 == 0:
+            raise_if_stopped("planning the campaign")
         grid_over = [override_text(a.key, a.values[j]) for a, j in zip(axes, combo)]
         grid_cols: dict[str, Any] = {}
         for a, j in zip(axes, combo):
@@ -376,6 +472,8 @@ def _expand(spec: CampaignFile, path: Path, text: str) -> Campaign:
 
     runs: list[PlannedRun] = []
     seen: dict[str, PlannedRun] = {}
+    flights: set[str] = set()
+    collapsed = 0
     names: dict[str, str] = {}
     for si, ref in enumerate(spec.scenarios):
         base_path = _resolve_base(ref, path)
@@ -386,6 +484,7 @@ def _expand(spec: CampaignFile, path: Path, text: str) -> Campaign:
         for overrides, cols in conditions:
             for seed in spec.seeds if spec.seeds is not None else [None]:
                 for controller in spec.controllers:
+                    raise_if_stopped("planning the campaign")  # validating a run takes a millisecond
                     tail = ([] if seed is None else [f"seed={seed}"]) + [f"guidance.controller={controller}"]
                     scn = _validated(base_doc, base_path, fixed + overrides + tail, source, f"scenarios.{si}",
                                      blame_keys, cols)
@@ -398,14 +497,24 @@ def _expand(spec: CampaignFile, path: Path, text: str) -> Campaign:
                         raise _FieldProblem(f"scenarios.{si}", f"two runs resolve to the same scenario "
                                             f"({seen[rid].condition} and {condition_label(cols)}); "
                                             "remove the duplicate value")
+                    flight = flight_key(scn, controller)
+                    if flight in flights:  # physically an earlier run (a calm wind from another direction)
+                        collapsed += 1
+                        continue
+                    flights.add(flight)
                     run = PlannedRun(run_id=rid, scenario=scn.name, base=ref, base_path=base_path,
                                      controller=controller, seed=scn.seed, overrides=tuple(fixed + overrides),
                                      varied={c: cols.get(c) for c in varied_columns},
                                      condition=condition_label(cols), resolved=scn)
                     seen[rid] = run
                     runs.append(run)
+    late = {w: r for r in runs for w in r.resolved.late_wind_warnings()}
+    for warning, r in late.items():  # once per distinct message, not once per run
+        log.warning("%s: %s (%s, e.g. %s)", source, warning, r.base, r.condition)
+    if collapsed:
+        log.info("campaign %s: %d combinations fly what an earlier run flies; each flown once", spec.name, collapsed)
     return Campaign(spec=spec, source=path, text=text, runs=runs, varied_columns=varied_columns,
-                    conditions=list(dict.fromkeys(condition_label(c) for _, c in conditions)))
+                    conditions=list(dict.fromkeys(r.condition for r in runs)), collapsed=collapsed)
 
 
 def _resolve_base(ref: str, campaign_path: Path) -> Path:
@@ -429,5 +538,6 @@ def _validated(base_doc: dict[str, Any], base_path: Path, overrides: list[str], 
         origin = _blame(e.field, blame_keys) or scn_field
         if e.field == "initial" and origin == scn_field:  # a start past the end: the varied mission's fault
             origin = _blame("mission", blame_keys) or scn_field
-        what = "unknown scenario key" if e.message == "unknown key" else e.message
+        what = ("unknown scenario key" + e.message[len("unknown key"):] if e.message.startswith("unknown key")
+                else e.message)
         raise ScenarioError(source, origin, f"{what} ({base_path}: {e.field}{where})") from None

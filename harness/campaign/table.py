@@ -11,6 +11,7 @@ floats with Python's shortest round-trip repr (so a cell reads back bit for bit)
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 from collections.abc import Iterable, Mapping, Sequence
@@ -32,7 +33,8 @@ STATUSES: tuple[str, ...] = ("completed", "failed", "interrupted")
 WALL_TIME_COLUMNS: tuple[str, ...] = ("wall_time_s", "realtime_factor", "solve_ms.mean", "solve_ms.p50",
                                       "solve_ms.p99", "solve_ms.max")
 #: Metrics whose empty-run value (``None``) does not show their type.
-_METRIC_DTYPE_OVERRIDES: dict[str, str] = {"failure": "string"}
+#: (``latency_setting_ms`` is a number in ``metrics.json`` or the text ``measured``)
+_METRIC_DTYPE_OVERRIDES: dict[str, str] = {"failure": "string", "latency_setting_ms": "string"}
 LIST_SEPARATOR = ";"
 
 
@@ -135,9 +137,12 @@ class RunsCsv:
         self._f.flush()
 
     def close(self) -> None:
+        """Close the file; a line that cannot be flushed any more (a full disk) is dropped
+        (:func:`read_rows` drops a line cut short)."""
         if self._f is not None:
-            self._f.close()
-            self._f = None
+            f, self._f = self._f, None
+            with contextlib.suppress(OSError):
+                f.close()
 
 
 def read_rows(path: Path) -> tuple[list[str], list[dict[str, str]]]:
