@@ -252,6 +252,9 @@ def simulate(scenario: ScenarioLike, controller: str | None = None, seed: int | 
     BadInput
         an unknown controller, arguments of the wrong type.
     """
+    if controller is not None:  # as --controller: any case, checked before the scenario
+        controller = str(controller).strip().lower()
+        check_controller(controller)
     scn = load_run_scenario(scenario, controller=controller, seed=seed, overrides=overrides)
     check_controller(scn.guidance.controller)
     return fly(scn, progress=progress)

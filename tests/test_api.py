@@ -72,7 +72,7 @@ def test_bad_input_raises_with_the_cli_message(capsys, tmp_path):
     cli = _cli_error(capsys, ["run", "line_crosswind", "--controller", "l1", "--set", "wind.steady.speed_mps=-5",
                               "--out", str(tmp_path / "x")])
     assert str(e.value) == cli
-    with pytest.raises(ScenarioError) as e:  # guidance.controller names no registered law
+    with pytest.raises(BadInput) as e:  # names no registered law: refused before the scenario, as --controller
         harness.simulate("loiter_strong_wind", "nope")
     assert str(e.value) == _cli_error(capsys, ["run", "loiter_strong_wind", "--controller", "nope"])
     with pytest.raises(ScenarioError) as e:
