@@ -36,6 +36,7 @@ import contextlib
 import importlib.util
 import logging
 import math
+import os
 import shutil
 import socket
 import uuid
@@ -509,7 +510,7 @@ def record_runs(runs: Mapping[str, RunResult], rrd_path: str | Path | None, *, s
         raise ValueError("record_runs needs at least one run")
     first = next(iter(runs.values()))
     name = f"{first.scenario_name}: " + " vs ".join(r.controller for r in runs.values())
-    if rrd_path is not None and not spawn and connect_url is None:
+    if rrd_path is not None and not spawn and connect_url is None and not _room_for_file_sink(Path(rrd_path)):
         _record_to_file(runs, Path(rrd_path), recording_id=recording_id, name=name)
         return Path(rrd_path)
     with ExitStack() as stack:
@@ -527,6 +528,26 @@ def record_runs(runs: Mapping[str, RunResult], rrd_path: str | Path | None, *, s
     return None if rrd_path is None else Path(rrd_path)
 
 
+#: Free space, bytes, on the file system of a ``.rrd`` above which rerun's own file sink writes
+#: it (streaming: the memory of a long run's recording stays flat); below it the recording is
+#: encoded in memory and written by :func:`_record_to_file`, so that a disk that fills during
+#: the write is an error naming the file rather than a hang. A recording is about 1.7 MB per
+#: two minutes of flight (``benchmarks/bench_logging.py``): this is hundreds of recordings.
+FILE_SINK_MIN_FREE_BYTES: int = 1 << 30
+
+
+def _room_for_file_sink(rrd_path: Path) -> bool:
+    """Whether the file system that will hold ``rrd_path`` has :data:`FILE_SINK_MIN_FREE_BYTES` free."""
+    folder = rrd_path.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    try:
+        st = os.statvfs(folder)
+    except OSError:
+        return False
+    return st.f_bavail * st.f_frsize >= FILE_SINK_MIN_FREE_BYTES
+
+
 def _record_to_file(runs: Mapping[str, RunResult], rrd_path: Path, *, recording_id: str | None, name: str) -> None:
     """The ``.rrd`` file alone: rerun encodes into its binary stream, and the bytes are
     written here once the recording is closed (atomically, :func:`harness.atomic.atomic_path`).
@@ -535,7 +556,9 @@ def _record_to_file(runs: Mapping[str, RunResult], rrd_path: Path, *, recording_
     disk left ``harness run`` waiting for ever); written here, a full disk is an ``OSError``
     of this write, naming the file (:class:`harness.atomic.OutputWriteError`). The encoded
     recording is held in memory until then (rerun 0.41 writes a corrupt file when its binary
-    stream is read before it is closed), about the size of the ``.rrd``."""
+    stream is read before it is closed), about the size of the ``.rrd``: :func:`record_runs`
+    uses it when the disk has less than :data:`FILE_SINK_MIN_FREE_BYTES` free, rerun's
+    streaming file sink otherwise."""
     rec = rr.RecordingStream(APP_ID, recording_id=recording_id or uuid.uuid4().hex)
     stream = rec.binary_stream()
     try:

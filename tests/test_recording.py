@@ -401,3 +401,23 @@ def test_every_view_is_legible_and_what_guidance_knew_is_shown(tmp_path: Path) -
         free = (hi - top) / (hi - lo)  # the share of the plot above the highest sample
         assert free >= min(0.55, (LEGEND_ROW_PX * entries) / PLOT_HEIGHT_PX), names[v]
         assert lo <= min(np.nanmin(d) for d in data), names[v]
+
+
+@pytest.mark.parametrize("min_free", [0, 1 << 62], ids=["file sink", "in memory"])
+def test_both_ways_of_writing_the_file_hold_the_same_recording(min_free: int, nmpc_run: RunResult,
+                                                               tmp_path: Path, monkeypatch) -> None:
+    """With room on the disk rerun's streaming file sink writes ``run.rrd`` (flat memory on long
+    runs); with less than ``FILE_SINK_MIN_FREE_BYTES`` free it is encoded in memory and written
+    by the harness (a full disk is then an error, not a hang). Both hold the same entities and rows."""
+    import harness.recording as recording
+
+    monkeypatch.setattr(recording, "FILE_SINK_MIN_FREE_BYTES", min_free)
+    used: list[str] = []
+    real = recording._record_to_file
+    monkeypatch.setattr(recording, "_record_to_file", lambda *a, **k: used.append("memory") or real(*a, **k))
+    ents = read_rrd(record_run(nmpc_run, tmp_path / "run.rrd"))
+    assert used == ([] if min_free == 0 else ["memory"])
+    n = len(nmpc_run.columns["t_s"])
+    for e in ("world/trajectory", "errors/xtrack_m", "bank/bank_ref_rad", "solver/solve_ms"):
+        assert temporal_rows(ents[e]) == n, e
+    assert temporal_rows(ents["world/nmpc/horizon"]) == len(nmpc_run.horizons_ne)
