@@ -11,7 +11,8 @@ returns the function unchanged: the same Python runs interpreted.
 
 The cache lives in a ``__pycache__`` beside the source (an editable install: the checkout;
 a wheel: site-packages) or, where that is not writable, in numba's per-user cache
-directory; ``NUMBA_CACHE_DIR`` overrides both.
+directory; ``NUMBA_CACHE_DIR`` overrides both. Where no cache location is writable at all
+(numba refuses ``cache=True`` then), the function is compiled in each process instead.
 """
 
 from __future__ import annotations
@@ -61,11 +62,14 @@ def jit(*, calls: Sequence[ModuleType] = ()) -> Callable[[Callable[..., Any]], A
     def decorate(fn: Callable[..., Any]) -> Any:
         if not ENABLED:
             return fn
-        if not calls:
-            return numba.njit(cache=True)(fn)
-        dispatcher = numba.njit(fn)
-        dispatcher._cache = _CacheWithCallees(fn, _sources_digest(calls))
-        return dispatcher
+        try:
+            if not calls:
+                return numba.njit(cache=True)(fn)
+            dispatcher = numba.njit(fn)
+            dispatcher._cache = _CacheWithCallees(fn, _sources_digest(calls))
+            return dispatcher
+        except RuntimeError:  # "cannot cache function ...: no locator available": compiled per process
+            return numba.njit(fn)
 
     return decorate
 

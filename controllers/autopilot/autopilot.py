@@ -29,22 +29,14 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-import numba
-
 from controllers.autopilot.gains import AutopilotGains
 from controllers.autopilot.record import IMPLEMENTATION, Data, flatten, get_field, record, set_field
 from harness.frames import G_MPS2
+from harness.jit import jit as _harness_jit
 
-
-def jit(fn):
-    """How every equation here is compiled: ``numba.njit(cache=True)``, once, then loaded from
-    numba's cache (beside this file, or in numba's user cache directory when the package is
-    installed read-only); where no cache location is writable at all, compiled in each
-    process (numba refuses ``cache=True`` there)."""
-    try:
-        return numba.njit(cache=True)(fn)
-    except RuntimeError:  # "cannot cache function ...: no locator available"
-        return numba.njit(fn)
+#: How every equation here is compiled: ``numba.njit(cache=True)``, once, then loaded from
+#: numba's cache (:func:`harness.jit.jit`; every callee is in this file, so no ``calls``).
+jit = _harness_jit()
 
 
 V_DOT_FILTER_TAU_S: float = 0.2

@@ -25,14 +25,12 @@ import functools
 from collections.abc import Mapping
 from types import SimpleNamespace
 
-import numba
 import numpy as np
 
-JIT: bool = not numba.config.DISABLE_JIT
-"""Whether numba compiles (False under ``NUMBA_DISABLE_JIT=1``)."""
-IMPLEMENTATION: str = "numba" if JIT else "python (interpreted)"
-"""How the autopilot's equations run in this process (``metrics.json``'s
-``code_paths.autopilot``)."""
+from harness.jit import ENABLED as JIT
+from harness.jit import IMPLEMENTATION
+
+__all__ = ["IMPLEMENTATION", "JIT", "Data", "dtype_of", "flatten", "get_field", "node", "record", "set_field"]
 
 Data = np.ndarray | list
 """A :func:`record`: a one-element structured array (compiled) or a one-element list of a
