@@ -307,11 +307,6 @@ def load_library(source: Sources, name: str, *, what: str, fallback: str,
         return _loaded[key]
 
 
-def doubles(values: Sequence[float]) -> ctypes.Array:
-    """``values`` as a C array of doubles (keep it alive while C reads it)."""
-    return (ctypes.c_double * len(values))(*values)
-
-
 class NativeHandle:
     """A C object of a loaded library: ``<prefix>_create(*args)`` makes it, ``<prefix>_free``
     frees it when this handle goes.

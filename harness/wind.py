@@ -53,7 +53,7 @@ class WindField:
         """The steady wind's phases flown in a run of ``duration_s``: ``(t_start_s, north,
         east)`` (m/s, blowing toward) for the start and each scheduled change up to the end."""
         return tuple((float(t), float(v[0]), float(v[1]))
-                     for t, v in zip(self._change_t, self._change_v) if t == 0.0 or t <= duration_s)
+                     for t, v in zip(self._change_t, self._change_v) if t <= duration_s)
 
     def event_times(self, duration_s: float) -> tuple[float, ...]:
         """Times of the scheduled changes and gust starts within ``duration_s``, s, sorted."""
